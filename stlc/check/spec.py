@@ -1,0 +1,71 @@
+"""The checker's output: a spec whose names are resolved and whose numbers are valid.
+
+Everything downstream (compiler, τd-MDP, trainer) accepts only a
+:class:`CheckedSpec`, never a raw :class:`~stlc.syntax.ast.Module`.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Literal, Mapping, Union
+
+from stlc.errors import SpecFragmentError
+from stlc.syntax.ast import Always, Eventually, Module, Node
+
+SubFormula = Union[Always, Eventually]
+
+
+@dataclass(frozen=True)
+class Fragment:
+    """The τd-MDP view of a spec ``Φ = G[0,Te] φ`` or ``F[0,Te] φ`` (paper, Sec. II).
+
+    ``subformulas`` are φ_1..φ_M left to right; each is ``Always``/``Eventually``
+    over a state formula ϕ_i (no temporal operator inside).
+    """
+
+    kind: Literal["G", "F"]
+    outer_end: int          # Te
+    inner: Node             # φ, resolved
+    subformulas: tuple[SubFormula, ...]
+
+    @property
+    def tau(self) -> int:
+        """τ = hrz(φ) + 1, the length of the state window x^τ."""
+        from stlc.check.horizon import hrz
+
+        return hrz(self.inner) + 1
+
+    @property
+    def M(self) -> int:
+        return len(self.subformulas)
+
+
+@dataclass(frozen=True)
+class CheckedSpec:
+    """A valid spec: resolved formula (SignalRef/Number leaves, named formulas inlined)."""
+
+    module: Module
+    signals: tuple[str, ...]
+    constants: Mapping[str, float]
+    formula: Node
+    horizon: int                                   # T = hrz(Φ)
+    fragment: Fragment | None                      # None when outside the fragment
+    fragment_problems: tuple[SpecFragmentError, ...] = field(default=())
+
+    @property
+    def in_fragment(self) -> bool:
+        return self.fragment is not None
+
+    def require_fragment(self) -> Fragment:
+        """The fragment view, or the reasons why the τd-MDP cannot use this spec."""
+        if self.fragment is None:
+            from stlc.errors import raise_all
+
+            raise_all(self.fragment_problems or [SpecFragmentError("spec is outside the τd-MDP fragment")])
+        assert self.fragment is not None
+        return self.fragment
+
+    def state_dims(self, n_u: int, d: int) -> tuple[int, int]:
+        """Table I: (τ·n_x + d·n_u, n_x + M + d·n_u) for the extended/preprocessed state."""
+        frag = self.require_fragment()
+        n_x = len(self.signals)
+        return frag.tau * n_x + d * n_u, n_x + frag.M + d * n_u
