@@ -80,12 +80,13 @@ class SpecError(ValueError):
         if self.span is not None and self.source is not None:
             text = self.source.line_text(self.span.line)
             if text:
-                # Tabs are kept so the caret lines up with the quoted line.
-                pad = "".join("\t" if c == "\t" else " " for c in text[: self.span.column - 1])
                 if self.span.end_line == self.span.line:
                     width = max(1, self.span.end_column - self.span.column)
                 else:
                     width = max(1, len(text) - self.span.column + 1)
+                text, column, width = _clip_line(text, self.span.column, width)
+                # Tabs are kept so the caret lines up with the quoted line.
+                pad = "".join("\t" if c == "\t" else " " for c in text[: column - 1])
                 out.append("    " + text)
                 out.append("    " + pad + "^" + "~" * (width - 1))
         if self.hint:
@@ -94,6 +95,20 @@ class SpecError(ValueError):
 
     def __str__(self) -> str:
         return self.render()
+
+
+QUOTE_LIMIT = 200  # longer source lines are quoted as a window around the caret
+
+
+def _clip_line(text: str, column: int, width: int) -> tuple[str, int, int]:
+    """(text, column, width) of the part of a long line worth quoting (a 1 MB line is not)."""
+    if len(text) <= QUOTE_LIMIT:
+        return text, column, width
+    start = max(0, min(column - 1 - 60, len(text) - QUOTE_LIMIT))
+    end = start + QUOTE_LIMIT
+    head, tail = ("..." if start else ""), ("..." if end < len(text) else "")
+    width = max(1, min(width, end - (column - 1)))
+    return head + text[start:end] + tail, column - start + len(head), width
 
 
 class SpecSyntaxError(SpecError):

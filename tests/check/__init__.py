@@ -1,0 +1,1 @@
+"""Tests of stlc.check: names, numbers, types, horizon, the τd-MDP fragment."""
