@@ -1,0 +1,180 @@
+"""``CompiledSpec``: a checked spec turned into generated numpy (and lazily torch) programs.
+
+Compilation lowers the formula once (:mod:`stlc.compile.plan`) and generates up
+to four straight-line programs, run through :class:`stlc.compile.runtime.Evaluator`:
+
+* ``rob``/``sat``: robustness and Boolean satisfaction of Φ over [0, R);
+* ``flags`` (fragment only): per sub-formula φ_i = G/F[ts,te] ϕ_i, the Boolean
+  "no event" signal on the window steps [ts, te] — ϕ_i for G (an event is a
+  failure), ¬ϕ_i for F (an event is a satisfaction);
+* ``reward`` (fragment only): x^τ ⊨ φ at t = 0.
+
+**ρ = 0.**  ``satisfied`` is its own Boolean pass with exact comparisons, never
+``ρ >= 0``: a strict predicate ``x < 1`` at ``x == 1`` has ρ = 0 yet is false, and
+``not (x <= 1)`` at ``x == 1`` likewise.  Outside that measure-zero set,
+``satisfied == (ρ > 0)`` wherever ρ ≠ 0.
+
+**dtypes.**  Robustness runs in the input's float dtype (float32 stays float32);
+the Boolean passes (satisfied, flags, reward) always compute arithmetic in
+float64, so their comparisons match the float64 definition exactly.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from stlc.check.spec import CheckedSpec
+from stlc.compile import runtime
+from stlc.compile.numpy_backend import ROB, SAT, ProgramShape, compile_source, emit_numpy_program
+from stlc.compile.plan import Plan, horizon, lower
+from stlc.compile.text import to_text
+from stlc.compile.writer import Writer
+from stlc.errors import TraceError
+from stlc.syntax.ast import Always, interval_bounds
+
+
+@dataclass(frozen=True)
+class Job:
+    """One program to generate: its plan, the roots' time ranges and the semantics."""
+
+    name: str
+    plan: Plan
+    ranges: tuple[tuple[int, int], ...]
+    symbolic: bool
+    mode: str
+
+
+@dataclass(frozen=True)
+class FragmentView:
+    """What flags, reward and the tracker need of a fragment spec."""
+
+    kind: str
+    tau: int
+    kinds: tuple[str, ...]                  # "G"/"F" per sub-formula
+    bounds: tuple[tuple[int, int], ...]     # (ts, te) per sub-formula
+    flags_plan: Plan
+
+    @property
+    def spans(self) -> tuple[int, ...]:
+        return tuple(te - ts + 1 for ts, te in self.bounds)
+
+
+def plan_jobs(checked: CheckedSpec) -> tuple[list[Job], FragmentView | None]:
+    """The programs a spec needs (and its fragment view, if any)."""
+    main = lower([checked.formula])
+    jobs = [Job("rob", main, ((0, 0),), True, ROB), Job("sat", main, ((0, 0),), True, SAT)]
+    frag = checked.fragment
+    if frag is None:
+        return jobs, None
+    subs = frag.subformulas
+    kinds = tuple("G" if isinstance(s, Always) else "F" for s in subs)
+    bounds = tuple(interval_bounds(s.interval) for s in subs)
+    for s in subs:
+        if horizon(s.operand) != 0:
+            raise ValueError("a fragment sub-formula must be G/F over a state formula")
+    flags_plan = lower([s.operand for s in subs], negate=[k == "F" for k in kinds])
+    jobs.append(Job("flags", flags_plan, tuple((ts, te + 1) for ts, te in bounds), False, SAT))
+    jobs.append(Job("reward", lower([frag.inner]), ((0, 1),), False, SAT))
+    view = FragmentView(frag.kind, horizon(frag.inner) + 1, kinds, bounds, flags_plan)
+    return jobs, view
+
+
+def emit_programs(jobs: list[Job], backend: str) -> tuple[str, dict[str, ProgramShape]]:
+    """Generated source of every job for 'numpy' or 'torch', and the numpy shapes."""
+    w = Writer()
+    shapes: dict[str, ProgramShape] = {}
+    for job in jobs:
+        if backend == "numpy":
+            shapes[job.name] = emit_numpy_program(w, f"_np_{job.name}", job.plan, job.ranges,
+                                                  job.symbolic, job.mode)
+        else:
+            from stlc.compile.torch_backend import emit_torch_program
+
+            emit_torch_program(w, f"_t_{job.name}", job.plan, job.ranges, job.symbolic, job.mode)
+    return w.source(), shapes
+
+
+class CompiledSpec:
+    """Vectorised evaluators of one spec (see DESIGN.md, "Shared API").
+
+    >>> from stlc.check.spec import CheckedSpec
+    >>> from stlc.syntax.ast import Always, Comparison, Interval, Module, Number, SignalRef
+    >>> phi = Always(Interval(Number(0), Number(2)), Comparison("<=", SignalRef("x", 0), Number(1.0)))
+    >>> spec = CompiledSpec(CheckedSpec(Module(()), ("x",), {}, phi, 2, None))
+    >>> float(spec.robustness([[0.0], [0.5], [0.25]]))
+    0.5
+    """
+
+    def __init__(self, checked: CheckedSpec) -> None:
+        own = horizon(checked.formula)
+        if own != checked.horizon:
+            raise ValueError(f"checker horizon {checked.horizon} differs from hrz = {own}")
+        self.checked = checked
+        self.signals: tuple[str, ...] = tuple(checked.signals)
+        self.horizon: int = int(checked.horizon)
+        self.jobs, self.fragment = plan_jobs(checked)
+        self.numpy_source, shapes = emit_programs(self.jobs, "numpy")
+        self._torch_source: str | None = None
+        fns = compile_source(self.numpy_source, [f"_np_{j.name}" for j in self.jobs])
+        programs = {j.name: runtime.Program(fns[f"_np_{j.name}"], shapes[j.name].n_float,
+                                            shapes[j.name].n_bool, shapes[j.name].roots)
+                    for j in self.jobs}
+        self.shapes = shapes
+        frag = self.fragment
+        self.kind: str | None = frag.kind if frag else None
+        self.tau: int | None = frag.tau if frag else None
+        self.subformulas: tuple[str, ...] | None = (
+            tuple(to_text(s) for s in checked.fragment.subformulas) if checked.fragment else None)
+        self._eval = runtime.Evaluator(
+            self.signals, self.horizon, programs, TraceError, self.kind, self.tau,
+            frag.kinds if frag else (), frag.spans if frag else (), self._load_torch)
+
+    @property
+    def torch_source(self) -> str:
+        """The generated torch programs (source text; no torch import needed)."""
+        if self._torch_source is None:
+            self._torch_source = emit_programs(self.jobs, "torch")[0]
+        return self._torch_source
+
+    def _load_torch(self) -> tuple[Any, dict]:
+        from stlc.compile import kernels_torch
+        from stlc.compile.torch_backend import compile_source as compile_torch
+
+        fns = compile_torch(self.torch_source, [f"_t_{j.name}" for j in self.jobs])
+        return kernels_torch, {j.name: fns[f"_t_{j.name}"] for j in self.jobs}
+
+    @property
+    def M(self) -> int | None:
+        """Number of sub-formulas φ_1..φ_M (fragment specs)."""
+        return len(self.subformulas) if self.subformulas is not None else None
+
+    def robustness(self, traces: Any, all_times: bool = False, temperature: float | None = None) -> Any:
+        """ρ(x_{0:}, Φ) per trace ((batch,) or a scalar), or with ``all_times`` the signal
+        ρ(x_{t:}, Φ) for t ∈ [0, N−1−horizon].  ``temperature`` (torch): smooth min/max."""
+        return self._eval.robustness(traces, all_times, temperature)
+
+    def satisfied(self, traces: Any, all_times: bool = False) -> Any:
+        """x ⊨ Φ by the Boolean semantics; strict predicates fail at ρ = 0 (module doc)."""
+        return self._eval.satisfied(traces, all_times)
+
+    def flags(self, windows: Any, raw: bool = False) -> Any:
+        """f̂ of Definition 2 / Eq. (transformed) on (batch, τ, signal) windows -> (batch, M)."""
+        self.checked.require_fragment()
+        return self._eval.flags(windows, raw)
+
+    def reward(self, windows: Any, beta: float = 100.0) -> Any:
+        """R_z per window: G-type ``-exp(-beta·1(x^τ ⊨ φ))``, F-type ``exp(beta·(1(·) - 1))``."""
+        self.checked.require_fragment()
+        return self._eval.reward(windows, beta)
+
+    def flag_tracker(self, batch_size: int, dtype: Any = np.float64) -> Any:
+        """An online :class:`~stlc.compile.tracker.FlagTracker` for ``batch_size`` streams."""
+        from stlc.compile.tracker import FlagTracker
+
+        return FlagTracker(self, batch_size, dtype=dtype)
+
+    def __repr__(self) -> str:
+        extra = f", kind={self.kind!r}, tau={self.tau}, M={self.M}" if self.kind else ""
+        return f"CompiledSpec(signals={self.signals}, horizon={self.horizon}{extra})"

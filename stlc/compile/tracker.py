@@ -1,0 +1,297 @@
+"""``FlagTracker``: the flag state f̂ of Definition 2, updated online in O(M) per state.
+
+Per stream and sub-formula φ_i = G/F[ts,te] ϕ_i the tracker keeps ``d``, the
+number of consecutive steps without an *event* (a failure of ϕ_i for G, a
+satisfaction for F) ending at the newest state, capped at ``n = te - ts + 1``:
+``d' = min(d + 1, n)`` if no event, else 0.  Window position ``te`` lies a fixed
+``te_age = τ - 1 - te`` steps behind the newest state ``x^τ[τ-1]``, so a ring
+buffer of the last ``max(te_age) + 1`` values of ``d`` gives the distance at
+``te``; the flag is then a table lookup shared with ``CompiledSpec.flags``
+(G: ``d/n``, −inf at 0; F: ``(n-d)/n``, −inf at n), hence bit-identical to it.
+History before the window start never changes a flag: it only lengthens runs
+beyond the cap (G) or puts events more than ``n`` steps back (F).
+
+The hot path (``update``) is a fixed, short list of numpy calls on preallocated
+arrays (see :mod:`stlc.compile.gates`).
+"""
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+from stlc.compile.gates import Gates, StateFormulas, pack
+from stlc.compile.runtime import reward_values
+from stlc.errors import TraceError
+from stlc.syntax.ast import Always, And, BoolConst, Eventually, Implies, Not, Or
+
+
+def combination(inner: Any, subformulas: tuple, N: int) -> tuple[list[tuple[int, bool]], Gates]:
+    """φ as gates over "φ_i holds" inputs: the inputs (sub-formula, polarity) and the gates.
+
+    φ is an and/or tree over the sub-formulas (the fragment); ``not``/``implies``
+    are pushed onto the leaves, true/false become constant inputs.
+    """
+    index = {id(s): i for i, s in enumerate(subformulas)}
+    inputs: list[tuple[int, bool]] = []
+    nodes: list[tuple[str, list[int]]] = []
+    done: dict[tuple[int, bool], tuple[str, int]] = {}
+    stack: list[tuple[Any, bool, bool]] = [(inner, True, False)]
+    while stack:
+        node, pos, ready = stack.pop()
+        key = (id(node), pos)
+        if key in done:
+            continue
+        if isinstance(node, (Always, Eventually, BoolConst)):
+            inputs.append((_leaf(node, pos, index, subformulas), pos))
+            done[key] = ("in", len(inputs) - 1)
+            continue
+        kids = _kids(node, pos)
+        if not ready:
+            stack.append((node, pos, True))
+            stack.extend((k, p, False) for k, p in kids)
+            continue
+        conj = pos if isinstance(node, And) else not pos  # De Morgan, as in plan.lower
+        nodes.append(("and" if conj else "or", [_col(done[(id(k), p)]) for k, p in kids]))
+        done[key] = ("node", len(nodes) - 1)
+    n_in = len(inputs)
+    nodes = [(kind, [c if c >= 0 else n_in - 1 - c for c in kids]) for kind, kids in nodes]
+    root = done[(id(inner), True)]
+    out = root[1] if root[0] == "in" else n_in + root[1]
+    return inputs, Gates(n_in, nodes, [out], N)
+
+
+def _leaf(node: Any, pos: bool, index: dict[int, int], subformulas: tuple) -> int:
+    """Sub-formula index of a leaf; -2 / -1 for a constant true / false input."""
+    if isinstance(node, BoolConst):
+        return -2 if bool(node.value) == pos else -1
+    if id(node) in index:
+        return index[id(node)]
+    for i, s in enumerate(subformulas):
+        if s == node:
+            return i
+    raise ValueError("a temporal operator in φ is not one of the fragment's sub-formulas")
+
+
+def _kids(node: Any, pos: bool) -> list[tuple[Any, bool]]:
+    if isinstance(node, Not):
+        return [(node.operand, not pos)]
+    if isinstance(node, Implies):
+        return [(node.left, not pos), (node.right, pos)]
+    if isinstance(node, (And, Or)):
+        return [(node.left, pos), (node.right, pos)]
+    raise ValueError(f"unexpected {type(node).__name__} combining fragment sub-formulas")
+
+
+def _col(ref: tuple[str, int]) -> int:
+    """Inputs as they are; nodes as negative placeholders resolved once n_in is known."""
+    return ref[1] if ref[0] == "in" else -1 - ref[1]
+
+
+#: largest (state × predicate pattern) transition table, in entries (8 bytes each).
+MAX_TRANSITION_ENTRIES = 1 << 20
+
+
+class FlagTracker:
+    """Online flags for ``batch_size`` streams of one fragment spec (numpy, vectorised).
+
+    State per (stream, sub-formula i): ``σ = unit·(offset_i + d)``, an index into tables
+    built once.  When the predicates are few, ``unit = 2**P·M`` and one lookup
+    ``σ' = TRANS[σ + code·M + i]`` applies the packed predicate bits ``code`` (state
+    formulas and the d-update folded together); otherwise ``unit = 2`` and
+    ``σ' = TRANS[σ + noevent]``.  The flag is ``F̂[σ]``.  An update is then six numpy
+    calls (finite check, predicates: dot + compare, codes: dot, add, lookup) plus the
+    flag lookup, whatever τ, M and N.
+
+    >>> # spec = stlc.load("specs/two_wheeled_robot.stl"); tracker = spec.flag_tracker(8)
+    >>> # f = tracker.reset(x0); f = tracker.update(x1)   # == spec.flags(window)
+    """
+
+    def __init__(self, compiled: Any, batch_size: int, dtype: Any = np.float64) -> None:
+        compiled.checked.require_fragment()
+        view = compiled.fragment
+        if not isinstance(batch_size, (int, np.integer)) or batch_size < 1:
+            raise ValueError(f"batch_size must be a positive integer, got {batch_size!r}")
+        N, M = int(batch_size), len(view.kinds)
+        self.signals, self.batch_size, self.M = tuple(compiled.signals), N, M
+        self.dtype = np.dtype(dtype)
+        self._kind = compiled.kind
+        self._state = StateFormulas(view.flags_plan, len(self.signals), N)
+        self._tables(compiled._eval.tables, view)
+        ages = np.array([view.tau - 1 - te for _, te in view.bounds], dtype=np.int64)
+        self._ages, self._depth = ages, int(ages.max()) + 1
+        self._ring = np.zeros((self._depth, N, M), dtype=np.int64)
+        self._slot = 0
+        self._base = np.arange(N * M, dtype=np.int64).reshape(N, M)
+        self._idx = np.zeros((N, M), dtype=np.int64)
+        self._s_te = self._ring[0]
+        frag = compiled.checked.fragment
+        inputs, gates = combination(frag.inner, frag.subformulas, 1)
+        self._sat_table = _sat_table(inputs, gates, M)
+        self._combine = (inputs, gates)
+        self._rewards: dict[float, np.ndarray] = {}
+
+    def _tables(self, tables: list[np.ndarray], view: Any) -> None:
+        """TRANS, F̂, f and "holds" indexed by the state σ (see the class docstring)."""
+        sizes = [len(t) for t in tables]
+        offsets = np.cumsum([0] + sizes[:-1]).astype(np.int64)
+        total, M = sum(sizes), len(sizes)
+        truth = self._state.table
+        patterns = 0 if truth is None else len(truth) // M
+        self._combined = truth is not None and total * patterns * M <= MAX_TRANSITION_ENTRIES
+        unit = patterns * M if self._combined else 2
+        trans = np.zeros(total * unit, dtype=np.int64)
+        for j, (off, n) in enumerate(zip(offsets, view.spans)):
+            d = np.arange(n + 1)[:, None]
+            if self._combined:
+                keep = truth.reshape(patterns, M)[None, :, j]          # type: ignore[union-attr]
+                slots = (off + d) * unit + np.arange(patterns)[None, :] * M + j
+            else:
+                keep = np.array([[False, True]])                       # σ + noevent
+                slots = (off + d) * unit + np.arange(2)[None, :]
+            trans[slots] = unit * (off + np.where(keep, np.minimum(d + 1, n), 0))
+        self._trans, self._unit = trans, unit
+        self._start = offsets * unit
+        self._full = (offsets + np.array(view.spans)) * unit
+        flat = np.concatenate(tables)
+        hat = np.where(flat == -np.inf, -0.5, flat - 0.5)
+        self._table_raw = _sparse(flat, unit, self.dtype)
+        self._table_hat = _sparse(hat, unit, self.dtype)
+        # φ_i holds: G iff d = n (f = 1), F iff d < n (f ≠ −inf); stored as the bit 2**i
+        holds = np.concatenate([(np.arange(n + 1) == n) if k == "G" else (np.arange(n + 1) < n)
+                                for k, n in zip(view.kinds, view.spans)])
+        column = np.concatenate([np.full(n + 1, j) for j, n in enumerate(view.spans)])
+        self._holds = _sparse(np.where(holds, 2 ** column, 0), unit, np.int64)
+
+    # ----------------------------------------------------------------- internals
+    def _observe(self, x: Any, rows: np.ndarray | None = None) -> np.ndarray:
+        """Validate states; the per-row input of the transition table (see class doc)."""
+        x = np.asarray(x)
+        want = (self.batch_size if rows is None else int(rows.sum()), len(self.signals))
+        if x.shape != want:
+            raise TraceError(f"expected states of shape {want} for signals "
+                             f"{', '.join(self.signals)}, got {x.shape}")
+        if x.dtype.kind not in "biuf":
+            raise TraceError(f"states must be numeric, got dtype {x.dtype}")
+        if not math.isfinite(float(np.add.reduce(x, axis=None))) and not np.isfinite(x).all():
+            b, i = (int(v) for v in np.argwhere(~np.isfinite(x))[0])
+            raise TraceError(f"state contains {x[b, i]} at batch index {b}, signal "
+                             f"{self.signals[i]!r}; NaN and inf are rejected")
+        if rows is not None:
+            full = np.zeros((self.batch_size, len(self.signals)))
+            full[rows] = x
+            x = full
+        return self._state.codes(x) if self._combined else self._state(x)
+
+    def _noevent(self, x: Any, rows: np.ndarray | None = None) -> np.ndarray:
+        step = self._observe(x, rows)
+        if self._combined:
+            return self._state.table.take(step.astype(np.intp))  # type: ignore[union-attr]
+        return step
+
+    def _gather(self) -> None:
+        """The state at each sub-formula's te (a fixed number of steps back)."""
+        if self._depth == 1:
+            self._s_te = self._ring[0]
+            return
+        slots = (self._slot - self._ages) % self._depth
+        np.add(self._base, slots * (self.batch_size * self.M), out=self._idx)
+        self._s_te = self._ring.reshape(-1).take(self._idx)
+
+    def _flags(self, out: np.ndarray | None, raw: bool = False) -> np.ndarray:
+        table = self._table_raw if raw else self._table_hat
+        if out is None:
+            return table.take(self._s_te)
+        return table.take(self._s_te, out=out, mode="clip")
+
+    # ----------------------------------------------------------------- API
+    def reset(self, x0: Any, mask: Any = None, out: np.ndarray | None = None) -> np.ndarray:
+        """Start new windows filled with ``x0`` (Definition 1); returns f̂ (N, M).
+
+        With ``mask`` (N,) bool only those rows restart; ``x0`` is then (N, n) or
+        (mask.sum(), n).  Other rows keep their windows.
+        """
+        rows: Any = slice(None)
+        if mask is None:
+            noevent = self._noevent(x0)
+        else:
+            rows = np.asarray(mask, dtype=bool).reshape(self.batch_size)
+            x0 = np.asarray(x0)
+            noevent = self._noevent(x0[rows] if x0.shape[:1] == (self.batch_size,) else x0, rows)
+        fill = np.where(noevent, self._full, self._start)
+        self._ring[:, rows] = fill[rows]
+        self._gather()
+        return self._flags(out)
+
+    def reset_where(self, mask: Any, x0: Any) -> np.ndarray:
+        """``reset(x0, mask=mask)``: restart only the rows where ``mask`` is True."""
+        return self.reset(x0, mask=mask)
+
+    def update(self, x: Any, out: np.ndarray | None = None, raw: bool = False) -> np.ndarray:
+        """Append the newest state ``x`` (N, n) to every window; returns f̂ (N, M).
+
+        ``out`` (N, M) receives the result (no new array); ``raw=True`` gives f.
+        """
+        step = self._observe(x)
+        np.add(self._ring[self._slot], step, out=self._idx, casting="unsafe")
+        if self._depth > 1:
+            self._slot = (self._slot + 1) % self._depth
+        self._trans.take(self._idx, out=self._ring[self._slot], mode="clip")
+        self._gather()
+        return self._flags(out, raw)
+
+    def flags(self, raw: bool = False) -> np.ndarray:
+        """The current f̂ (or f with ``raw``) without a new state."""
+        return self._flags(None, raw)
+
+    def _sat_code(self) -> np.ndarray:
+        return self._holds.take(self._s_te).sum(axis=1)
+
+    def satisfied(self) -> np.ndarray:
+        """x^τ ⊨ φ per stream: G sub-formulas hold iff f = 1, F ones iff f ≠ −inf."""
+        if self._sat_table is not None:
+            return self._sat_table.take(self._sat_code())
+        inputs, gates = self._combine
+        held = self._holds.take(self._s_te) != 0
+        cols = [held[:, j] if j >= 0 else np.full(self.batch_size, j == -2) for j, _ in inputs]
+        bits = np.stack([c if pol or j < 0 else ~c for c, (j, pol) in zip(cols, inputs)], axis=1)
+        return _run_gates(gates, bits)
+
+    def reward(self, beta: float = 100.0) -> np.ndarray:
+        """R_z of the current windows (same formula as ``CompiledSpec.reward``)."""
+        if self._sat_table is None:
+            yes, no = reward_values(self._kind, beta)
+            return np.where(self.satisfied(), yes, no).astype(self.dtype)
+        table = self._rewards.get(beta)
+        if table is None:
+            yes, no = reward_values(self._kind, beta)
+            table = self._rewards[beta] = np.where(self._sat_table, yes, no).astype(self.dtype)
+        return table.take(self._sat_code())
+
+
+def _sparse(values: np.ndarray, unit: int, dtype: Any) -> np.ndarray:
+    """``values[c]`` stored at ``c·unit`` (the state encoding), zeros elsewhere."""
+    out = np.zeros(len(values) * unit, dtype=dtype)
+    out[::unit] = values
+    return out
+
+
+def _sat_table(inputs: list[tuple[int, bool]], gates: Gates, M: int) -> np.ndarray | None:
+    """x^τ ⊨ φ for every pattern of "φ_i holds" bits (None beyond 16 sub-formulas)."""
+    if M > 16:
+        return None
+    rows = np.arange(1 << M)
+    held = (rows[:, None] >> np.arange(M)) & 1 == 1
+    cols = [held[:, j] if j >= 0 else np.full(len(rows), j == -2) for j, _ in inputs]
+    bits = np.stack([c if pol or j < 0 else ~c for c, (j, pol) in zip(cols, inputs)], axis=1)
+    return _run_gates(gates, bits)
+
+
+def _run_gates(gates: Gates, bits: np.ndarray) -> np.ndarray:
+    """Evaluate combination gates on any number of rows (they are rebuilt per row count)."""
+    g = Gates(bits.shape[1], gates.nodes, gates.outputs, bits.shape[0])
+    g.V[:, :bits.shape[1]] = bits
+    out = np.zeros((bits.shape[0], 1), bool)
+    g.run(out)
+    return out[:, 0]

@@ -1,0 +1,90 @@
+"""The torch backend: types and devices, agreement with numpy, gradients against finite differences."""
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import stlc
+from stlc.errors import TraceError
+
+torch = pytest.importorskip("torch")
+ROOT = Path(__file__).parents[2]
+DEVICES = ["cpu"] + (["cuda"] if torch.cuda.is_available() else [])
+
+SPECS = {
+    "windows": "signal x, y\nspec G[0,5] (F[0,3] x <= 0.6 and y >= 0.2)",
+    "until": "signal x, y\nspec (x <= 0.8) U[1,4] (y >= 0.5)",
+    "until0": "signal x, y\nspec not ((x > 0.1) U[0,6] (y < 0.3)) or G[2,2] x - y >= 0",
+    "arith": "signal x, y\nspec F[0,3] abs(x - y) * 2 <= 1 - y / 4",
+}
+
+
+@pytest.fixture(scope="module")
+def paper():
+    return stlc.load(ROOT / "specs" / "two_wheeled_robot.stl")
+
+
+@pytest.mark.parametrize("device", DEVICES)
+@pytest.mark.parametrize("dtype", ["float32", "float64"])
+def test_tensors_in_tensors_out(paper, device, dtype):
+    x = np.random.default_rng(0).uniform(0, 6, (5, 1000, 3))
+    t = torch.tensor(x, dtype=getattr(torch, dtype), device=device)
+    rho = paper.robustness(t)
+    assert isinstance(rho, torch.Tensor) and rho.dtype == t.dtype and rho.device == t.device
+    expected = paper.robustness(x.astype(dtype))
+    np.testing.assert_allclose(rho.cpu().numpy(), expected, rtol=0, atol=1e-6 if dtype == "float32" else 0)
+    single = paper.robustness(t[0])
+    assert single.shape == () and float(single) == pytest.approx(float(rho[0]))
+    sat = paper.satisfied(t, all_times=False)
+    assert sat.dtype == torch.bool and sat.device == t.device
+    np.testing.assert_array_equal(sat.cpu().numpy(), paper.satisfied(x.astype(dtype)))
+    f = paper.flags(t[:, :100])
+    assert isinstance(f, torch.Tensor) and f.dtype == t.dtype and f.device == t.device
+    assert paper.reward(t[:, :100]).shape == (5,)
+
+
+def test_integer_tensors_and_non_finite(paper):
+    t = torch.zeros((1000, 3), dtype=torch.int64)
+    assert paper.robustness(t).dtype == torch.float64
+    bad = torch.rand((2, 1000, 3), dtype=torch.float64, requires_grad=True).detach().clone()
+    bad[1, 17, 0] = math.nan
+    with pytest.raises(TraceError, match=r"batch index 1, signal 'x', time step 17"):
+        paper.robustness(bad.requires_grad_())
+
+
+@pytest.mark.parametrize("name", sorted(SPECS))
+@pytest.mark.parametrize("all_times", [False, True])
+def test_gradients_match_finite_differences(name, all_times):
+    """Exact mode on tie-free inputs: min/max are locally linear, gradcheck must pass."""
+    spec = stlc.loads(SPECS[name])
+    gen = torch.Generator().manual_seed(sum(map(ord, name)))
+    x = torch.rand((3, spec.horizon + 4, 2), dtype=torch.float64, generator=gen, requires_grad=True)
+    assert torch.autograd.gradcheck(lambda t: spec.robustness(t, all_times=all_times), (x,),
+                                    eps=1e-7, atol=1e-6)
+
+
+@pytest.mark.parametrize("name", sorted(SPECS))
+def test_smooth_mode_is_smooth_and_converges(name):
+    spec = stlc.loads(SPECS[name])
+    gen = torch.Generator().manual_seed(7)
+    x = torch.rand((2, spec.horizon + 3, 2), dtype=torch.float64, generator=gen, requires_grad=True)
+    assert torch.autograd.gradcheck(lambda t: spec.robustness(t, temperature=0.1), (x,), eps=1e-6,
+                                    atol=1e-5)
+    exact = spec.robustness(x).detach()
+    cold = spec.robustness(x, temperature=1e-5).detach()
+    torch.testing.assert_close(cold, exact, atol=1e-3, rtol=0)
+    rho = spec.robustness(x, temperature=0.5).sum()
+    (grad,) = torch.autograd.grad(rho, x)
+    assert torch.isfinite(grad).all() and (grad != 0).sum() > (torch.autograd.grad(
+        spec.robustness(x).sum(), x)[0] != 0).sum()
+
+
+def test_paper_gradient_flows_to_the_selected_steps(paper):
+    x = torch.tensor(np.random.default_rng(3).uniform(0, 6, (2, 1000, 3)), requires_grad=True)
+    paper.robustness(x).sum().backward()
+    assert x.grad is not None and torch.isfinite(x.grad).all()
+    assert (x.grad != 0).sum(dim=(1, 2)).tolist() == [1, 1]       # exact min/max: one element
+    assert (x.grad[..., 2] == 0).all()                               # theta is never read
