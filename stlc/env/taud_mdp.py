@@ -1,0 +1,98 @@
+"""The τd-MDP of Ikemoto & Ushio (Definition 1, Algorithm 1) as a gymnasium wrapper for any plant.
+
+    >>> import gymnasium, stlc.env
+    >>> text = "signal x, y, theta\\nspec G[0,20] (F[0,4] x >= 4 and F[0,4] y >= 4)"
+    >>> env = TauDMDP(gymnasium.make("stlc/TwoWheeledRobot-v0"), text,
+    ...               d_sc=(0, 2), d_ca=(0, 3), d_sc_max=2, d_ca_max=3)
+    >>> env.observation_space.shape     # ẑ: n_x + M + d·n_u = 3 + 2 + 5·2
+    (15,)
+    >>> obs, info = env.reset(seed=0)
+    >>> obs, reward, terminated, truncated, info = env.step(env.action_space.sample())
+"""
+from __future__ import annotations
+
+from typing import Any
+
+import gymnasium
+import numpy as np
+from gymnasium import error, spaces
+
+from stlc.env.engine import TauDEngine
+from stlc.env.extended import ObsScale
+
+
+def require_boxes(observation_space: Any, action_space: Any) -> tuple[spaces.Box, spaces.Box]:
+    """The plant must expose its state and its input as flat ``Box`` spaces."""
+    for name, space in (("observation", observation_space), ("action", action_space)):
+        if not isinstance(space, spaces.Box):
+            raise ValueError(f"the plant's {name} space must be a gymnasium.spaces.Box, "
+                             f"got {type(space).__name__}")
+        if len(space.shape) != 1:
+            raise ValueError(f"the plant's {name} space must be 1-D, got shape {space.shape}")
+    return observation_space, action_space
+
+
+class TauDMDP(gymnasium.Wrapper, gymnasium.utils.RecordConstructorArgs):
+    """Turn a plant (Box state = the spec's signals in order, Box input) into the τd-MDP for ``spec``.
+
+    Agent step k observes z_k (or ẑ_k with ``preprocess``); the plant gets u_k = a_{k−d_sc−d_ca}
+    (``idle_action``, zeros by default, before); the reward is R_z(z_{k+1}) and the episode is
+    T = hrz(Φ) steps, ending ``truncated=True`` with ``info["robustness"]`` = ρ(x_{0:T}, Φ) and
+    ``info["is_success"]`` of the true plant trajectory.  ``d_sc``/``d_ca`` are ints or inclusive
+    (lo, hi) ranges drawn per episode from a stream seeded by ``reset(seed=...)``; ``delay_model``
+    ("step" or a :class:`~stlc.env.delays.DelayModel`) redraws them at every decision, with the
+    latest-packet rule of :mod:`stlc.env.delays`.  ``obs_scale=(shift, scale)`` normalises the
+    observed state as (x − shift)/scale.  The plant's own reward is ignored; its own
+    terminated/truncated end the episode early (then ``info["robustness"]`` is nan).
+    """
+
+    def __init__(self, env: gymnasium.Env, spec: Any, d_sc: Any, d_ca: Any, d_sc_max: int,
+                 d_ca_max: int, preprocess: bool = True, past_actions: bool = True,
+                 beta: float = 100.0, obs_scale: ObsScale = None, idle_action: Any = None,
+                 delay_model: Any = None) -> None:
+        gymnasium.utils.RecordConstructorArgs.__init__(
+            self, spec=spec, d_sc=d_sc, d_ca=d_ca, d_sc_max=d_sc_max, d_ca_max=d_ca_max,
+            preprocess=preprocess, past_actions=past_actions, beta=beta, obs_scale=obs_scale,
+            idle_action=idle_action, delay_model=delay_model)   # so gymnasium can re-make it from env.spec
+        gymnasium.Wrapper.__init__(self, env)
+        obs_space, act_space = require_boxes(env.observation_space, env.action_space)
+        self.engine = TauDEngine(spec, 1, obs_space.shape[0], act_space, d_sc, d_ca, d_sc_max, d_ca_max,
+                                 preprocess=preprocess, past_actions=past_actions, beta=beta,
+                                 obs_scale=obs_scale, idle_action=idle_action, delay_model=delay_model)
+        self.compiled_spec = self.engine.spec
+        self.observation_space = self.engine.observation_space
+        self._per_step_delays = self.engine.delays.model is not None
+        self._over = True
+
+    def _obs(self) -> np.ndarray:
+        return self.engine.write(np.empty((1, self.engine.state.dim), dtype=np.float32))[0]
+
+    def _delays(self) -> dict[str, int]:
+        return {key: int(value[0]) for key, value in self.engine.delay_info().items()}
+
+    def reset(self, *, seed: int | None = None,
+              options: dict[str, Any] | None = None) -> tuple[np.ndarray, dict[str, Any]]:
+        x0, inner_info = self.env.reset(seed=seed, options=options)
+        self.engine.seed([seed])        # None keeps the delay stream going (fresh on first reset)
+        self.engine.begin(np.asarray(x0)[None])
+        self._over = False
+        info = dict(inner_info)
+        if not self._per_step_delays:
+            info.update(self._delays())
+        return self._obs(), info
+
+    def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
+        if self._over:
+            raise error.ResetNeeded("the τd-MDP episode is over (or never started); call reset()")
+        u = self.engine.act(action)[0].astype(self.env.action_space.dtype)
+        x, _, terminated, truncated, inner_info = self.env.step(u)
+        reward = float(self.engine.observe(np.asarray(x)[None])[0])
+        truncated = bool(truncated) or self.engine.done
+        info = dict(inner_info)
+        if self._per_step_delays:
+            info.update(self._delays())
+        if terminated or truncated:
+            rho, success = self.engine.outcome()
+            info["robustness"], info["is_success"] = float(rho[0]), bool(success[0])
+            self._over = True
+        return self._obs(), reward, bool(terminated), truncated, info

@@ -1,0 +1,141 @@
+"""N τd-MDPs in lock-step over a natively batched plant: a gymnasium ``VectorEnv`` with no per-env loop.
+
+Every episode lasts exactly T = hrz(Φ) steps and a batched plant has no early ends, so all N
+sub-envs end on the same step; autoreset follows gymnasium 1.x (``metadata["autoreset_mode"]``):
+
+* ``NEXT_STEP`` (default): the ending step returns the final observations with ``truncated`` all
+  True; the *next* ``step`` ignores its actions, resets every env and returns the first
+  observations with reward 0 and terminated/truncated False.
+* ``SAME_STEP``: the ending step resets at once and returns the first observations of the new
+  episodes; the final ones are in ``info["final_obs"]`` (an object array) and the end-of-episode
+  info in ``info["final_info"]``.
+* ``DISABLED``: ``step`` after the end raises ``ResetNeeded``; call ``reset()``.
+
+Infos use the vector convention (an array per key plus a ``_key`` mask), so env i matches
+``TauDMDP`` on a single plant seeded with ``seed + i`` inside ``gymnasium.vector.SyncVectorEnv``.
+"""
+from __future__ import annotations
+
+from typing import Any, Protocol, Sequence
+
+import numpy as np
+from gymnasium import error, spaces
+from gymnasium.vector import AutoresetMode, VectorEnv
+from gymnasium.vector.utils import batch_space
+
+from stlc.env.engine import TauDEngine
+from stlc.env.extended import ObsScale
+from stlc.env.taud_mdp import require_boxes
+
+
+class BatchedPlant(Protocol):
+    """N plants stepped as arrays; the spaces describe one plant."""
+
+    num_envs: int
+    observation_space: spaces.Space
+    action_space: spaces.Space
+
+    def reset(self, seed: int | Sequence[int | None] | None = None) -> np.ndarray: ...
+
+    def step(self, u: np.ndarray) -> np.ndarray: ...
+
+
+def _masked(values: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
+    info: dict[str, np.ndarray] = {}
+    for key, value in values.items():
+        info[key], info[f"_{key}"] = value, np.ones(value.shape[0], dtype=bool)
+    return info
+
+
+class TauDMDPVectorEnv(VectorEnv):
+    """:class:`~stlc.env.taud_mdp.TauDMDP` for a :class:`BatchedPlant`, all envs stepped together.
+
+    ``copy=False`` returns the internal observation buffer, overwritten by the next call.
+
+    >>> from stlc.env.robot import TwoWheeledRobotBatch
+    >>> text = "signal x, y, theta\\nspec G[0,20] (F[0,4] x >= 4 and F[0,4] y >= 4)"
+    >>> envs = TauDMDPVectorEnv(TwoWheeledRobotBatch(16), text, d_sc=2, d_ca=3, d_sc_max=2, d_ca_max=3)
+    >>> obs, info = envs.reset(seed=0)
+    >>> obs.shape, info["d_sc"][:3].tolist()
+    ((16, 15), [2, 2, 2])
+    """
+
+    def __init__(self, plant: BatchedPlant, spec: Any, d_sc: Any, d_ca: Any, d_sc_max: int,
+                 d_ca_max: int, preprocess: bool = True, past_actions: bool = True,
+                 beta: float = 100.0, obs_scale: ObsScale = None, idle_action: Any = None,
+                 delay_model: Any = None, autoreset_mode: str | AutoresetMode = AutoresetMode.NEXT_STEP,
+                 copy: bool = True) -> None:
+        obs_space, act_space = require_boxes(plant.observation_space, plant.action_space)
+        self.plant, self.num_envs, self.copy = plant, int(plant.num_envs), bool(copy)
+        self.engine = TauDEngine(spec, self.num_envs, obs_space.shape[0], act_space,
+                                 d_sc, d_ca, d_sc_max, d_ca_max, preprocess=preprocess,
+                                 past_actions=past_actions, beta=beta, obs_scale=obs_scale,
+                                 idle_action=idle_action, delay_model=delay_model)
+        self.compiled_spec = self.engine.spec
+        self.autoreset_mode = AutoresetMode(autoreset_mode)
+        self.metadata = {"autoreset_mode": self.autoreset_mode}
+        self.single_observation_space = self.engine.observation_space
+        self.single_action_space = act_space
+        self.observation_space = batch_space(self.single_observation_space, self.num_envs)
+        self.action_space = batch_space(act_space, self.num_envs)
+        self._per_step_delays = self.engine.delays.model is not None
+        self._obs = np.zeros((self.num_envs, self.engine.state.dim), dtype=np.float32)
+        self._needs_reset = True
+        self._started = False
+
+    def _out(self) -> np.ndarray:
+        return self._obs.copy() if self.copy else self._obs
+
+    def _seeds(self, seed: int | Sequence[int | None] | None) -> list[int | None]:
+        if seed is None:
+            return [None] * self.num_envs
+        if isinstance(seed, (int, np.integer)):
+            return [int(seed) + i for i in range(self.num_envs)]
+        seeds = list(seed)
+        if len(seeds) != self.num_envs:
+            raise ValueError(f"seed list must have num_envs = {self.num_envs} entries, got {len(seeds)}")
+        return seeds
+
+    def _begin(self, seed: int | Sequence[int | None] | None,
+               options: dict[str, Any] | None = None) -> dict[str, Any]:
+        if options and "reset_mask" in options:
+            raise ValueError("TauDMDPVectorEnv resets all its envs together (every episode lasts T steps); "
+                             "options['reset_mask'] is not supported")
+        seeds = self._seeds(seed)
+        x0 = self.plant.reset(seed=seeds, **({"options": options} if options else {}))
+        self.engine.seed(seeds)
+        self.engine.begin(x0)
+        self.engine.write(self._obs)
+        self._needs_reset, self._started = False, True
+        return {} if self._per_step_delays else _masked(self.engine.delay_info())
+
+    def reset(self, *, seed: int | Sequence[int | None] | None = None,
+              options: dict[str, Any] | None = None) -> tuple[np.ndarray, dict[str, Any]]:
+        super().reset(seed=seed if isinstance(seed, (int, np.integer)) else None)
+        info = self._begin(seed, options)
+        return self._out(), info
+
+    def step(self, actions: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, dict[str, Any]]:
+        n = self.num_envs
+        if self._needs_reset:
+            if self.autoreset_mode is not AutoresetMode.NEXT_STEP or not self._started:
+                raise error.ResetNeeded("the episodes are over (or never started); call reset()")
+            info = self._begin(None)
+            return self._out(), np.zeros(n), np.zeros(n, dtype=bool), np.zeros(n, dtype=bool), info
+        u = self.engine.act(actions)
+        reward = self.engine.observe(self.plant.step(u))
+        self.engine.write(self._obs)
+        info = _masked(self.engine.delay_info()) if self._per_step_delays else {}
+        done = self.engine.done
+        if done:
+            rho, success = self.engine.outcome()
+            info.update(_masked({"robustness": rho, "is_success": success}))
+            self._needs_reset = True
+            if self.autoreset_mode is AutoresetMode.SAME_STEP:
+                final_obs = np.empty(n, dtype=object)
+                for i, row in enumerate(self._obs.copy()):   # only at the episode's end
+                    final_obs[i] = row
+                info = {"final_obs": final_obs, "_final_obs": np.ones(n, dtype=bool),
+                        "final_info": info, "_final_info": np.ones(n, dtype=bool)}
+                info.update(self._begin(None))
+        return (self._out(), reward, np.zeros(n, dtype=bool), np.full(n, done), info)
