@@ -162,44 +162,56 @@ class DagEvaluator:
         return out
 
 
+def _leaves(plan: Plan) -> tuple[list[tuple[int, int, float, float]], list[int], list[int]]:
+    """Predicates ``signal op const`` as (op, signal, s, c'); other predicates; constants."""
+    simple, general, consts = [], [], []
+    for i, op in enumerate(plan.ops):
+        if op.kind == "pred":
+            l, r = (plan.ops[a] for a in op.args)
+            if l.kind == "signal" and r.is_const:
+                simple.append((i, l.index, *signed_bound(op.cmp, r.value)))
+            elif r.kind == "signal" and l.is_const:
+                simple.append((i, r.index, *signed_bound(_MIRROR[op.cmp], l.value)))
+            else:
+                general.append(i)
+        elif op.is_const and op.truth is not None:
+            consts.append(i)
+    return simple, general, consts
+
+
+def _junctions(plan: Plan, col: dict[int, int], n_in: int) -> tuple[list[tuple[str, list[int]]], list[int]]:
+    """The and/or ops as DAG nodes over the leaf columns, and each column's reader count."""
+    nodes: list[tuple[str, list[int]]] = []
+    for i, op in enumerate(plan.ops):
+        if op.kind in ("and", "or"):
+            col[i] = n_in + len(nodes)
+            nodes.append((op.kind, [col[a] for a in op.args]))
+        elif op.kind == "not":
+            raise ValueError("negation left in a state formula after lowering")
+    uses = [0] * (n_in + len(nodes))
+    for _, kids in nodes:
+        for c in kids:
+            uses[c] += 1
+    for r in plan.roots:
+        uses[col[r]] += 2                                   # roots are never merged away
+    return nodes, uses
+
+
 class StateFormulas:
     """The flags plan (pointwise state formulas): matmul + compare, then table or gates.
 
-    With at most :data:`MAX_TABLE_BITS` predicate bits, :meth:`codes` gives per row and
-    root j the index ``code·M + j`` into the flat truth table ``table`` (``code`` = the
-    packed predicate bits), from one 0/1 ``dot`` (exact: sums of powers of two).
+    With at most :data:`MAX_TABLE_BITS` predicate bits, :meth:`codes` gives per row
+    ``code·M`` (``code`` = the packed predicate bits, from one 0/1 ``dot``: exact sums
+    of powers of two); ``table[code·M + j]`` is root j.
     """
 
     def __init__(self, plan: Plan, n_signals: int, N: int) -> None:
         ops = plan.ops
-        simple, general, consts = [], [], []
-        for i, op in enumerate(ops):
-            if op.kind == "pred":
-                l, r = (ops[a] for a in op.args)
-                if l.kind == "signal" and r.is_const:
-                    simple.append((i, l.index, *signed_bound(op.cmp, r.value)))
-                elif r.kind == "signal" and l.is_const:
-                    simple.append((i, r.index, *signed_bound(_MIRROR[op.cmp], l.value)))
-                else:
-                    general.append(i)
-            elif op.is_const and op.truth is not None:
-                consts.append(i)
+        simple, general, consts = _leaves(plan)
         leaves = [s[0] for s in simple] + general + consts
         col = {op_id: k for k, op_id in enumerate(leaves)}
         n_in, M = len(leaves), len(plan.roots)
-        nodes: list[tuple[str, list[int]]] = []
-        for i, op in enumerate(ops):
-            if op.kind in ("and", "or"):
-                col[i] = n_in + len(nodes)
-                nodes.append((op.kind, [col[a] for a in op.args]))
-            elif op.kind == "not":
-                raise ValueError("negation left in a state formula after lowering")
-        uses = [0] * (n_in + len(nodes))
-        for _, kids in nodes:
-            for c in kids:
-                uses[c] += 1
-        for r in plan.roots:
-            uses[col[r]] += 2
+        nodes, uses = _junctions(plan, col, n_in)
         self.dag = DagEvaluator(n_in, nodes, [col[r] for r in plan.roots], N, uses)
         self.table = None if self.dag.table is None else self.dag.table.reshape(-1)
         self.S = np.zeros((n_signals, len(simple)))
@@ -207,13 +219,11 @@ class StateFormulas:
             self.S[idx, k] = sgn
         self.bound = np.array([s[3] for s in simple])
         self.n_simple, self.n_bits, self.M = len(simple), n_in, M
-        self.bits = np.zeros((N, n_in + 1), bool)          # + a constant 1: the column offset j
-        self.bits[:, n_in] = True
+        self.bits = np.zeros((N, n_in), bool)
         for i in consts:
             self.bits[:, col[i]] = bool(ops[i].truth)
-        self.weights = np.zeros((n_in + 1, M))
-        self.weights[:n_in] = (2.0 ** np.arange(n_in) * M)[:, None]
-        self.weights[n_in] = np.arange(M)
+        self.weights = (2.0 ** np.arange(n_in) * M)[:, None]
+        self.columns = np.arange(M)
         self.x = np.zeros((N, n_signals))
         self.steps = self._general_steps(plan, general, col)
 
@@ -226,16 +236,16 @@ class StateFormulas:
                 f(*args)
 
     def codes(self, x: np.ndarray) -> np.ndarray:
-        """(N, M) float ``code·M + j`` (exact integers) for the flat truth table."""
+        """(N, 1) float ``code·M`` (exact integers) for the flat truth table."""
         self._bits(x)
         return np.dot(self.bits, self.weights)
 
     def __call__(self, x: np.ndarray) -> np.ndarray:
         """The roots on states ``x`` (N, n): (N, M) bool."""
         if self.table is not None:
-            return self.table.take(self.codes(x).astype(np.intp))
+            return self.table.take((self.codes(x) + self.columns).astype(np.intp))
         self._bits(x)
-        return self.dag(self.bits[:, :self.n_bits])
+        return self.dag(self.bits)
 
     def _general_steps(self, plan: Plan, general: list[int], col: dict[int, int]) -> list[Step]:
         """Ufunc steps for predicates over arithmetic, writing their bit columns."""

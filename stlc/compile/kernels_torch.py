@@ -1,10 +1,13 @@
 """Torch kernels: the numpy kernels' algorithms on (batch, time) tensors, differentiable.
 
 Self-contained (imports only torch): emitted modules embed this source when torch
-is importable.  Exact mode uses ``torch.minimum``/``maximum``/``amin`` only, so
-autograd sends each gradient to the selected element (split evenly on exact
-ties); windows use log-step doubling (van Herk with ``cummax`` for huge ones),
-until the clamp composition documented in :mod:`stlc.compile.kernels_numpy`.
+is importable.  Exact mode only selects (min/max), so ρ is piecewise linear in the
+trace and autograd sends each gradient to the selected element: windows use
+log-step doubling (van Herk with ``cummax`` for huge ones), until the clamp
+composition documented in :mod:`stlc.compile.kernels_numpy`.  With gradients on,
+two small autograd functions keep the backward pass cheap: :class:`_Pick` (min/max
+of two tensors, one saved mask) and :class:`_Window` (a window that tracks the
+selected step, one ``scatter_add``); on ties the first operand / earliest step wins.
 
 Smooth mode (``T`` = temperature, robustness only): every min/max becomes
 ``∓T·logsumexp(∓x/T)`` (windows through ``unfold``, O(n·w) memory), until
@@ -224,14 +227,16 @@ def run(fn: Callable[..., tuple], x: Tensor, R: int, roots: Sequence[tuple[int, 
         sat: bool, T: float | None) -> list[Tensor]:
     """Call a generated torch program on (B, N, n) ``x``; one (B, cols) tensor per root.
 
-    On CPU the batch runs in cache-sized row blocks (about 2x faster than one pass
-    over large batches; ``torch.cat`` keeps autograd intact).  The Boolean pass
-    computes arithmetic in float64 so comparisons are exact.
+    Single-threaded on CPU, the batch runs in cache-sized row blocks (about 2x faster
+    than one pass over a large batch; ``torch.cat`` keeps autograd intact); with
+    several threads (and on GPUs) whole-batch ops parallelise better.  The Boolean
+    pass computes arithmetic in float64 so comparisons are exact.
     """
     if sat:
         x = x.detach().to(torch.float64)
     B, N = x.shape[0], x.shape[1]
-    rows = B if x.device.type != "cpu" else max(1, CHUNK_BYTES // max(1, N * x.element_size()))
+    blocks = x.device.type == "cpu" and torch.get_num_threads() == 1
+    rows = max(1, CHUNK_BYTES // max(1, N * x.element_size())) if blocks else B
     if rows >= B:
         return _run_block(fn, x, R, roots, sat, T)
     blocks = [_run_block(fn, x[b:b + rows], R, roots, sat, T) for b in range(0, B, rows)]

@@ -96,13 +96,13 @@ MAX_TRANSITION_ENTRIES = 1 << 20
 class FlagTracker:
     """Online flags for ``batch_size`` streams of one fragment spec (numpy, vectorised).
 
-    State per (stream, sub-formula i): ``σ = unit·(offset_i + d)``, an index into tables
-    built once.  When the predicates are few, ``unit = 2**P·M`` and one lookup
-    ``σ' = TRANS[σ + code·M + i]`` applies the packed predicate bits ``code`` (state
-    formulas and the d-update folded together); otherwise ``unit = 2`` and
-    ``σ' = TRANS[σ + noevent]``.  The flag is ``F̂[σ]``.  An update is then six numpy
-    calls (finite check, predicates: dot + compare, codes: dot, add, lookup) plus the
-    flag lookup, whatever τ, M and N.
+    State per (stream, sub-formula i): ``σ = unit·(offset_i + d) + shift_i``, an index
+    into tables built once.  When the predicates are few, ``unit = 2**P·M``, ``shift_i
+    = i`` and one lookup ``σ' = TRANS[σ + code·M]`` applies the packed predicate bits
+    ``code`` (state formulas and the d-update folded together); otherwise ``unit = 2``,
+    ``shift_i = 0`` and ``σ' = TRANS[σ + noevent]``.  The flag is ``F̂[σ]``.  An update
+    is then six numpy calls (finite check, predicates: dot + compare, codes: dot, add,
+    lookup) plus the flag lookup, whatever τ, M and N.
 
     >>> # spec = stlc.load("specs/two_wheeled_robot.stl"); tracker = spec.flag_tracker(8)
     >>> # f = tracker.reset(x0); f = tracker.update(x1)   # == spec.flags(window)
@@ -141,32 +141,35 @@ class FlagTracker:
         patterns = 0 if truth is None else len(truth) // M
         self._combined = truth is not None and total * patterns * M <= MAX_TRANSITION_ENTRIES
         unit = patterns * M if self._combined else 2
+        shift = np.arange(M) if self._combined else np.zeros(M, dtype=np.int64)
         trans = np.zeros(total * unit, dtype=np.int64)
         for j, (off, n) in enumerate(zip(offsets, view.spans)):
             d = np.arange(n + 1)[:, None]
             if self._combined:
                 keep = truth.reshape(patterns, M)[None, :, j]          # type: ignore[union-attr]
-                slots = (off + d) * unit + np.arange(patterns)[None, :] * M + j
+                step = np.arange(patterns)[None, :] * M                # + code·M
             else:
-                keep = np.array([[False, True]])                       # σ + noevent
-                slots = (off + d) * unit + np.arange(2)[None, :]
-            trans[slots] = unit * (off + np.where(keep, np.minimum(d + 1, n), 0))
+                keep, step = np.array([[False, True]]), np.arange(2)[None, :]  # + noevent
+            trans[(off + d) * unit + shift[j] + step] = (
+                unit * (off + np.where(keep, np.minimum(d + 1, n), 0)) + shift[j])
         self._trans, self._unit = trans, unit
-        self._start = offsets * unit
-        self._full = (offsets + np.array(view.spans)) * unit
+        self._start = offsets * unit + shift
+        self._full = (offsets + np.array(view.spans)) * unit + shift
+        column = np.concatenate([np.full(n + 1, j) for j, n in enumerate(view.spans)])
+        where = np.arange(total) * unit + shift[column]
         flat = np.concatenate(tables)
         hat = np.where(flat == -np.inf, -0.5, flat - 0.5)
-        self._table_raw = _sparse(flat, unit, self.dtype)
-        self._table_hat = _sparse(hat, unit, self.dtype)
+        self._table_raw = _sparse(flat, where, total * unit, self.dtype)
+        self._table_hat = _sparse(hat, where, total * unit, self.dtype)
         # φ_i holds: G iff d = n (f = 1), F iff d < n (f ≠ −inf); stored as the bit 2**i
         holds = np.concatenate([(np.arange(n + 1) == n) if k == "G" else (np.arange(n + 1) < n)
                                 for k, n in zip(view.kinds, view.spans)])
-        column = np.concatenate([np.full(n + 1, j) for j, n in enumerate(view.spans)])
-        self._holds = _sparse(np.where(holds, 2 ** column, 0), unit, np.int64)
+        self._holds = _sparse(np.where(holds, 2 ** column, 0), where, total * unit, np.int64)
+        self._ones = np.ones(self.batch_size * len(self.signals))
 
     # ----------------------------------------------------------------- internals
-    def _observe(self, x: Any, rows: np.ndarray | None = None) -> np.ndarray:
-        """Validate states; the per-row input of the transition table (see class doc)."""
+    def _valid(self, x: Any, rows: np.ndarray | None = None) -> np.ndarray:
+        """Checked states (N, n); with ``rows``, x fills those rows of a zero batch."""
         x = np.asarray(x)
         want = (self.batch_size if rows is None else int(rows.sum()), len(self.signals))
         if x.shape != want:
@@ -174,21 +177,16 @@ class FlagTracker:
                              f"{', '.join(self.signals)}, got {x.shape}")
         if x.dtype.kind not in "biuf":
             raise TraceError(f"states must be numeric, got dtype {x.dtype}")
-        if not math.isfinite(float(np.add.reduce(x, axis=None))) and not np.isfinite(x).all():
+        total = np.vdot(x, self._ones) if rows is None else np.add.reduce(x, axis=None)
+        if not math.isfinite(float(total)) and not np.isfinite(x).all():
             b, i = (int(v) for v in np.argwhere(~np.isfinite(x))[0])
             raise TraceError(f"state contains {x[b, i]} at batch index {b}, signal "
                              f"{self.signals[i]!r}; NaN and inf are rejected")
-        if rows is not None:
-            full = np.zeros((self.batch_size, len(self.signals)))
-            full[rows] = x
-            x = full
-        return self._state.codes(x) if self._combined else self._state(x)
-
-    def _noevent(self, x: Any, rows: np.ndarray | None = None) -> np.ndarray:
-        step = self._observe(x, rows)
-        if self._combined:
-            return self._state.table.take(step.astype(np.intp))  # type: ignore[union-attr]
-        return step
+        if rows is None:
+            return x
+        full = np.zeros((self.batch_size, len(self.signals)))
+        full[rows] = x
+        return full
 
     def _gather(self) -> None:
         """The state at each sub-formula's te (a fixed number of steps back)."""
@@ -214,11 +212,12 @@ class FlagTracker:
         """
         rows: Any = slice(None)
         if mask is None:
-            noevent = self._noevent(x0)
+            noevent = self._state(self._valid(x0))
         else:
             rows = np.asarray(mask, dtype=bool).reshape(self.batch_size)
             x0 = np.asarray(x0)
-            noevent = self._noevent(x0[rows] if x0.shape[:1] == (self.batch_size,) else x0, rows)
+            x0 = x0[rows] if x0.shape[:1] == (self.batch_size,) else x0
+            noevent = self._state(self._valid(x0, rows))
         fill = np.where(noevent, self._full, self._start)
         self._ring[:, rows] = fill[rows]
         self._gather()
@@ -233,7 +232,8 @@ class FlagTracker:
 
         ``out`` (N, M) receives the result (no new array); ``raw=True`` gives f.
         """
-        step = self._observe(x)
+        x = self._valid(x)
+        step = self._state.codes(x) if self._combined else self._state(x)
         np.add(self._ring[self._slot], step, out=self._idx, casting="unsafe")
         if self._depth > 1:
             self._slot = (self._slot + 1) % self._depth
@@ -270,10 +270,10 @@ class FlagTracker:
         return table.take(self._sat_code())
 
 
-def _sparse(values: np.ndarray, unit: int, dtype: Any) -> np.ndarray:
-    """``values[c]`` stored at ``c·unit`` (the state encoding), zeros elsewhere."""
-    out = np.zeros(len(values) * unit, dtype=dtype)
-    out[::unit] = values
+def _sparse(values: np.ndarray, where: np.ndarray, size: int, dtype: Any) -> np.ndarray:
+    """``values[c]`` stored at the state ``where[c]`` (see FlagTracker), zeros elsewhere."""
+    out = np.zeros(size, dtype=dtype)
+    out[where] = values
     return out
 
 

@@ -3,8 +3,9 @@
     pytest tests/benchmarks/test_bench_compile.py --benchmark-enable --benchmark-columns=median,iqr,rounds
 
 Robustness at t = 0 for B ∈ {1, 64, 1024} traces of 1,000 steps × 3 signals: numpy
-float64/float32 and torch float32/float64 on CPU (torch keeps its thread setting: set
-``torch.set_num_threads`` yourself; the numpy path is single-threaded).  Also ``flags`` and
+float64/float32 and torch float32/float64 on CPU, both on one core (the library leaves
+``torch.set_num_threads`` to the user; these benchmarks set 1 thread, as numpy uses,
+since OpenMP threads fighting other processes for a shared core can be 50x slower).  Also ``flags`` and
 ``reward`` on B = 100 windows of τ = 100, and ``FlagTracker.update`` per step for N streams.
 Each benchmark stores ``traces_per_s`` (or ``us_per_call``) in ``extra_info``.  The
 naive per-sample baseline and the ×1,000 ratio live in ``test_bench_compile_baseline.py``.
@@ -19,6 +20,19 @@ import pytest
 
 SPEC = Path(__file__).resolve().parents[2] / "specs" / "two_wheeled_robot.stl"
 STEPS = 1000
+
+
+@pytest.fixture(scope="module", autouse=True)
+def one_torch_thread():
+    try:
+        import torch
+    except ImportError:
+        yield
+        return
+    before = torch.get_num_threads()
+    torch.set_num_threads(1)
+    yield
+    torch.set_num_threads(before)
 
 
 @pytest.fixture(scope="module")
