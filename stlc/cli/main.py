@@ -9,7 +9,13 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import os
 import sys
+
+# Idle OpenMP threads that spin make torch 10-50x slower whenever another process holds a
+# core (measured on a 2-core machine); passive waiting costs ~10% on an idle machine.
+# It only takes effect if set before torch is imported, which the CLI does lazily.
+os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
 from typing import Sequence
 
 # sub-command modules, in the order `stlc --help` lists them

@@ -49,7 +49,9 @@ class TrainConfig:
     eval_seed: int = 12345
     """Seed of the fixed evaluation initial states (same at every evaluation)."""
     checkpoint_every: int = 50_000
-    """Write a checkpoint every this many steps (and at the end / on Ctrl-C)."""
+    """Checkpoint at the first episode boundary past each multiple of this (also at the end, on Ctrl-C)."""
+    keep_checkpoints: int = 3
+    """Newest checkpoints kept (``best`` is kept besides them)."""
     d_sc: int = 3
     """True sensor-to-controller delay (unknown to the agent)."""
     d_ca: int = 4
@@ -78,7 +80,7 @@ class TrainConfig:
 
 
 _POSITIVE_INT = ("steps", "hidden", "buffer_size", "batch_size", "updates_per_step",
-                 "eval_every", "eval_episodes", "checkpoint_every")
+                 "eval_every", "eval_episodes", "checkpoint_every", "keep_checkpoints")
 _NONNEG_INT = ("learning_starts", "d_sc", "d_ca", "d_sc_max", "d_ca_max", "threads")
 
 

@@ -1,0 +1,105 @@
+"""``stlc eval DIR``: success rate, robustness distribution and paths of a checkpoint.
+
+Writes ``DIR/eval/<checkpoint>/``: ``summary.json``, ``robustness.png`` (histogram of
+ρ over the episodes) and ``trajectories.png`` (paths in the plane of the first two
+signals, coloured by time, over the regions the spec names).
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+QUANTILES = (0.0, 0.05, 0.25, 0.5, 0.75, 0.95, 1.0)
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    p = subparsers.add_parser(
+        "eval", help="evaluate a trained checkpoint: success rate, robustness, trajectories",
+        description="Run the deterministic policy of a checkpoint from the run's fixed "
+                    "evaluation initial states and report the paper's indices.")
+    p.add_argument("run", metavar="DIR", help="a run folder written by stlc train")
+    p.add_argument("--checkpoint", default="latest", metavar="latest|best|STEP")
+    p.add_argument("--episodes", type=int, metavar="N", help="episodes per seed (default: the run's)")
+    p.add_argument("--eval-seed", type=int, metavar="S", help="other initial states (default: the run's)")
+    p.add_argument("--spec", metavar="FILE", help="the spec, if it moved since training")
+    p.add_argument("--paths", type=int, default=20, metavar="N", help="trajectories to draw")
+    p.add_argument("--seed", type=int, metavar="K", help="the seed to draw (default: the first)")
+    p.add_argument("--out-dir", metavar="DIR", help="default: DIR/eval/<checkpoint>")
+    p.set_defaults(func=run)
+
+
+def robustness_summary(rho: np.ndarray) -> dict[str, Any]:
+    finite = rho[np.isfinite(rho)]
+    if not len(finite):
+        return {"mean": None, "quantiles": {}}
+    return {"mean": float(finite.mean()), "std": float(finite.std()),
+            "quantiles": {f"{q:g}": float(np.quantile(finite, q)) for q in QUANTILES}}
+
+
+def run(args: argparse.Namespace) -> int:
+    from stlc.errors import UsageError
+    from stlc.train.evaluate import evaluate_run
+
+    if args.episodes is not None and args.episodes <= 0:
+        raise UsageError(f"--episodes must be > 0, got {args.episodes}")
+    ev = evaluate_run(args.run, args.checkpoint, episodes=args.episodes, spec_path=args.spec,
+                      eval_seed=args.eval_seed)
+    res = ev.result
+    if args.seed is not None and args.seed not in ev.seeds:
+        raise UsageError(f"--seed {args.seed}: the run's seeds are {ev.seeds}")
+    per_seed = {str(seed): {"success_rate": float(res.success[i].mean()),
+                            "return_mean": float(res.returns[i].mean()),
+                            "robustness": robustness_summary(res.robustness[i])}
+                for i, seed in enumerate(ev.seeds)}
+    summary = {"checkpoint": ev.checkpoint, "step": ev.step, "episodes": int(res.success.shape[1]),
+               "success_rate": float(res.success.mean()), "per_seed": per_seed,
+               "robustness": robustness_summary(res.robustness.ravel())}
+    out = Path(args.out_dir) if args.out_dir else Path(args.run) / "eval" / ev.checkpoint
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n", encoding="utf-8")
+    _figures(ev, args, out)
+    _print(summary, ev.seeds, out)
+    return 0
+
+
+def _figures(ev: Any, args: argparse.Namespace, out: Path) -> None:
+    from stlc.train.envs import ROBOT_ID
+    from stlc.train.plots import plot_robustness, plot_trajectories, regions_of
+
+    res = ev.result
+    i = ev.seeds.index(args.seed) if args.seed is not None else 0
+    name = f"{ev.checkpoint} (step {ev.step}), seed {ev.seeds[i]}"
+    plot_robustness(res.robustness[i], out / "robustness.png", f"robustness: {name}")
+    if res.trajectories is None:
+        return
+    episodes = res.success.shape[1]
+    paths = res.trajectories[i * episodes:(i + 1) * episodes][: args.paths]
+    signals = ev.spec.signals
+    if len(signals) < 2:  # one signal: plot it against time
+        paths = [np.column_stack([np.arange(len(p)), p[:, 0]]) for p in paths]
+        signals = ("time step", signals[0])
+    plot_trajectories(paths, res.success[i][: args.paths].tolist(),
+                      regions_of(ev.spec.checked.formula) if len(ev.spec.signals) >= 2 else [],
+                      out / "trajectories.png", signals=signals,
+                      arena=(0.0, 5.0, 0.0, 5.0) if ev.env_id == ROBOT_ID else None,
+                      title=f"{len(paths)} paths: {name}")
+
+
+def _print(summary: dict[str, Any], seeds: list[int], out: Path) -> None:
+    rob = summary["robustness"]
+    lines = [f"{summary['checkpoint']} (step {summary['step']}): success rate "
+             f"{summary['success_rate']:.3f} over {summary['episodes']} episodes x {len(seeds)} seed(s)"]
+    if rob["mean"] is not None:
+        q = rob["quantiles"]
+        lines.append(f"robustness: mean {rob['mean']:.4g}; min {q['0']:.4g}, 5% {q['0.05']:.4g}, "
+                     f"median {q['0.5']:.4g}, 95% {q['0.95']:.4g}, max {q['1']:.4g}")
+    if len(seeds) > 1:
+        lines += [f"  seed {k}: success {v['success_rate']:.3f}, return {v['return_mean']:.2f}"
+                  for k, v in summary["per_seed"].items()]
+    lines.append(f"wrote {out}/summary.json, robustness.png, trajectories.png")
+    print("\n".join(lines), file=sys.stdout)

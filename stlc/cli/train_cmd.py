@@ -1,0 +1,123 @@
+"""``stlc train SPEC --out DIR``: SAC on the τd-MDP of a spec, into a run folder.
+
+Defaults are the paper's robot and delays; ``--env ID`` takes any registered gymnasium
+env with Box spaces whose state components are the spec's signals.  ``--resume DIR``
+continues an interrupted run from its newest good checkpoint (the saved config,
+spec and env are reused; only the run length and bookkeeping may change).
+"""
+from __future__ import annotations
+
+import argparse
+import shlex
+import sys
+from pathlib import Path
+from typing import Any
+
+from stlc.errors import UsageError
+
+# CLI option → TrainConfig field; None defaults mean "not given", so a resume keeps the saved value
+_OPTIONS = {"d_sc": int, "d_ca": int, "d_sc_max": int, "d_ca_max": int, "steps": int,
+            "eval_every": int, "device": str}
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    p = subparsers.add_parser(
+        "train", help="train a delay-aware SAC controller for a spec",
+        description="Train SAC on the τd-MDP of SPEC (paper, Algorithm 2) and write a run "
+                    "folder: config.toml, run.json, progress.csv, checkpoints/.")
+    p.add_argument("spec", nargs="?", metavar="SPEC", help="the .stl spec (optional with --resume)")
+    p.add_argument("--env", help="gymnasium env id (default: stlc/TwoWheeledRobot-v0)")
+    for name in ("d_sc", "d_ca", "d_sc_max", "d_ca_max"):
+        p.add_argument("--" + name.replace("_", "-"), dest=name, type=int, metavar="N")
+    p.add_argument("--no-preprocess", action="store_true", help="raw window z instead of flags ẑ")
+    p.add_argument("--no-past-actions", action="store_true", help="the τ-MDP ablation")
+    p.add_argument("--steps", type=int, metavar="N", help="environment steps per seed")
+    seeds = p.add_mutually_exclusive_group()
+    seeds.add_argument("--seed", type=int, metavar="S", help="one seed (default 0)")
+    seeds.add_argument("--seeds", metavar="LIST", help="several seeds trained together, e.g. 0-7 or 0,3,5")
+    p.add_argument("--config", metavar="FILE", help="TOML file of TrainConfig fields")
+    p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                   help="override one config field (TOML value), e.g. --set hidden=64")
+    p.add_argument("--device", choices=("cpu", "cuda"))
+    p.add_argument("--eval-every", dest="eval_every", type=int, metavar="K")
+    p.add_argument("--out", metavar="DIR", help="the run folder to create")
+    p.add_argument("--resume", nargs="?", const=True, metavar="DIR",
+                   help="continue the run in DIR (or in --out)")
+    p.add_argument("--overwrite", action="store_true", help="replace an existing run folder")
+    p.add_argument("--progress", choices=("auto", "bar", "log", "none"), default="auto")
+    p.set_defaults(func=run)
+
+
+def parse_seeds(text: str) -> list[int]:
+    """``0-7``, ``0,3,5`` or a mix (``0-3,8``) → a list of distinct seeds."""
+    out: list[int] = []
+    try:
+        for part in text.split(","):
+            lo, sep, hi = part.strip().partition("-")
+            out += list(range(int(lo), int(hi) + 1)) if sep else [int(lo)]
+    except ValueError:
+        raise UsageError(f"--seeds: expected a list like 0-7 or 0,3,5, got {text!r}") from None
+    if not out or len(set(out)) != len(out):
+        raise UsageError(f"--seeds: expected distinct seeds, got {text!r}")
+    return out
+
+
+def _overrides(args: argparse.Namespace) -> dict[str, Any]:
+    values: dict[str, Any] = {k: getattr(args, k) for k in _OPTIONS if getattr(args, k) is not None}
+    if args.no_preprocess:
+        values["preprocess"] = False
+    if args.no_past_actions:
+        values["past_actions"] = False
+    for item in args.set:
+        key, sep, raw = item.partition("=")
+        if not sep:
+            raise UsageError(f"--set expects KEY=VALUE, got {item!r}")
+        values[key.strip()] = _toml_value(key.strip(), raw.strip())
+    return values
+
+
+def _toml_value(key: str, raw: str) -> Any:
+    import tomllib
+
+    try:
+        return tomllib.loads(f"v = {raw}")["v"]
+    except tomllib.TOMLDecodeError:
+        return raw  # a bare word: a string such as --set device=cuda
+
+
+def _out_dir(args: argparse.Namespace) -> tuple[Path, bool]:
+    resume = args.resume is not None
+    if isinstance(args.resume, str):
+        if args.out and Path(args.out) != Path(args.resume):
+            raise UsageError(f"--resume {args.resume} and --out {args.out} name different folders")
+        return Path(args.resume), True
+    if not args.out:
+        raise UsageError("stlc train: --out DIR is required (the run folder to write)")
+    return Path(args.out), resume
+
+
+def run(args: argparse.Namespace) -> int:
+    from stlc.train.loop import train
+    from stlc.train.run_dir import check_out
+    from stlc.train.run_setup import plan_run
+
+    out, resume = _out_dir(args)
+    if resume and args.overwrite:
+        raise UsageError("--resume and --overwrite contradict each other; choose one")
+    check_out(out, resume=resume, overwrite=args.overwrite)  # before the slow work
+    seeds = parse_seeds(args.seeds) if args.seeds else ([args.seed] if args.seed is not None else None)
+    plan = plan_run(spec_path=args.spec, env_id=args.env, seeds=seeds, overrides=_overrides(args),
+                    config_file=args.config, out=out, resume=resume, command=command_line())
+    result = train(plan.env_factory, plan.spec, plan.config, out, seeds=plan.seeds,
+                   resume=resume, progress=args.progress, overwrite=args.overwrite,
+                   run_info=plan.run_info)
+    if result.status == "interrupted":
+        return 130
+    print(f"done: {result.step} steps; checkpoint {result.checkpoint}\n"
+          f"evaluate with: stlc eval {shlex.quote(str(out))}", file=sys.stderr)
+    return 0
+
+
+def command_line() -> str:
+    """The command as typed (for run.json), argv[0] normalised to ``stlc``."""
+    return shlex.join(["stlc", *sys.argv[1:]])

@@ -1,0 +1,186 @@
+"""N episodes stepped together, with no autoreset: the trainer decides when to reset.
+
+Gymnasium's vector envs reset finished sub-envs behind the caller's back (and 1.x
+does it on the *next* step); the trainer needs the final observation of every
+episode (time-outs are bootstrapped from it) and the seed of every reset (so that
+a resumed run replays the same episodes).  :class:`EnvBatch` makes both explicit:
+``step`` returns the final observation of a finished episode and leaves it
+finished until ``reset(mask=...)`` is called with the seeds to use.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any, Callable, Protocol, Sequence
+
+import numpy as np
+from gymnasium import spaces
+
+
+@dataclass
+class StepResult:
+    """One lock-step transition of N envs; ``success``/``robustness`` are set where done."""
+
+    obs: np.ndarray            # (N, obs_dim), the final observation where done
+    reward: np.ndarray         # (N,)
+    terminated: np.ndarray     # (N,) bool
+    truncated: np.ndarray      # (N,) bool
+    success: np.ndarray        # (N,) bool, meaningful where done
+    robustness: np.ndarray     # (N,) float, NaN where not reported
+
+    @property
+    def done(self) -> np.ndarray:
+        return self.terminated | self.truncated
+
+
+class EnvBatch(Protocol):
+    """What the trainer and the evaluator need from N environments."""
+
+    num_envs: int
+    single_observation_space: spaces.Box
+    single_action_space: spaces.Box
+
+    def reset(self, seeds: Sequence[int], mask: np.ndarray | None = None) -> np.ndarray:
+        """Reset the envs where ``mask`` (all if None) with ``seeds`` (one per masked env)."""
+        ...
+
+    def step(self, actions: np.ndarray, active: np.ndarray | None = None) -> StepResult:
+        """Step the envs where ``active`` (all if None); inactive rows return zeros."""
+        ...
+
+    def trajectories(self) -> list[np.ndarray] | None:
+        """Each env's true plant states of its last episode, (k+1, n_x); None if unknown."""
+        ...
+
+    def close(self) -> None:
+        ...
+
+
+def _engine_trajectory(env: Any) -> np.ndarray | None:
+    """The τd-MDP's record of the true plant states x_0..x_k, (n, k+1, n_x); None if not a τd-MDP."""
+    engine = getattr(env, "engine", None)
+    traj = getattr(engine, "trajectory", None)
+    if traj is None:
+        return None
+    return np.array(traj[:, : int(engine.k) + 1])
+
+
+@dataclass
+class SerialEnvs:
+    """N independent gymnasium envs stepped one after the other (any Box env)."""
+
+    envs: list[Any]
+    num_envs: int = field(init=False)
+
+    def __post_init__(self) -> None:
+        self.num_envs = len(self.envs)
+        first = self.envs[0]
+        self.single_observation_space = first.observation_space
+        self.single_action_space = first.action_space
+        self._obs_dim = int(np.prod(first.observation_space.shape))
+
+    def reset(self, seeds: Sequence[int], mask: np.ndarray | None = None) -> np.ndarray:
+        index = np.arange(self.num_envs) if mask is None else np.flatnonzero(mask)
+        if len(seeds) != len(index):
+            raise ValueError(f"reset: {len(index)} envs to reset but {len(seeds)} seeds")
+        out = np.zeros((len(index), self._obs_dim), dtype=np.float32)
+        for row, (i, seed) in enumerate(zip(index, seeds)):
+            obs, _ = self.envs[i].reset(seed=int(seed))
+            out[row] = np.asarray(obs, dtype=np.float32).reshape(-1)
+        return out
+
+    def step(self, actions: np.ndarray, active: np.ndarray | None = None) -> StepResult:
+        n = self.num_envs
+        res = StepResult(np.zeros((n, self._obs_dim), np.float32), np.zeros(n, np.float64),
+                         np.zeros(n, bool), np.zeros(n, bool), np.zeros(n, bool),
+                         np.full(n, np.nan))
+        for i in range(n) if active is None else np.flatnonzero(active):
+            obs, rew, term, trunc, info = self.envs[i].step(actions[i])
+            res.obs[i] = np.asarray(obs, dtype=np.float32).reshape(-1)
+            res.reward[i], res.terminated[i], res.truncated[i] = rew, term, trunc
+            if term or trunc:
+                res.success[i] = bool(info.get("is_success", False))
+                res.robustness[i] = float(info.get("robustness", np.nan))
+        return res
+
+    def trajectories(self) -> list[np.ndarray] | None:
+        out = []
+        for env in self.envs:
+            traj = _engine_trajectory(env)
+            if traj is None:
+                return None
+            out.append(traj[0])
+        return out
+
+    def close(self) -> None:
+        for env in self.envs:
+            env.close()
+
+
+class VectorEnvs:
+    """A lock-step :class:`~stlc.env.vector.TauDMDPVectorEnv` seen as an :class:`EnvBatch`.
+
+    Its episodes all last T steps and end together, so resets and steps are whole-batch;
+    autoreset is disabled (the trainer resets, with its own seeds).
+    """
+
+    def __init__(self, vec: Any) -> None:
+        self.vec = vec
+        self.num_envs = int(vec.num_envs)
+        self.single_observation_space = vec.single_observation_space
+        self.single_action_space = vec.single_action_space
+
+    @classmethod
+    def robot(cls, n: int, spec: Any, config: Any, obs_scale: Any) -> "VectorEnvs":
+        from stlc.env.robot import TwoWheeledRobotBatch
+        from stlc.env.vector import TauDMDPVectorEnv
+
+        vec = TauDMDPVectorEnv(TwoWheeledRobotBatch(n), spec, config.d_sc, config.d_ca,
+                               config.d_sc_max, config.d_ca_max, preprocess=config.preprocess,
+                               past_actions=config.past_actions, beta=config.beta,
+                               obs_scale=obs_scale, autoreset_mode="Disabled")
+        return cls(vec)
+
+    def reset(self, seeds: Sequence[int], mask: np.ndarray | None = None) -> np.ndarray:
+        if mask is not None and not np.all(mask):
+            raise ValueError("a lock-step vector env resets all its envs at once")
+        obs, _ = self.vec.reset(seed=[int(s) for s in seeds])
+        return np.asarray(obs, dtype=np.float32)
+
+    def step(self, actions: np.ndarray, active: np.ndarray | None = None) -> StepResult:
+        obs, rew, term, trunc, info = self.vec.step(actions)
+        n = self.num_envs
+        success = np.asarray(info.get("is_success", np.zeros(n, bool)), dtype=bool)
+        rho = np.asarray(info.get("robustness", np.full(n, np.nan)), dtype=np.float64)
+        return StepResult(np.asarray(obs, dtype=np.float32), np.asarray(rew, dtype=np.float64),
+                          np.asarray(term, dtype=bool), np.asarray(trunc, dtype=bool), success, rho)
+
+    def trajectories(self) -> list[np.ndarray] | None:
+        traj = _engine_trajectory(self.vec)
+        return None if traj is None else list(traj)
+
+    def close(self) -> None:
+        self.vec.close()
+
+
+BatchFactory = Callable[[int], EnvBatch]
+
+
+def serial_factory(make_env: Callable[[], Any]) -> BatchFactory:
+    """A batch factory from a single-env factory (the generic, non-vectorised path)."""
+
+    def make(n: int) -> EnvBatch:
+        return SerialEnvs([make_env() for _ in range(n)])
+
+    return make
+
+
+def episode_seed(seed: int, stream: int, episode: int) -> int:
+    """The reset seed of ``episode`` of ``stream`` for a run seed: a pure function.
+
+    Reseeding every reset from (seed, episode) makes the env state at an episode
+    boundary independent of history, so a checkpoint needs no env RNG state.
+    """
+    return int(np.random.SeedSequence([seed, stream, episode]).generate_state(1)[0])
+
+
+TRAIN_STREAM, EVAL_STREAM, ACTION_STREAM = 1, 2, 3

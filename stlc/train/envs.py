@@ -1,0 +1,131 @@
+"""From "an env id and a spec" to the batches of τd-MDP envs the trainer steps.
+
+The robot of the paper has a natively batched plant, so its N episodes run in one
+lock-step vector env; any other gymnasium env with Box spaces runs as N wrapped
+copies stepped in turn.  Either way the trainer sees an :class:`EnvBatch`.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any, Callable, Sequence
+
+import numpy as np
+from gymnasium import spaces
+
+from stlc.errors import UsageError
+from stlc.train.config import TrainConfig
+from stlc.train.env_batch import BatchFactory, EnvBatch, SerialEnvs
+
+ROBOT_ID = "stlc/TwoWheeledRobot-v0"
+ROBOT_SHIFT = (2.5, 2.5)  # the paper normalises x0 − 2.5, x1 − 2.5
+
+
+@dataclass(frozen=True)
+class EnvFactory:
+    """A registered gymnasium env, wrapped in the τd-MDP for the spec at hand."""
+
+    env_id: str = ROBOT_ID
+    kwargs: dict[str, Any] = field(default_factory=dict)
+    obs_scale: Any = None
+    """Passed to TauDMDP; None picks the paper's for the robot and nothing otherwise."""
+
+    def make_plant(self) -> Any:
+        import gymnasium as gym
+
+        import stlc.env  # noqa: F401  (registers stlc/TwoWheeledRobot-v0)
+
+        try:
+            return gym.make(self.env_id, disable_env_checker=True, **self.kwargs)
+        except gym.error.Error as exc:
+            raise UsageError(f"--env {self.env_id}: {exc}") from None
+
+    def resolved_obs_scale(self, n_signals: int) -> Any:
+        if self.obs_scale is not None or self.env_id != ROBOT_ID:
+            return self.obs_scale
+        return robot_obs_scale(n_signals)
+
+
+def robot_obs_scale(n_signals: int) -> tuple[list[float], float]:
+    """The paper's normalisation as TauDMDP's ``obs_scale = (shift, scale)``: (x − shift)/scale."""
+    shift = [0.0] * n_signals
+    shift[:2] = ROBOT_SHIFT
+    return (shift, 1.0)
+
+
+def check_box_spaces(env: Any, env_id: str) -> None:
+    """The τd-MDP needs Box observation (the signals) and Box action spaces."""
+    for what, space in (("observation", env.observation_space), ("action", env.action_space)):
+        if not isinstance(space, spaces.Box):
+            raise UsageError(f"--env {env_id}: the {what} space must be a gymnasium Box, "
+                             f"got {type(space).__name__}")
+
+
+def wrap(plant: Any, spec: Any, config: TrainConfig, obs_scale: Any) -> Any:
+    """The τd-MDP of Definition 1 around one plant, with the config's delays and β."""
+    from stlc.env.taud_mdp import TauDMDP
+
+    return TauDMDP(plant, spec, config.d_sc, config.d_ca, config.d_sc_max, config.d_ca_max,
+                   preprocess=config.preprocess, past_actions=config.past_actions,
+                   beta=config.beta, obs_scale=obs_scale)
+
+
+def batch_factory(env_factory: Any, spec: Any, config: TrainConfig) -> BatchFactory:
+    """Normalise what ``train`` accepts into ``n -> EnvBatch``.
+
+    ``env_factory`` is an :class:`EnvFactory`, or a zero-argument callable returning a
+    gymnasium env: a plant wrapped here in the τd-MDP when ``spec`` is given, or an
+    env used as it is when ``spec`` is None (it must then report ``is_success``).
+    """
+    if isinstance(env_factory, EnvFactory):
+        return _registered(env_factory, spec, config)
+    make: Callable[[], Any] = env_factory
+
+    def build(n: int) -> EnvBatch:
+        envs = [make() for _ in range(n)]
+        if spec is not None:
+            envs = [e if _is_taud(e) else wrap(e, spec, config, None) for e in envs]
+        return SerialEnvs(envs)
+
+    return build
+
+
+def _is_taud(env: Any) -> bool:
+    return type(env).__name__ == "TauDMDP"
+
+
+def _registered(factory: EnvFactory, spec: Any, config: TrainConfig) -> BatchFactory:
+    if spec is None:
+        raise UsageError("an EnvFactory needs a spec to build the τd-MDP")
+    scale = factory.resolved_obs_scale(len(spec.signals))
+    if factory.env_id == ROBOT_ID and not factory.kwargs:
+        return lambda n: _robot_vector(n, spec, config, scale)
+
+    def build(n: int) -> EnvBatch:
+        plants = [factory.make_plant() for _ in range(n)]
+        check_box_spaces(plants[0], factory.env_id)
+        return SerialEnvs([wrap(p, spec, config, scale) for p in plants])
+
+    return build
+
+
+def _robot_vector(n: int, spec: Any, config: TrainConfig, scale: Any) -> EnvBatch:
+    """The lock-step vector env over the batched robot (no per-env Python loop)."""
+    from stlc.train.env_batch import VectorEnvs
+
+    return VectorEnvs.robot(n, spec, config, scale)
+
+
+def describe_space(space: spaces.Box) -> dict[str, Any]:
+    """A JSON-safe description of a Box (non-finite bounds as strings) for run.json/meta."""
+    def bounds(a: np.ndarray) -> list[Any]:
+        return [float(v) if np.isfinite(v) else str(float(v)) for v in np.asarray(a).ravel()]
+
+    return {"type": "Box", "shape": list(space.shape), "dtype": str(space.dtype),
+            "low": bounds(space.low), "high": bounds(space.high)}
+
+
+def seed_list(seeds: Sequence[int]) -> list[int]:
+    out = [int(s) for s in seeds]
+    if not out or len(set(out)) != len(out) or min(out) < 0:
+        raise UsageError(f"seeds must be distinct non-negative integers, got {out}")
+    return out

@@ -1,0 +1,151 @@
+"""The paper's two indices (Sec. V), computed the same way at every evaluation.
+
+Each of the S seeds' deterministic policies runs ``episodes`` episodes from the same
+fixed initial states (reset seeds drawn from ``eval_seed``), all S·E envs stepped
+together with one batched policy forward per step:
+
+* **learning curve**: the mean over episodes of the discounted return Σ_k γ^k r_k;
+* **success rate**: the fraction of episodes whose final ``info["is_success"]`` is true.
+
+The final ``info["robustness"]`` (ρ of the plant's trajectory) is kept for
+``stlc eval``'s distribution.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from stlc.train.env_batch import EVAL_STREAM, EnvBatch, episode_seed
+
+
+@dataclass
+class EvalResult:
+    """Per-episode outcomes, shaped (S, E); ``trajectories`` (S·E plant paths) when recorded."""
+
+    returns: np.ndarray
+    success: np.ndarray
+    robustness: np.ndarray
+    trajectories: list[np.ndarray] | None = None
+
+    def summary(self, seed_index: int) -> dict[str, float]:
+        """progress.csv's evaluation columns for one seed."""
+        rob = self.robustness[seed_index]
+        return {
+            "return_mean": float(self.returns[seed_index].mean()),
+            "return_std": float(self.returns[seed_index].std()),
+            "success_rate": float(self.success[seed_index].mean()),
+            "robustness_mean": float(np.nanmean(rob)) if np.isfinite(rob).any() else float("nan"),
+        }
+
+
+def eval_seeds(eval_seed: int, episodes: int) -> list[int]:
+    """The fixed reset seeds of the evaluation episodes (the same at every evaluation)."""
+    return [episode_seed(eval_seed, EVAL_STREAM, j) for j in range(episodes)]
+
+
+_TAKES_BATCHES: dict[type, bool] = {}
+
+
+def act_batched(agent: Any, obs: np.ndarray, n_seeds: int) -> np.ndarray:
+    """Deterministic actions for (S·E, obs_dim) observations laid out seed-major.
+
+    One forward ``agent.act((S, E, obs_dim))`` when the agent accepts a batch per seed;
+    an agent whose ``act`` takes only (S, obs_dim) gets one call per episode column.
+    """
+    per_seed = obs.reshape(n_seeds, -1, obs.shape[-1])
+    episodes = per_seed.shape[1]
+    if _TAKES_BATCHES.get(type(agent), True):
+        try:
+            act = np.asarray(agent.act(per_seed, deterministic=True))
+            if act.shape[:2] == (n_seeds, episodes):
+                _TAKES_BATCHES[type(agent)] = True
+                return act.reshape(obs.shape[0], -1)
+        except (ValueError, RuntimeError, IndexError):
+            pass
+        _TAKES_BATCHES[type(agent)] = False
+    cols = [np.asarray(agent.act(per_seed[:, j], deterministic=True)) for j in range(episodes)]
+    return np.stack(cols, axis=1).reshape(obs.shape[0], -1)
+
+
+def evaluate(agent: Any, envs: EnvBatch, *, n_seeds: int, episodes: int, gamma: float,
+             eval_seed: int, record: bool = False, max_steps: int = 10**7) -> EvalResult:
+    """Run ``episodes`` evaluation episodes per seed on ``envs`` (S·E envs, seed-major)."""
+    n = n_seeds * episodes
+    if envs.num_envs != n:
+        raise ValueError(f"evaluate: need {n} envs ({n_seeds} seeds x {episodes}), "
+                         f"got {envs.num_envs}")
+    obs = envs.reset(eval_seeds(eval_seed, episodes) * n_seeds)
+    active = np.ones(n, dtype=bool)
+    returns = np.zeros(n)
+    success = np.zeros(n, dtype=bool)
+    robustness = np.full(n, np.nan)
+    discount = 1.0
+    for _ in range(max_steps):
+        res = envs.step(act_batched(agent, obs, n_seeds), active)
+        returns += np.where(active, discount * res.reward, 0.0)
+        discount *= gamma
+        finished = active & res.done
+        success[finished] = res.success[finished]
+        robustness[finished] = res.robustness[finished]
+        active &= ~res.done
+        obs = res.obs
+        if not active.any():
+            break
+    shape = (n_seeds, episodes)
+    return EvalResult(returns.reshape(shape), success.reshape(shape),
+                      robustness.reshape(shape), envs.trajectories() if record else None)
+
+
+@dataclass
+class CheckpointEval:
+    """``stlc eval``'s view of one checkpoint: its outcomes and what it was trained on."""
+
+    result: EvalResult
+    checkpoint: str
+    step: int
+    seeds: list[int]
+    spec: Any
+    env_id: str
+
+
+def evaluate_run(run_dir: str | Path, which: str = "latest", *, episodes: int | None = None,
+                 spec_path: str | None = None, eval_seed: int | None = None,
+                 record: bool = True) -> CheckpointEval:
+    """Evaluate checkpoint ``which`` (latest, best or a step) of a run folder afresh.
+
+    The spec is re-read from where ``run.json`` says (or ``spec_path``) and must have the
+    sha256 recorded at training time, so the regions and rewards are the ones trained on.
+    """
+    from stlc.errors import UsageError
+    from stlc.train import checkpoint
+    from stlc.train.envs import EnvFactory, batch_factory
+    from stlc.train.run_dir import read_config, read_run_json, sha256_text
+    from stlc.train.run_setup import load_spec
+    from stlc.train.sac import SACAgent
+
+    run = Path(run_dir)
+    info, cfg = read_run_json(run), read_config(run)
+    ck = checkpoint.load_latest(run) if which == "latest" else None  # names the last good one
+    ck = ck or checkpoint.load(checkpoint.resolve(run, which))
+    checkpoint.check_compatible(ck.meta, {k: info[k] for k in (
+        "spec_sha256", "env_id", "observation_space", "action_space", "seeds")}, ck.path.name)
+    spec, text = load_spec(spec_path or info["spec_path"])
+    if sha256_text(text) != info["spec_sha256"]:
+        raise UsageError(f"{spec_path or info['spec_path']} has changed since {run} was trained "
+                         "(sha256 differs); pass --spec with the original spec file")
+    seeds, episodes = list(info["seeds"]), episodes or cfg.eval_episodes
+    envs = batch_factory(EnvFactory(info["env_id"]), spec, cfg)(len(seeds) * episodes)
+    act_space = envs.single_action_space
+    agent = SACAgent(int(info["obs_dim"]), int(info["act_dim"]), act_space.low, act_space.high,
+                     cfg, seeds=seeds, device=cfg.device)
+    agent.load_state_dict(ck.weights)
+    try:
+        result = evaluate(agent, envs, n_seeds=len(seeds), episodes=episodes, gamma=cfg.gamma,
+                          eval_seed=cfg.eval_seed if eval_seed is None else eval_seed,
+                          record=record)
+    finally:
+        envs.close()
+    return CheckpointEval(result, ck.path.name, ck.step, seeds, spec, info["env_id"])

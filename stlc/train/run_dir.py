@@ -1,0 +1,154 @@
+"""The run folder: what a training run leaves behind, and how it is (re)opened.
+
+    DIR/
+      run.json          what was trained: spec path + sha256, env id, spaces, seeds, command
+      config.toml       the resolved TrainConfig
+      progress.csv      one row per evaluation and seed (the paper's two indices + losses)
+      checkpoints/      ckpt_<step>/ (last K) and best/ (see checkpoint.py)
+      eval/             written by ``stlc eval``
+
+Small files are written atomically (temp file, fsync, ``os.replace``) so that a
+crash or a Ctrl-C never leaves a half-written ``run.json`` or ``config.toml``.
+"""
+from __future__ import annotations
+
+import csv
+import hashlib
+import io
+import json
+import os
+import shutil
+from pathlib import Path
+from typing import Any, Iterable, Mapping
+
+from stlc.errors import UsageError
+from stlc.train.config import TrainConfig, dump_toml, load_toml
+
+PROGRESS_COLUMNS = ("step", "seed", "return_mean", "return_std", "success_rate",
+                    "robustness_mean", "alpha", "critic_loss", "actor_loss",
+                    "wall_time_s", "steps_per_s")
+
+
+def sha256_text(text: str) -> str:
+    return hashlib.sha256(text.encode("utf-8")).hexdigest()
+
+
+def fsync_dir(path: Path) -> None:
+    """Make a rename inside ``path`` durable (a no-op where directories can't be opened)."""
+    try:
+        fd = os.open(path, os.O_RDONLY)
+    except OSError:
+        return
+    try:
+        os.fsync(fd)
+    except OSError:
+        pass
+    finally:
+        os.close(fd)
+
+
+def write_atomic(path: Path, data: bytes) -> None:
+    """Write ``data`` to ``path`` so that readers see the old file or the new one, never half."""
+    tmp = path.with_name(f".{path.name}.tmp{os.getpid()}")
+    with open(tmp, "wb") as fh:
+        fh.write(data)
+        fh.flush()
+        os.fsync(fh.fileno())
+    os.replace(tmp, path)
+    fsync_dir(path.parent)
+
+
+def check_out(out: Path, *, resume: bool, overwrite: bool) -> bool:
+    """Refuse to clobber an existing run by accident; True if ``out`` must be cleared first."""
+    if resume:
+        if not (out / "run.json").is_file():
+            raise UsageError(f"{out}: no run to resume here (run.json not found)")
+        return False
+    if not out.exists() or (out.is_dir() and not any(out.iterdir())):
+        return False
+    if not overwrite:
+        raise UsageError(f"{out} already exists; pass --resume to continue that run "
+                         "or --overwrite to replace it")
+    if not (out.is_dir() and (out / "run.json").is_file()):
+        raise UsageError(f"{out} exists and is not an stlc run folder (no run.json); "
+                         "refusing to delete it with --overwrite; choose another --out")
+    return True
+
+
+def prepare(out_dir: str | Path, *, resume: bool, overwrite: bool) -> Path:
+    """Check the output folder (see :func:`check_out`), clear it if asked, create it."""
+    out = Path(out_dir)
+    if check_out(out, resume=resume, overwrite=overwrite):
+        shutil.rmtree(out)
+    (out / "checkpoints").mkdir(parents=True, exist_ok=True)
+    return out
+
+
+def write_run_files(out: Path, config: TrainConfig, run_info: Mapping[str, Any]) -> None:
+    write_atomic(out / "config.toml", dump_toml(config).encode("utf-8"))
+    write_atomic(out / "run.json", (json.dumps(dict(run_info), indent=2) + "\n").encode("utf-8"))
+
+
+def read_run_json(out: Path) -> dict[str, Any]:
+    try:
+        return json.loads((out / "run.json").read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        raise UsageError(f"{out} is not an stlc run folder (run.json not found)") from None
+    except (json.JSONDecodeError, UnicodeDecodeError) as exc:
+        raise UsageError(f"{out / 'run.json'} is not valid JSON: {exc}") from None
+
+
+def read_config(out: Path) -> TrainConfig:
+    return load_toml(out / "config.toml")
+
+
+class ProgressLog:
+    """``progress.csv``: appended one evaluation at a time, cut back to a checkpoint on resume."""
+
+    def __init__(self, path: Path) -> None:
+        self.path = path
+
+    def append(self, rows: Iterable[Mapping[str, Any]]) -> None:
+        """Append rows with one write + fsync, so an interrupt leaves whole lines only."""
+        buf = io.StringIO()
+        writer = csv.DictWriter(buf, PROGRESS_COLUMNS, lineterminator="\n")
+        if not self.path.exists() or self.path.stat().st_size == 0:
+            writer.writeheader()
+        writer.writerows({k: _fmt(row.get(k)) for k in PROGRESS_COLUMNS} for row in rows)
+        with open(self.path, "a", encoding="utf-8") as fh:
+            fh.write(buf.getvalue())
+            fh.flush()
+            os.fsync(fh.fileno())
+
+    def truncate_after(self, step: int) -> None:
+        """Drop rows written after ``step`` (they will be recomputed by the resumed run)."""
+        if not self.path.exists():
+            return
+        kept = [r for r in read_progress(self.path) if int(r["step"]) <= step]
+        buf = io.StringIO()
+        writer = csv.DictWriter(buf, PROGRESS_COLUMNS, lineterminator="\n")
+        writer.writeheader()
+        writer.writerows({k: _fmt(r.get(k)) for k in PROGRESS_COLUMNS} for r in kept)
+        write_atomic(self.path, buf.getvalue().encode("utf-8"))
+
+
+def _fmt(value: Any) -> Any:
+    if isinstance(value, float):
+        return f"{value:.6g}" if abs(value) >= 1e-3 or value == 0 else f"{value:.6e}"
+    return "" if value is None else value
+
+
+def read_progress(path: Path) -> list[dict[str, Any]]:
+    """Rows of a progress.csv as dicts of floats (ints for step/seed); torn lines skipped."""
+    rows: list[dict[str, Any]] = []
+    with open(path, encoding="utf-8", newline="") as fh:
+        for raw in csv.DictReader(fh):
+            try:
+                row: dict[str, Any] = {k: float(v) if v not in ("", None) else float("nan")
+                                       for k, v in raw.items() if k in PROGRESS_COLUMNS}
+                row["step"] = int(row["step"])
+                row["seed"] = int(row.get("seed", 0)) if row.get("seed") == row.get("seed") else 0
+            except (TypeError, ValueError, KeyError):
+                continue
+            rows.append(row)
+    return rows

@@ -1,0 +1,91 @@
+"""From command-line choices to a checked plan: spec, env, config, seeds, run.json fields.
+
+Everything a user can get wrong is found here, before any folder is touched: a
+missing or invalid spec, a spec outside the τd-MDP fragment, an unknown env or one
+whose spaces do not fit the spec, a bad config key, CUDA asked for but absent.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Mapping, Sequence
+
+from stlc.errors import UsageError
+from stlc.train.config import TrainConfig, from_mapping, load_toml
+from stlc.train.envs import ROBOT_ID, EnvFactory, check_box_spaces, wrap
+from stlc.train.run_dir import read_config, read_run_json, sha256_text
+
+
+@dataclass
+class RunPlan:
+    spec: Any
+    env_factory: EnvFactory
+    config: TrainConfig
+    seeds: list[int]
+    run_info: dict[str, Any]
+
+
+def load_spec(path: str | Path) -> tuple[Any, str]:
+    """Compile the spec at ``path`` and require the τd-MDP fragment; also return its text."""
+    import stlc
+
+    path = Path(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise UsageError(f"spec file {path} not found") from None
+    except IsADirectoryError:
+        raise UsageError(f"spec file {path} is a directory") from None
+    except UnicodeDecodeError:
+        text = ""  # stlc.load reports the byte offset
+    spec = stlc.load(path)
+    spec.checked.require_fragment()
+    return spec, text
+
+
+def check_env(factory: EnvFactory, spec: Any, config: TrainConfig) -> None:
+    """Build one wrapped env now, so a mismatch is a message, not a crash mid-run."""
+    plant = factory.make_plant()
+    try:
+        check_box_spaces(plant, factory.env_id)
+        wrap(plant, spec, config, factory.resolved_obs_scale(len(spec.signals))).close()
+    except ValueError as exc:
+        raise UsageError(f"--env {factory.env_id} does not fit the spec: {exc}") from None
+
+
+def check_device(config: TrainConfig) -> None:
+    if config.device == "cuda":
+        import torch
+
+        if not torch.cuda.is_available():
+            raise UsageError("--device cuda: no CUDA device is available here; use --device cpu")
+    elif config.device != "cpu":
+        raise UsageError(f"config: device must be cpu or cuda, got {config.device!r}")
+
+
+def plan_run(*, spec_path: str | None, env_id: str | None, seeds: Sequence[int] | None,
+             overrides: Mapping[str, Any], config_file: str | None, out: Path, resume: bool,
+             command: str) -> RunPlan:
+    """Resolve a new run, or a resumed one (whose saved choices fill what is not given)."""
+    if resume:
+        saved = read_run_json(out)
+        config = read_config(out)
+        spec_path = spec_path or saved.get("spec_path")
+        env_id = env_id or saved.get("env_id")
+        seeds = seeds if seeds is not None else saved.get("seeds")
+    else:
+        if spec_path is None:
+            raise UsageError("stlc train: a SPEC file is required (or --resume DIR)")
+        config = TrainConfig()
+    if config_file:
+        config = load_toml(config_file, base=config)
+    config = from_mapping(overrides, config)
+    check_device(config)
+    spec, text = load_spec(str(spec_path))
+    factory = EnvFactory(env_id or ROBOT_ID)
+    check_env(factory, spec, config)
+    scale = factory.resolved_obs_scale(len(spec.signals))
+    info = {"spec_path": str(Path(str(spec_path)).resolve()), "spec_sha256": sha256_text(text),
+            "env_id": factory.env_id, "obs_scale": None if scale is None else list(scale),
+            "command": command}
+    return RunPlan(spec, factory, config, list(seeds or [0]), info)

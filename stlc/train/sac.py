@@ -1,0 +1,282 @@
+"""Soft actor-critic (paper Sec. IV.A, Algorithm 2) for S independent seeds at once.
+
+One update, for every seed, from a mini-batch (s, a, r, s', d) with d = *terminated*
+(a time-limit truncation bootstraps), at the parameters θ_Q, θ_Q⁻, θ_π, α of step t:
+
+    a', log π' = π(s'; ε')                         (no gradient)
+    y    = r + γ(1 − d)(min_j Q⁻_j(s', a') − α log π')
+    J_Q  = Σ_j mean (Q_j(s, a) − y)²                (one MSE per critic, as CleanRL)
+    ã, log π = π(s; ε)                             (reparameterised)
+    J_π  = mean (α log π − min_j Q_j(s, ã))         (gradient into θ_π only)
+    J_α  = α · mean(−log π − H_0),  α = exp(log_alpha), gradient on log_alpha
+           (the paper's and CleanRL's form; SB3 uses log_alpha·(…)); log π detached
+
+then one Adam step (lr for all) on θ_Q, θ_π, log_alpha together, and the soft update
+θ_Q⁻ ← ξθ_Q + (1 − ξ)θ_Q⁻ with the new θ_Q. All three losses are evaluated at step t's
+parameters (as rlkit does, and as Algorithm 2's single "update θ_Q, θ_π" line reads),
+not sequentially as in CleanRL/SB3, where the actor sees the just-updated critic: this
+lets one actor pass serve s and s' and one critic pass serve (s, a) and (s, ã). The α in
+y and J_π is α_t (detached). Min-Q ties send the gradient to Q_1 (measure zero).
+
+Actor: tanh-squashed Gaussian, 2×H ReLU, log-std clamped to [−20, 2]. The actor and the
+critics work in the normalised action box [−1, 1]^A (log π is a density there, so
+H_0 = −dim U means the same for any bounds, as in SB3); ``act`` rescales to the env's
+bounds and ``update`` normalises the stored env actions back.
+
+Forward and backward passes are written by hand (``networks.py``) over flat per-seed
+batched parameters; no autograd, no host sync, nothing shared across seeds.
+"""
+from __future__ import annotations
+
+import math
+from typing import Sequence
+
+import numpy as np
+import torch
+from torch import Tensor
+
+from stlc.train.buffer import Batch
+from stlc.train.config import TrainConfig
+from stlc.train.fused import LOG_STD_MAX, LOG_STD_MIN, FlatAdam
+from stlc.train.networks import FlatParams, init_mlp_, mlp_forward, mlp_shapes
+from stlc.train.workspace import Workspace
+
+STATS = ("critic_loss", "actor_loss", "alpha_loss", "alpha", "entropy", "q")
+"""Keys of the dict returned by :meth:`SACAgent.update`, each a ``(S,)`` tensor."""
+
+
+def _derived_seed(seed: int, stream: int) -> int:
+    return int(np.random.SeedSequence([seed, stream]).generate_state(1)[0])
+
+
+class SACAgent:
+    """S independent SAC learners with batched networks (see the module docstring).
+
+    >>> agent = SACAgent(3, 1, -2.0, 2.0, TrainConfig(hidden=8), seeds=(0, 1))
+    >>> agent.act(np.zeros((2, 3), np.float32)).shape
+    (2, 1)
+    """
+
+    def __init__(self, obs_dim: int, act_dim: int, action_low: float | np.ndarray,
+                 action_high: float | np.ndarray, config: TrainConfig,
+                 seeds: Sequence[int] = (0,), device: str | torch.device | None = None,
+                 dtype: torch.dtype = torch.float32) -> None:
+        self.config = config
+        self.seeds = [int(s) for s in seeds]
+        self.n_seeds = S = len(self.seeds)
+        if S == 0:
+            raise ValueError("SACAgent: need at least one seed")
+        self.obs_dim, self.act_dim = obs_dim, act_dim
+        self.device = torch.device(device if device is not None else config.device)
+        self.dtype = dtype
+        if config.threads > 0:
+            torch.set_num_threads(config.threads)
+        low = np.broadcast_to(np.asarray(action_low, np.float64), (act_dim,))
+        high = np.broadcast_to(np.asarray(action_high, np.float64), (act_dim,))
+        if not (np.all(np.isfinite(low)) and np.all(np.isfinite(high)) and np.all(high > low)):
+            raise ValueError(f"SACAgent: action bounds must be finite with high > low, got {low}, {high}")
+        self._unit_box = bool(np.all(low == -1.0) and np.all(high == 1.0))
+        self.action_scale = torch.tensor((high - low) / 2, dtype=dtype, device=self.device)
+        self.action_bias = torch.tensor((high + low) / 2, dtype=dtype, device=self.device)
+        self.gamma, self.tau = config.gamma, config.tau_soft
+        self.target_entropy = config.resolved_target_entropy(act_dim)
+
+        H = config.hidden
+        shapes = {**mlp_shapes("actor", (obs_dim, H, H, 2 * act_dim), (S,)),
+                  **mlp_shapes("critic", (obs_dim + act_dim, H, H, 1), (S, 2)),
+                  "log_alpha": (S,)}
+        self.params = FlatParams(shapes, self.device, dtype)
+        self.grads = FlatParams(shapes, self.device, dtype)
+        self.target = FlatParams(mlp_shapes("critic_target", (obs_dim + act_dim, H, H, 1), (S, 2)),
+                                 self.device, dtype)
+        init_gens = [torch.Generator().manual_seed(_derived_seed(s, 0)) for s in self.seeds]
+        init_mlp_(self.params, "actor", init_gens)
+        init_mlp_(self.params, "critic", init_gens)
+        self.params["log_alpha"].fill_(math.log(config.alpha_init))
+        self._critic_flat = self.params.block("critic.")
+        self.target.flat.copy_(self._critic_flat)
+        self.generators = [torch.Generator(self.device).manual_seed(_derived_seed(s, 1)) for s in self.seeds]
+        self.optimizer = FlatAdam(self.params.flat, config.lr)
+        self.updates = torch.zeros((), dtype=torch.int64, device=self.device)
+
+        self.actor_layers = self.params.layers("actor")
+        self.critic_layers = self.params.layers("critic")
+        self.target_layers = self.target.layers("critic_target")
+        self.actor_grads = self.grads.layers("actor")
+        self.critic_grads = self.grads.layers("critic")
+        self._work: dict[int, Workspace] = {}
+        self._obs_host = torch.empty(S, 1, obs_dim, dtype=dtype)
+        self._obs_np = self._obs_host.numpy()
+        self._act_noise = torch.empty(S, act_dim, 1, dtype=dtype, device=self.device)
+
+    # ------------------------------------------------------------------ state
+    def _named_state(self) -> dict[str, Tensor]:
+        named = {**self.params.views, **self.target.views}
+        for name, (start, stop) in self.params.offsets.items():
+            shape = self.params.shapes[name]
+            named[f"adam.exp_avg.{name}"] = self.optimizer.exp_avg[start:stop].view(shape)
+            named[f"adam.exp_avg_sq.{name}"] = self.optimizer.exp_avg_sq[start:stop].view(shape)
+        named["adam.step"] = self.optimizer.step_count
+        named["updates"] = self.updates
+        return named
+
+    def state_dict(self) -> dict[str, Tensor]:
+        """Flat name → tensor copy (safetensors-compatible): networks, target, log α, Adam, counters.
+
+        Weights are ``nn.Linear``-shaped with leading ``(S,)`` (actor) or ``(S, 2)`` (critics).
+        """
+        return {k: v.detach().clone().cpu() for k, v in self._named_state().items()}
+
+    def load_state_dict(self, d: dict[str, Tensor]) -> None:
+        """Exact restore of :meth:`state_dict`; refuses missing, unexpected or misshapen entries."""
+        own = self._named_state()
+        missing, extra = sorted(set(own) - set(d)), sorted(set(d) - set(own))
+        if missing or extra:
+            raise ValueError(f"SAC state does not match this agent: missing {missing}, unexpected {extra}")
+        for k, v in own.items():
+            if tuple(d[k].shape) != tuple(v.shape):
+                raise ValueError(f"SAC state {k!r} has shape {tuple(d[k].shape)}, this agent needs "
+                                 f"{tuple(v.shape)} (different seeds, sizes or hidden width?)")
+        with torch.no_grad():
+            for k, v in own.items():
+                v.copy_(d[k])
+
+    def rng_state(self) -> dict[str, Tensor]:
+        """The per-seed noise generators' states, ``(S, n)`` uint8, for an exact resume."""
+        return {"generators": torch.stack([g.get_state() for g in self.generators])}
+
+    def set_rng_state(self, d: dict[str, Tensor]) -> None:
+        states = d["generators"]
+        if states.shape[0] != self.n_seeds:
+            raise ValueError(f"RNG state holds {states.shape[0]} seeds, this agent has {self.n_seeds}")
+        for g, st in zip(self.generators, states):
+            g.set_state(st.clone())
+
+    # ------------------------------------------------------------------ acting
+    @torch.inference_mode()
+    def act(self, obs: np.ndarray, deterministic: bool = False) -> np.ndarray:
+        """Actions in the env's bounds: obs ``(S, obs_dim)`` → ``(S, act_dim)``.
+
+        Also takes ``(S, N, obs_dim)`` → ``(S, N, act_dim)`` (N observations per seed in
+        one pass, e.g. for evaluation). Sampling noise comes from each seed's generator.
+        """
+        obs = np.asarray(obs)
+        if obs.ndim == 2 and obs.shape == (self.n_seeds, self.obs_dim):
+            self._obs_np[:, 0] = obs  # reused host buffer: no per-step allocation
+            x = self._obs_host.to(self.device, non_blocking=True)
+        elif obs.ndim == 3 and obs.shape[0] == self.n_seeds and obs.shape[2] == self.obs_dim:
+            x = torch.as_tensor(obs, dtype=self.dtype).to(self.device)
+        else:
+            raise ValueError(f"SACAgent.act: expected obs of shape ({self.n_seeds}, {self.obs_dim}) "
+                             f"or ({self.n_seeds}, N, {self.obs_dim}), got {obs.shape}")
+        out = mlp_forward(x, self.actor_layers)  # (S, 2A, N)
+        A = self.act_dim
+        a = out[:, :A]
+        if not deterministic:
+            noise = self._act_noise if x.shape[1] == 1 else torch.empty_like(a)
+            for eps, gen in zip(noise, self.generators):
+                eps.normal_(generator=gen)
+            std = out[:, A:].clamp(LOG_STD_MIN, LOG_STD_MAX).exp_()
+            a = torch.addcmul(a, std, noise)
+        a = torch.tanh(a).transpose(1, 2)  # (S, N, A)
+        if not self._unit_box:
+            a = torch.addcmul(self.action_bias, a, self.action_scale)
+        a = a.cpu().numpy()
+        return a[:, 0] if obs.ndim == 2 else a
+
+    # ------------------------------------------------------------------ learning
+    @torch.inference_mode()
+    def update(self, batch: Batch, noise: Tensor | None = None) -> dict[str, Tensor]:
+        """One SAC step for every seed; returns :data:`STATS` as ``(S,)`` tensors (no host sync).
+
+        ``noise`` (tests): the standard-normal draws ``(S, 2B, A)`` for the rows [s ; s'],
+        instead of drawing them from the seeds' generators.
+        """
+        obs, act, rew, next_obs, done = (
+            t if t.device == self.device and t.dtype == self.dtype else t.to(self.device, self.dtype)
+            for t in batch)
+        B = obs.shape[1]
+        w = self._work.get(B)
+        if w is None:
+            w = self._work[B] = Workspace(self, B)
+        # the returned statistics (fresh per update) double as α and −entropy buffers
+        stats = torch.empty(len(STATS), self.n_seeds, dtype=self.dtype, device=self.device)
+        alpha, alpha_col, alpha_3d = stats[3], stats[3, :, None], stats[3, :, None, None]
+        neg_entropy = stats[4]
+        torch.exp(self.params["log_alpha"], out=alpha)
+
+        # actor on [s ; s'] in one pass; noise from each seed's own generator
+        w.x_s.copy_(obs)
+        w.x_n.copy_(next_obs)
+        w.actor.forward()
+        if noise is None:
+            for e, gen in zip(w.eps, self.generators):
+                e.normal_(generator=gen)
+        else:
+            w.eps.copy_(noise.transpose(1, 2))
+        torch.clamp(w.raw, LOG_STD_MIN, LOG_STD_MAX, out=w.log_std)
+        torch.exp(w.log_std, out=w.std)
+        torch.addcmul(w.mu, w.std, w.eps, out=w.u)
+        torch.tanh(w.u, out=w.a)
+        # log π = Σ_A −ε²/2 − log(2π)/2 − log σ − log(1 − tanh²u), with the stable
+        # log(1 − tanh²u) = 2(log 2 − u − softplus(−2u)); softplus(−2u) = −2·softplus(u; β=−2)
+        torch._C._nn.softplus(w.u, -2.0, 20.0, out=w.tmp2)
+        torch.addcmul(w.logp_const, w.eps, w.eps, value=-0.5, out=w.tmp)
+        w.tmp.sub_(w.log_std).add_(w.u, alpha=2.0).add_(w.tmp2, alpha=-4.0)
+        torch.sum(w.tmp, dim=1, out=w.logp)
+
+        # target: clipped double Q of the target critics at (s', a')
+        w.zt_obs.copy_(w.x_n_b)
+        w.zt_act.copy_(w.a_n_t_b)
+        w.target.forward()
+        torch.minimum(w.q_next0, w.q_next1, out=w.v)
+        w.v.addcmul_(alpha_col, w.logp_n, value=-1.0)
+        torch.mul(done, -self.gamma, out=w.y).add_(self.gamma)  # γ(1 − d): exactly 0 at a termination
+        torch.addcmul(rew, w.y, w.v, out=w.y)
+
+        # both critics on [(s, a) ; (s, ã)] in one pass
+        w.zc_obs.copy_(w.x_s_b)
+        if self._unit_box:
+            w.zc_act.copy_(act[:, None])
+        else:
+            torch.sub(act, self.action_bias, out=w.act_n).div_(self.action_scale)
+            w.zc_act.copy_(w.act_n[:, None])
+        w.zc_pi.copy_(w.a_s_t_b)
+        w.critic.forward()
+
+        # dJ/dQ: critic rows 2(Q − y)/B; policy rows −1/B on the smaller critic (ties: Q_1)
+        torch.sub(w.q_data, w.y_b, out=w.diff)
+        torch.mul(w.diff, 2.0 / B, out=w.dq_data)
+        torch.le(w.q_pi0, w.q_pi1, out=w.first)
+        torch.mul(w.first, w.neg_inv_b, out=w.dq_pi0)
+        torch.sub(w.neg_inv_b, w.dq_pi0, out=w.dq_pi1)
+        w.critic.backward(w.dq_t)
+        torch.bmm(w.w0_act_t, w.g0_pi_t, out=w.da2)
+        torch.sum(w.da2_v, dim=1, out=w.da)
+
+        # actor: J_π through ã = tanh(μ + σε) (critic gradient d_a) and log π (rows of s)
+        torch.mul(w.a_s, w.a_s, out=w.t_s)
+        torch.addcmul(w.da, w.da, w.t_s, value=-1.0, out=w.d_mu)  # d_a·(1 − a²)
+        w.d_mu.addcmul_(w.a_s, alpha_3d, value=2.0 / B)  # + (α/B)·∂log π/∂u, ∂log π/∂u = 2a
+        torch.mul(w.std_s, w.eps_s, out=w.d_ls)
+        w.d_ls.mul_(w.d_mu).sub_(alpha_3d, alpha=1.0 / B)  # ∂u/∂log σ = σε, ∂log π/∂log σ = −1
+        torch.eq(w.log_std_s, w.raw_s, out=w.clamp_ok)
+        w.d_ls.mul_(w.clamp_ok)
+        w.actor.backward(w.d_out)
+
+        # temperature: dJ_α/dlog α = α·mean(−log π − H_0) = J_α itself
+        torch.mean(w.logp_s, dim=1, out=neg_entropy)
+        torch.add(neg_entropy, self.target_entropy, out=stats[2]).mul_(alpha).neg_()
+        self.grads["log_alpha"].copy_(stats[2])
+
+        self.optimizer.step(self.grads.flat)
+        self.target.flat.lerp_(self._critic_flat, self.tau)
+        self.updates.add_(1)
+
+        # critic loss, actor loss, mean Q as sums, then every row scaled at once
+        torch.sum(w.diff.square_(), dim=(1, 2), out=stats[0])
+        torch.minimum(w.q_pi0, w.q_pi1, out=w.v)
+        torch.sum(w.v.neg_().addcmul_(alpha_col, w.logp_s), dim=1, out=stats[1])
+        torch.sum(w.q_data, dim=(1, 2), out=stats[5])
+        stats.mul_(w.stat_scale)
+        return dict(zip(STATS, stats.unbind(0)))

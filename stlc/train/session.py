@@ -1,0 +1,236 @@
+"""One training run in progress: the body of :func:`stlc.train.loop.train`.
+
+Kept apart from ``loop.py`` so that the public entry point stays one screen; see
+that module for the algorithm and the checkpoint/resume contract.
+"""
+from __future__ import annotations
+
+from collections import deque
+from pathlib import Path
+from typing import Any, Callable
+
+import numpy as np
+import torch
+
+from stlc.errors import UsageError
+from stlc.train import checkpoint
+from stlc.train.config import TrainConfig
+from stlc.train.env_batch import TRAIN_STREAM, EnvBatch, episode_seed
+from stlc.train.envs import batch_factory, describe_space
+from stlc.train.evaluate import evaluate
+from stlc.train.loop import CHECK_EVERY, NonFiniteError, StopFlag, TrainResult, now, progress_log
+from stlc.train.loop_state import LoopState, UpdateStats
+from stlc.train.reporting import Reporter
+from stlc.train.run_dir import read_run_json, sha256_text, write_run_files
+from stlc.train.session_io import identity_of, restore, save_checkpoint
+
+
+class Session:
+    """Agent, buffer, envs and counters of one run, opened fresh or from a checkpoint."""
+
+    def __init__(self, env_factory: Any, spec: Any, config: TrainConfig, out: Path,
+                 seeds: list[int], run_info: dict[str, Any],
+                 make_agent: Callable[..., Any] | None, make_buffer: Callable[..., Any] | None) -> None:
+        from stlc.train.envs import seed_list
+
+        self.cfg, self.out, self.seeds, self.spec = config, out, seed_list(seeds), spec
+        self.S = len(self.seeds)
+        self.make_batch = batch_factory(env_factory, spec, config)
+        self.run_info = dict(run_info)
+        self.make_agent, self.make_buffer = make_agent, make_buffer
+        self.envs: EnvBatch | None = None
+        self.eval_envs: EnvBatch | None = None
+        self.state = LoopState.fresh(self.seeds)
+        self.stats = UpdateStats()
+        self.progress = progress_log(out)
+        self.last_ckpt: Path | None = None
+        self.ep_len = np.zeros(self.S, dtype=np.int64)
+        self.ep_return = np.zeros(self.S)
+        self.recent: deque[float] = deque(maxlen=10 * self.S)
+        self.train_time = 0.0
+        self.last_eval_step = 0
+        self.wall_base, self.t_open = 0.0, now()
+
+    # ------------------------------------------------------------------ setup
+    def open(self, resume: bool) -> None:
+        if self.cfg.threads:
+            torch.set_num_threads(self.cfg.threads)
+        self.envs = envs = self.make_batch(self.S)
+        obs_space, act_space = envs.single_observation_space, envs.single_action_space
+        if not (np.all(np.isfinite(act_space.low)) and np.all(np.isfinite(act_space.high))):
+            raise UsageError("the action space must be bounded (finite low/high) for SAC")
+        self.obs_dim, self.act_dim = int(np.prod(obs_space.shape)), int(np.prod(act_space.shape))
+        self.low, self.high = act_space.low.astype(np.float32), act_space.high.astype(np.float32)
+        spec_text = getattr(getattr(getattr(self.spec, "checked", None), "module", None), "source", "")
+        self.run_info.setdefault("spec_sha256", sha256_text(spec_text or ""))
+        self.run_info.setdefault("env_id", "<callable>")
+        self.identity = identity_of(self.run_info, describe_space(obs_space),
+                                    describe_space(act_space), self.seeds)
+        self.agent = self._agent()
+        self.buffer = self._buffer()
+        if resume:
+            restore(self)
+            self.last_eval_step = self.state.step
+            self.recent.extend(self.state.recent_returns)
+            self.wall_base, self.t_open = self.state.wall_time_s, now()
+        info = {**self.run_info, **self.identity, "obs_dim": self.obs_dim, "act_dim": self.act_dim}
+        if resume:  # keep the command that started the run; list the resumes after it
+            first = read_run_json(self.out)
+            info["command"] = first.get("command", info.get("command"))
+            info["resumed_by"] = [*first.get("resumed_by", []), self.run_info.get("command")]
+        write_run_files(self.out, self.cfg, info)
+
+    def _agent(self) -> Any:
+        make = self.make_agent
+        if make is None:
+            from stlc.train.sac import SACAgent as make
+        return make(self.obs_dim, self.act_dim, self.low, self.high, self.cfg,
+                    seeds=self.seeds, device=self.cfg.device)
+
+    def _buffer(self) -> Any:
+        make = self.make_buffer
+        if make is None:
+            from stlc.train.buffer import ReplayBuffer as make
+        return make(self.cfg.buffer_size, self.obs_dim, self.act_dim, n_seeds=self.S,
+                    seed=self.seeds)
+
+    def close(self) -> None:
+        for envs in (self.envs, self.eval_envs):
+            if envs is not None:
+                envs.close()
+
+    # ------------------------------------------------------------------ loop
+    def run(self, flag: StopFlag, progress: str | bool | None) -> TrainResult:
+        st, cfg = self.state, self.cfg
+        if st.step > cfg.steps:
+            raise UsageError(f"the checkpoint is at step {st.step}, beyond steps = {cfg.steps}; "
+                             "pass a larger --steps to continue")
+        rep = Reporter(progress, cfg.steps, st.step, self.S)
+        flag.note = rep.message
+        try:
+            obs = self._reset_lanes(np.ones(self.S, dtype=bool))
+            while st.step < cfg.steps and not (flag.requested and not self.ep_len.any()):
+                t0 = now()
+                obs = self._step(obs)
+                self.train_time += now() - t0
+                self._after_step(rep)
+            return self._finish(rep, interrupted=st.step < cfg.steps)
+        except ValueError:  # TraceError included: a NaN policy surfaces as a bad action/state
+            self._check_finite()
+            raise
+        finally:
+            rep.close()
+
+    def _reset_lanes(self, mask: np.ndarray) -> np.ndarray:
+        assert self.envs is not None
+        seeds = [episode_seed(self.seeds[i], TRAIN_STREAM, self.state.episode[i])
+                 for i in np.flatnonzero(mask)]
+        return self.envs.reset(seeds, mask=None if mask.all() else mask)
+
+    def _act(self, obs: np.ndarray) -> np.ndarray:
+        if self.state.step < self.cfg.learning_starts:
+            return np.stack([r.uniform(self.low, self.high).astype(np.float32)
+                             for r in self.state.action_rngs])
+        return np.asarray(self.agent.act(obs), dtype=np.float32)
+
+    def _step(self, obs: np.ndarray) -> np.ndarray:
+        """One env step of all S lanes, then ``updates_per_step`` gradient updates."""
+        assert self.envs is not None
+        action = self._act(obs)
+        res = self.envs.step(action)
+        self.buffer.add(obs, action, res.reward.astype(np.float32), res.obs, res.terminated)
+        self.ep_return += self.cfg.gamma ** self.ep_len * res.reward
+        self.ep_len += 1
+        self.state.step += 1
+        next_obs = res.obs
+        done = res.done
+        if done.any():
+            self.recent.extend(self.ep_return[done].tolist())
+            self.ep_return[done], self.ep_len[done] = 0.0, 0
+            for i in np.flatnonzero(done):
+                self.state.episode[i] += 1
+            next_obs = res.obs.copy()
+            next_obs[done] = self._reset_lanes(done)
+        if self.state.step >= self.cfg.learning_starts and len(self.buffer) >= self.cfg.batch_size:
+            for _ in range(self.cfg.updates_per_step):
+                self.stats.add(self.agent.update(self.buffer.sample(self.cfg.batch_size)))
+        return next_obs
+
+    def _after_step(self, rep: Reporter) -> None:
+        step, cfg = self.state.step, self.cfg
+        if step % CHECK_EVERY == 0:
+            self._check_finite()
+            rep.tick(step, {"recent_return": float(np.mean(self.recent)) if self.recent else None,
+                            "success_rate": self.state.last_success,
+                            "alpha": self.stats.latest_alpha()})
+        if step % cfg.eval_every == 0:
+            self._evaluate(rep)
+        boundary = not self.ep_len.any()
+        due = step // cfg.checkpoint_every > (self._ckpt_step() // cfg.checkpoint_every)
+        if boundary and due:
+            self._checkpoint(rep)
+
+    def _ckpt_step(self) -> int:
+        """Step of the newest checkpoint written or resumed from (0 before the first)."""
+        return 0 if self.last_ckpt is None else (checkpoint.step_of(self.last_ckpt) or 0)
+
+    def wall_time(self) -> float:
+        """Seconds of training in this folder, across resumes (time lost to a crash excluded)."""
+        return self.wall_base + (now() - self.t_open)
+
+    def _finish(self, rep: Reporter, interrupted: bool) -> TrainResult:
+        if not interrupted and self.last_eval_step != self.state.step:
+            self._evaluate(rep)
+        if self._ckpt_step() != self.state.step or self.last_ckpt is None:
+            self._checkpoint(rep)
+        if interrupted:
+            from stlc.train.session_io import resume_command
+
+            rep.message(f"stopped at step {self.state.step}; checkpoint {self.last_ckpt}\n"
+                        f"resume with: {resume_command(self.out)}")
+        return TrainResult(self.out, self.state.step, "interrupted" if interrupted else "done",
+                           self.last_ckpt)
+
+    # ------------------------------------------------------------------ checks, eval, save
+    def _check_finite(self) -> None:
+        bad = self.stats.first_bad()
+        if bad is None:
+            return
+        key, s = bad
+        start = self.state.step - CHECK_EVERY + 1
+        last = f"the last good checkpoint is {self.last_ckpt}" if self.last_ckpt \
+            else "no checkpoint was written"
+        raise NonFiniteError(
+            f"training diverged: {key} became non-finite (NaN/inf) for seed {self.seeds[s]} "
+            f"by step {self.state.step} (checked every {CHECK_EVERY} steps, so at or after "
+            f"step {max(start, 1)}); stopping; {last}")
+
+    def _evaluate(self, rep: Reporter) -> None:
+        self._check_finite()
+        cfg, st = self.cfg, self.state
+        if self.eval_envs is None:
+            self.eval_envs = self.make_batch(self.S * cfg.eval_episodes)
+        result = evaluate(self.agent, self.eval_envs, n_seeds=self.S, episodes=cfg.eval_episodes,
+                          gamma=cfg.gamma, eval_seed=cfg.eval_seed)
+        rate = (st.step - self.last_eval_step) / max(self.train_time, 1e-9)
+        st.wall_time_s = self.wall_time()
+        losses = self.stats.columns(self.S)
+        rows = [{"step": st.step, "seed": seed, **result.summary(i), **losses[i],
+                 "wall_time_s": st.wall_time_s, "steps_per_s": rate}
+                for i, seed in enumerate(self.seeds)]
+        self.progress.append(rows)
+        rep.evaluation(st.step, rows)
+        self.stats.reset()
+        self.train_time, self.last_eval_step = 0.0, st.step
+        st.last_success = float(result.success.mean())
+        score = [st.last_success, float(result.returns.mean())]
+        if st.best is None or score > st.best:
+            st.best = score
+            save_checkpoint(self, "best", with_buffer=False)
+
+    def _checkpoint(self, rep: Reporter) -> None:
+        self._check_finite()
+        self.state.recent_returns = list(self.recent)
+        self.last_ckpt = save_checkpoint(self, f"ckpt_{self.state.step}", with_buffer=True)
+        checkpoint.prune(self.out, self.cfg.keep_checkpoints)
+

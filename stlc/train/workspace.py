@@ -1,0 +1,77 @@
+"""Every intermediate of one SAC update, allocated once per batch size, with its views.
+
+The update (``sac.py``) then dispatches only arithmetic into these buffers (``out=``):
+no allocation, no slicing or transposing per step. That keeps the per-op overhead of an
+eager update small next to its matrix work, and makes the update a static sequence of
+kernels on fixed buffers.
+"""
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+import torch
+
+from stlc.train.fused import HALF_LOG_2PI, LOG_2
+from stlc.train.networks import MLPPass
+
+if TYPE_CHECKING:
+    from stlc.train.sac import SACAgent
+
+
+class Workspace:
+    """Every intermediate of one update for batch size B, allocated once, with its views.
+
+    Shapes: actor quantities ``(S, A, 2B)`` (transposed head, columns [s ; s']), critic
+    inputs ``(S, 2, rows, D + A)`` seen as ``(2S, rows, D + A)``.
+    """
+
+    def __init__(self, agent: SACAgent, B: int) -> None:
+        S, D, A, dt, dev = agent.n_seeds, agent.obs_dim, agent.act_dim, agent.dtype, agent.device
+        G = 2 * S
+        new = lambda *shape, dtype=dt: torch.empty(shape, dtype=dtype, device=dev)  # noqa: E731
+        self.neg_inv_b = torch.tensor(-1.0 / B, dtype=dt, device=dev)
+        self.logp_const = torch.tensor(-HALF_LOG_2PI - 2.0 * LOG_2, dtype=dt, device=dev)
+        # actor
+        self.x = new(S, 2 * B, D)
+        self.x_s, self.x_n = self.x[:, :B], self.x[:, B:]
+        self.actor = MLPPass(agent.actor_layers, self.x, agent.actor_grads, grad_rows=B, backprop_rows=B)
+        out = self.actor.out_t
+        self.mu, self.raw = out[:, :A], out[:, A:]
+        self.eps, self.log_std, self.std, self.u, self.a, self.tmp, self.tmp2 = (new(S, A, 2 * B) for _ in range(7))
+        self.logp = new(S, 2 * B)
+        self.logp_s, self.logp_n = self.logp[:, :B], self.logp[:, B:]
+        self.a_s_t_b = self.a[..., :B].transpose(1, 2)[:, None]  # broadcast over the 2 critics
+        self.a_n_t_b = self.a[..., B:].transpose(1, 2)[:, None]
+        self.x_s_b, self.x_n_b = self.x_s[:, None, None], self.x_n[:, None]
+        self.a_s, self.std_s, self.eps_s = self.a[..., :B], self.std[..., :B], self.eps[..., :B]
+        self.log_std_s, self.raw_s = self.log_std[..., :B], self.raw[..., :B]
+        # target critics at (s', a')
+        zt = new(S, 2, B, D + A)
+        self.zt_obs, self.zt_act = zt[..., :D], zt[..., D:]
+        self.target = MLPPass(agent.target_layers, zt.view(G, B, D + A))
+        q_next = self.target.out_t.view(S, 2, B)
+        self.q_next0, self.q_next1 = q_next[:, 0], q_next[:, 1]
+        self.v, self.y = new(S, B), new(S, B)
+        self.y_b = self.y[:, None]
+        # critics at [(s, a) ; (s, ã)]
+        zc = new(S, 2, 2, B, D + A)
+        self.zc_obs, self.zc_act, self.zc_pi = zc[..., :D], zc[:, :, 0, :, D:], zc[:, :, 1, :, D:]
+        self.act_n = new(S, B, A)
+        self.critic = MLPPass(agent.critic_layers, zc.view(G, 2 * B, D + A), agent.critic_grads, grad_rows=B)
+        q = self.critic.out_t.view(S, 2, 2 * B)
+        self.q_data, self.q_pi0, self.q_pi1 = q[..., :B], q[:, 0, B:], q[:, 1, B:]
+        self.diff = new(S, 2, B)
+        dq = new(S, 2, 2 * B)
+        self.dq_t = dq.view(G, 1, 2 * B)
+        self.dq_data, self.dq_pi0, self.dq_pi1 = dq[..., :B], dq[:, 0, B:], dq[:, 1, B:]
+        self.first = new(S, B, dtype=torch.bool)
+        self.w0_act_t = agent.critic_layers[0].w[:, :, D:].transpose(1, 2)
+        self.g0_pi_t = self.critic.g[0][:, B:].transpose(1, 2)
+        self.da2 = new(G, A, B)
+        self.da2_v = self.da2.view(S, 2, A, B)
+        self.da, self.t_s = new(S, A, B), new(S, A, B)
+        # actor head gradient, rows of s
+        self.d_out = new(S, 2 * A, B)
+        self.d_mu, self.d_ls = self.d_out[:, :A], self.d_out[:, A:]
+        self.clamp_ok = new(S, A, B, dtype=torch.bool)
+        self.stat_scale = torch.tensor([[1 / B], [1 / B], [1.0], [1.0], [-1.0], [1 / (2 * B)]], dtype=dt, device=dev)

@@ -1,0 +1,163 @@
+"""``stlc train`` / ``eval`` / ``plot`` on a shrunken robot spec: error paths and a tiny run.
+
+Every user mistake exits 2 with one message and no traceback (BAD-INPUTS.md 19-24).
+"""
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from stlc.cli.main import main
+from stlc.train import checkpoint
+
+ROOT = Path(__file__).resolve().parents[2]
+
+# the paper's spec shrunk (T = 12): visit both regions within every 3-step window
+SMALL = """\
+signal x, y, theta
+region1 = 3.75 <= x <= 5 and 3.75 <= y <= 5
+region2 = 3.75 <= x <= 5 and 1.25 <= y <= 2.5
+spec G[0,10] (F[0,2] region1 and F[0,2] region2)
+"""
+TINY = ["--steps", "24", "--d-sc", "1", "--d-ca", "1", "--d-sc-max", "1", "--d-ca-max", "1",
+        "--set", "hidden=32", "--set", "batch_size=8", "--set", "eval_episodes=3",
+        "--set", "checkpoint_every=12", "--set", "threads=1", "--eval-every", "12",
+        "--progress", "none"]
+
+
+def stlc(capsys: pytest.CaptureFixture[str], *args: object) -> tuple[int, str]:
+    rc = main([str(a) for a in args])
+    captured = capsys.readouterr()
+    err = captured.err + captured.out
+    assert "Traceback" not in err
+    return rc, err
+
+
+@pytest.fixture
+def spec(tmp_path: Path) -> Path:
+    path = tmp_path / "small.stl"
+    path.write_text(SMALL)
+    return path
+
+
+@pytest.fixture(scope="module")
+def trained(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """One tiny run shared by the read-only tests (24 steps, 2 episodes)."""
+    base = tmp_path_factory.mktemp("trained")
+    (base / "small.stl").write_text(SMALL)
+    assert main(["train", str(base / "small.stl"), "--out", str(base / "run"), *TINY]) == 0
+    return base / "run"
+
+
+def test_missing_spec(capsys: pytest.CaptureFixture[str], tmp_path: Path) -> None:
+    rc, err = stlc(capsys, "train", tmp_path / "nope.stl", "--out", tmp_path / "r")
+    assert rc == 2 and "spec file" in err and "not found" in err
+    assert not (tmp_path / "r").exists()
+
+
+def test_spec_outside_the_fragment(capsys: pytest.CaptureFixture[str], tmp_path: Path) -> None:
+    path = tmp_path / "until.stl"
+    path.write_text("signal x, y, theta\nspec (x <= 1) U[0,5] (y >= 2)\n")
+    rc, err = stlc(capsys, "train", path, "--out", tmp_path / "r")
+    assert rc == 2 and "until.stl:2" in err and "fragment" in err
+
+
+def test_bad_config_key(capsys: pytest.CaptureFixture[str], spec: Path, tmp_path: Path) -> None:
+    cfg = tmp_path / "c.toml"
+    cfg.write_text("[train]\nhiden = 32\n")
+    rc, err = stlc(capsys, "train", spec, "--config", cfg, "--out", tmp_path / "r")
+    assert rc == 2 and "unknown key 'hiden'" in err
+    rc, err = stlc(capsys, "train", spec, "--set", "gamma=2", "--out", tmp_path / "r")
+    assert rc == 2 and "gamma must be in [0, 1)" in err
+
+
+def test_existing_folder(capsys: pytest.CaptureFixture[str], spec: Path, tmp_path: Path) -> None:
+    (tmp_path / "r").mkdir()
+    (tmp_path / "r" / "notes.txt").write_text("mine")
+    rc, err = stlc(capsys, "train", spec, "--out", tmp_path / "r")
+    assert rc == 2 and "already exists; pass --resume" in err
+    rc, err = stlc(capsys, "train", spec, "--out", tmp_path / "r", "--overwrite")
+    assert rc == 2 and "not an stlc run folder" in err
+    assert (tmp_path / "r" / "notes.txt").exists()
+
+
+def test_train_writes_the_run_folder(trained: Path) -> None:
+    names = sorted(p.name for p in trained.iterdir())
+    assert names == ["checkpoints", "config.toml", "progress.csv", "run.json"]
+    assert [p.name for p in checkpoint.list_steps(trained)] == ["ckpt_12", "ckpt_24"]
+    assert "hidden = 32" in (trained / "config.toml").read_text()
+
+
+def test_eval_and_plot(capsys: pytest.CaptureFixture[str], trained: Path, tmp_path: Path) -> None:
+    rc, out = stlc(capsys, "eval", trained, "--episodes", "4", "--out-dir", tmp_path / "ev")
+    assert rc == 0 and "success rate" in out and "robustness: mean" in out
+    for name in ("summary.json", "robustness.png", "trajectories.png"):
+        assert (tmp_path / "ev" / name).stat().st_size > 0
+    rc, _ = stlc(capsys, "eval", trained, "--checkpoint", "best", "--out-dir", tmp_path / "ev2")
+    assert rc == 0
+    rc, err = stlc(capsys, "eval", trained, "--checkpoint", "13")
+    assert rc == 2 and "available steps: 12, 24" in err
+    rc, _ = stlc(capsys, "plot", trained, trained, "--label", "a", "--label", "b",
+                 "--out", tmp_path / "fig.png")
+    assert rc == 0 and (tmp_path / "fig.png").read_bytes()[:4] == b"\x89PNG"
+
+
+def _copy(run: Path, dest: Path) -> Path:
+    import shutil
+
+    shutil.copytree(run, dest)
+    return dest
+
+
+def test_corrupt_checkpoint_is_refused(capsys: pytest.CaptureFixture[str], trained: Path,
+                                       tmp_path: Path) -> None:
+    run = _copy(trained, tmp_path / "run")
+    weights = run / "checkpoints" / "ckpt_24" / "weights.safetensors"
+    weights.write_bytes(weights.read_bytes()[:-8] + b"\0" * 8)
+    for args in (("train", "--resume", run, "--steps", "36"), ("eval", run)):
+        rc, err = stlc(capsys, *args)
+        assert rc == 2, err
+        assert "ckpt_24 is corrupt (weights.safetensors: sha256 mismatch); last good is ckpt_12" in err
+
+
+def test_mismatched_checkpoint_is_refused(capsys: pytest.CaptureFixture[str], trained: Path,
+                                          tmp_path: Path) -> None:
+    run = _copy(trained, tmp_path / "run")
+    rc, err = stlc(capsys, "train", "--resume", run, "--set", "hidden=64")
+    assert rc == 2 and "hidden: ckpt_24 has 32, now 64" in err
+    other = tmp_path / "other.stl"
+    other.write_text(SMALL.replace("1.25 <= y", "1.5 <= y"))
+    rc, err = stlc(capsys, "train", other, "--resume", run)
+    assert rc == 2 and "spec_sha256: run.json has" in err
+
+
+def test_resume_continues(capsys: pytest.CaptureFixture[str], trained: Path, tmp_path: Path) -> None:
+    run = _copy(trained, tmp_path / "run")
+    rc, err = stlc(capsys, "train", "--resume", run, "--steps", "36")
+    assert rc == 0, err
+    assert "resuming" in err and checkpoint.load_latest(run).step == 36  # type: ignore[union-attr]
+
+
+def test_ctrl_c_saves_and_prints_the_resume_command(tmp_path: Path) -> None:
+    (tmp_path / "small.stl").write_text(SMALL)
+    out = tmp_path / "run"
+    args = [*TINY, "--steps", "100000", "--progress", "log"]
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    proc = subprocess.Popen([sys.executable, "-m", "stlc.cli.main", "train",
+                             str(tmp_path / "small.stl"), "--out", str(out), *args],
+                            stderr=subprocess.PIPE, text=True, env=env)
+    assert proc.stderr is not None
+    deadline = time.time() + 90
+    while time.time() < deadline and not (out / "progress.csv").exists():
+        time.sleep(0.1)
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=90)
+    assert proc.returncode == 130, err
+    assert f"resume with: stlc train --resume {out}" in err and "Traceback" not in err
+    assert checkpoint.load_latest(out) is not None

@@ -1,0 +1,134 @@
+"""The training loop's bookkeeping on a toy env and agent: progress.csv, resume, NaN stop."""
+from __future__ import annotations
+
+import csv
+import functools
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+import torch
+
+from stlc.errors import UsageError
+from stlc.train import checkpoint
+from stlc.train.config import TrainConfig
+from stlc.train.loop import NonFiniteError, StopFlag, train
+from stlc.train.run_dir import PROGRESS_COLUMNS
+from test_loop_fakes import BandEnv, FakeAgent
+
+CFG = TrainConfig(steps=60, hidden=32, buffer_size=200, batch_size=8, learning_starts=20,
+                  eval_every=20, eval_episodes=5, checkpoint_every=20, keep_checkpoints=2,
+                  threads=1)
+
+
+def run(out: Path, cfg: TrainConfig = CFG, **kw):  # type: ignore[no-untyped-def]
+    kw.setdefault("make_agent", FakeAgent)
+    kw.setdefault("progress", "none")
+    return train(BandEnv, None, cfg, out, **kw)
+
+
+def test_progress_csv_has_the_documented_columns(tmp_path: Path) -> None:
+    result = run(tmp_path / "r", seeds=[3, 5])
+    assert result.status == "done" and result.step == 60
+    with open(tmp_path / "r" / "progress.csv") as fh:
+        rows = list(csv.DictReader(fh))
+    assert tuple(rows[0]) == PROGRESS_COLUMNS
+    assert [(int(r["step"]), int(r["seed"])) for r in rows] == \
+        [(s, k) for s in (20, 40, 60) for k in (3, 5)]
+    assert all(0.0 <= float(r["success_rate"]) <= 1.0 for r in rows)
+    assert rows[0]["critic_loss"] != "" and float(rows[-1]["steps_per_s"]) > 0
+    run_json = json.loads((tmp_path / "r" / "run.json").read_text())
+    assert run_json["seeds"] == [3, 5] and run_json["obs_dim"] == 2
+    assert (tmp_path / "r" / "config.toml").read_text().startswith("[train]")
+
+
+def test_checkpoints_are_pruned_and_best_is_kept(tmp_path: Path) -> None:
+    run(tmp_path / "r")
+    names = sorted(p.name for p in (tmp_path / "r" / "checkpoints").iterdir())
+    assert names == ["best", "ckpt_40", "ckpt_60"]
+    ck = checkpoint.load(tmp_path / "r" / "checkpoints" / "ckpt_60")
+    assert ck.step == 60 and ck.buffer is not None and ck.meta["episode_boundary"]
+    assert checkpoint.load(tmp_path / "r" / "checkpoints" / "best").buffer is None
+
+
+def test_evaluation_is_the_same_at_every_evaluation(tmp_path: Path) -> None:
+    """learning_starts > steps: the policy never changes, so every evaluation agrees."""
+    run(tmp_path / "r", CFG.replace(learning_starts=1000))
+    with open(tmp_path / "r" / "progress.csv") as fh:
+        returns = {r["return_mean"] for r in csv.DictReader(fh)}
+    assert len(returns) == 1
+
+
+def _final_weights(out: Path) -> dict[str, torch.Tensor]:
+    return checkpoint.load(checkpoint.list_steps(out)[-1]).weights
+
+
+def test_resume_matches_an_uninterrupted_run(tmp_path: Path) -> None:
+    run(tmp_path / "full", CFG.replace(steps=80), seeds=[0, 1])
+    run(tmp_path / "half", CFG.replace(steps=40), seeds=[0, 1])
+    run(tmp_path / "half", CFG.replace(steps=80), seeds=[0, 1], resume=True)
+    full, half = _final_weights(tmp_path / "full"), _final_weights(tmp_path / "half")
+    assert full.keys() == half.keys()
+    for key in full:
+        assert torch.equal(full[key], half[key]), key
+    rows = lambda p: [r for r in csv.reader(open(p / "progress.csv"))]  # noqa: E731
+    strip = lambda rs: [r[:8] for r in rs]  # noqa: E731  (wall time and speed differ)
+    assert strip(rows(tmp_path / "full")) == strip(rows(tmp_path / "half"))
+
+
+def test_a_seed_trains_the_same_alone_or_with_others(tmp_path: Path) -> None:
+    run(tmp_path / "one", seeds=[1])
+    run(tmp_path / "two", seeds=[0, 1])
+    alone, batched = _final_weights(tmp_path / "one"), _final_weights(tmp_path / "two")
+    assert torch.allclose(alone["w"][0], batched["w"][1], atol=1e-6)
+
+
+def test_nan_stops_the_run_with_the_step_and_keeps_good_checkpoints(tmp_path: Path) -> None:
+    cfg = CFG.replace(steps=3000, eval_every=5000, checkpoint_every=500)
+    agent = functools.partial(FakeAgent, nan_at=1500)
+    with pytest.raises(NonFiniteError, match=r"critic_loss .* seed 0 by step 2000.*ckpt_1500"):
+        run(tmp_path / "r", cfg, make_agent=agent)
+    assert [checkpoint.step_of(p) for p in checkpoint.list_steps(tmp_path / "r")] == [1000, 1500]
+    checkpoint.load(tmp_path / "r" / "checkpoints" / "ckpt_1500")  # still loadable
+
+
+def test_existing_folder_is_not_overwritten(tmp_path: Path) -> None:
+    run(tmp_path / "r")
+    with pytest.raises(UsageError, match="already exists; pass --resume"):
+        run(tmp_path / "r")
+    run(tmp_path / "r", overwrite=True)
+    (tmp_path / "other").mkdir()
+    (tmp_path / "other" / "precious.txt").write_text("keep me")
+    with pytest.raises(UsageError, match="not an stlc run folder"):
+        run(tmp_path / "other", overwrite=True)
+    assert (tmp_path / "other" / "precious.txt").exists()
+
+
+def test_resume_refuses_a_changed_config_or_seeds(tmp_path: Path) -> None:
+    run(tmp_path / "r", CFG.replace(steps=40))
+    with pytest.raises(UsageError, match=r"hidden: ckpt_40 has 32, now 64"):
+        run(tmp_path / "r", CFG.replace(hidden=64), resume=True)
+    with pytest.raises(UsageError, match=r"(?s)different run.*seeds: run.json has \[0\], this run has \[1\]"):
+        run(tmp_path / "r", seeds=[1], resume=True)
+
+
+def test_interrupt_finishes_the_episode_then_saves(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """The first Ctrl-C is simulated by raising the flag from inside the env at step 15."""
+    calls = {"n": 0}
+
+    class Interrupting(BandEnv):
+        def step(self, action):  # type: ignore[no-untyped-def]
+            calls["n"] += 1
+            if calls["n"] == 15:  # before the first evaluation, which steps envs too
+                flag.handle(2, None)
+            return super().step(action)
+
+    flag = StopFlag()
+    monkeypatch.setattr("stlc.train.loop.StopFlag", lambda: flag)
+    result = train(Interrupting, None, CFG, tmp_path / "r", make_agent=FakeAgent, progress="none")
+    assert result.status == "interrupted" and result.step == 20  # the episode ends at 20
+    assert checkpoint.step_of(result.checkpoint) == 20
+    with pytest.raises(KeyboardInterrupt):
+        flag.handle(2, None)  # the second one quits at once
+    np.testing.assert_equal(_final_weights(tmp_path / "r")["w"].shape, (1, 2, 1))
