@@ -63,6 +63,8 @@ def parse_seeds(text: str) -> list[int]:
 
 
 def _overrides(args: argparse.Namespace) -> dict[str, Any]:
+    from stlc.train.config import toml_value
+
     values: dict[str, Any] = {k: getattr(args, k) for k in _OPTIONS if getattr(args, k) is not None}
     if args.no_preprocess:
         values["preprocess"] = False
@@ -72,17 +74,8 @@ def _overrides(args: argparse.Namespace) -> dict[str, Any]:
         key, sep, raw = item.partition("=")
         if not sep:
             raise UsageError(f"--set expects KEY=VALUE, got {item!r}")
-        values[key.strip()] = _toml_value(key.strip(), raw.strip())
+        values[key.strip()] = toml_value(raw.strip())
     return values
-
-
-def _toml_value(key: str, raw: str) -> Any:
-    import tomllib
-
-    try:
-        return tomllib.loads(f"v = {raw}")["v"]
-    except tomllib.TOMLDecodeError:
-        return raw  # a bare word: a string such as --set device=cuda
 
 
 def _out_dir(args: argparse.Namespace) -> tuple[Path, bool]:

@@ -105,10 +105,15 @@ class TauDEngine:
         self._a = np.zeros((n_envs, n_u))
         self._flags = np.zeros((n_envs, fragment.M))
         self.k = 0
+        self._begun = False
 
     @property
     def done(self) -> bool:
         return self.k >= self.T
+
+    def recorded(self) -> np.ndarray:
+        """A view of x_0..x_k, (N, k+1, n_x), since the last :meth:`begin` (no rows before one)."""
+        return self.trajectory[:, : self.k + 1 if self._begun else 0]
 
     def seed(self, seeds: list[int | None]) -> None:
         self.delays.seed(seeds)
@@ -135,6 +140,7 @@ class TauDEngine:
         self.delays.reset()
         self.line.reset(None if self._per_step else self.delays.total)
         self.k = 0
+        self._begun = True
 
     def act(self, action: Any) -> np.ndarray:
         """Post a_k (clipped to the action bounds, so a^d stays in its Box) and return u_k."""

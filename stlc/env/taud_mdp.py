@@ -64,6 +64,14 @@ class TauDMDP(gymnasium.Wrapper, gymnasium.utils.RecordConstructorArgs):
         self._per_step_delays = self.engine.delays.model is not None
         self._over = True
 
+    @property
+    def trajectory(self) -> np.ndarray:
+        """The true plant states x_0..x_k of this (or the last) episode, (k+1, n_x).
+
+        A copy: ``info["robustness"]`` is computed from the record, which callers must not change.
+        """
+        return self.engine.recorded()[0].copy()
+
     def _obs(self) -> np.ndarray:
         return self.engine.write(np.empty((1, self.engine.state.dim), dtype=np.float32))[0]
 

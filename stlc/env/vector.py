@@ -83,6 +83,14 @@ class TauDMDPVectorEnv(VectorEnv):
         self._needs_reset = True
         self._started = False
 
+    @property
+    def trajectory(self) -> np.ndarray:
+        """The true plant states x_0..x_k of every env's current (or last) episode, (N, k+1, n_x).
+
+        A copy (whatever ``copy`` says): the robustness in the final info is computed from the record.
+        """
+        return self.engine.recorded().copy()
+
     def _out(self) -> np.ndarray:
         return self._obs.copy() if self.copy else self._obs
 

@@ -7,11 +7,17 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import sys
 from dataclasses import dataclass, fields
 from pathlib import Path
 from typing import Any, Mapping
 
 from stlc.errors import UsageError
+
+if sys.version_info >= (3, 11):
+    import tomllib
+else:  # Python 3.10: the same parser as the tomli backport (a declared dependency there)
+    import tomli as tomllib
 
 
 @dataclass(frozen=True)
@@ -133,10 +139,6 @@ def from_mapping(values: Mapping[str, Any], base: TrainConfig | None = None) -> 
 
 def load_toml(path: str | Path, base: TrainConfig | None = None) -> TrainConfig:
     """Read a TOML config (top-level keys or a ``[train]`` table)."""
-    try:
-        import tomllib
-    except ModuleNotFoundError:  # Python 3.10
-        import tomli as tomllib  # type: ignore[no-redef]
     path = Path(path)
     try:
         data = tomllib.loads(path.read_text(encoding="utf-8"))
@@ -145,6 +147,15 @@ def load_toml(path: str | Path, base: TrainConfig | None = None) -> TrainConfig:
     except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
         raise UsageError(f"config file {path} is not valid TOML: {exc}") from None
     return from_mapping(data.get("train", data), base)
+
+
+def toml_value(raw: str) -> Any:
+    """One ``--set KEY=VALUE`` value: TOML when it parses (``64``, ``true``, ``"x"``), else the
+    bare word as a string, so ``--set device=cuda`` needs no quotes."""
+    try:
+        return tomllib.loads(f"v = {raw}")["v"]
+    except tomllib.TOMLDecodeError:
+        return raw
 
 
 def dump_toml(cfg: TrainConfig) -> str:

@@ -55,13 +55,10 @@ class EnvBatch(Protocol):
         ...
 
 
-def _engine_trajectory(env: Any) -> np.ndarray | None:
-    """The τd-MDP's record of the true plant states x_0..x_k, (n, k+1, n_x); None if not a τd-MDP."""
-    engine = getattr(env, "engine", None)
-    traj = getattr(engine, "trajectory", None)
-    if traj is None:
-        return None
-    return np.array(traj[:, : int(engine.k) + 1])
+def _recorded_trajectory(env: Any) -> np.ndarray | None:
+    """A τd-MDP's ``trajectory`` (the true plant states of its last episode); None for other envs."""
+    traj = getattr(env, "trajectory", None)
+    return traj if isinstance(traj, np.ndarray) else None
 
 
 @dataclass
@@ -105,10 +102,10 @@ class SerialEnvs:
     def trajectories(self) -> list[np.ndarray] | None:
         out = []
         for env in self.envs:
-            traj = _engine_trajectory(env)
+            traj = _recorded_trajectory(env)
             if traj is None:
                 return None
-            out.append(traj[0])
+            out.append(traj)
         return out
 
     def close(self) -> None:
@@ -155,7 +152,7 @@ class VectorEnvs:
                           np.asarray(term, dtype=bool), np.asarray(trunc, dtype=bool), success, rho)
 
     def trajectories(self) -> list[np.ndarray] | None:
-        traj = _engine_trajectory(self.vec)
+        traj = _recorded_trajectory(self.vec)
         return None if traj is None else list(traj)
 
     def close(self) -> None:

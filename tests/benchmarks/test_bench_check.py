@@ -1,34 +1,17 @@
 """Parse + check speed: the paper's spec, and a generated spec with 2,000 sub-formulae.
 
-Run with ``pytest tests/benchmarks/test_bench_check.py --benchmark-enable``.  The big
-spec is a balanced ``and``/``or`` tree in parentheses (the parser caps nesting at 200
-levels; a flat 2,000-term chain would be 2,000 deep).
+Run with ``pytest tests/benchmarks/test_bench_check.py --benchmark-enable``; the specs
+come from ``bench_specs.py`` (this one adds an unused constant for the checker to resolve).
 """
 from __future__ import annotations
 
-from pathlib import Path
-
 import pytest
+from bench_specs import M, PAPER, generated_spec
 
 from stlc.check.checker import check
 from stlc.syntax.parser import parse
 
-PAPER = (Path(__file__).parents[2] / "specs" / "two_wheeled_robot.stl").read_text(encoding="utf-8")
-M = 2_000
-
-
-def generated_spec(m: int = M) -> str:
-    """``G[0,500] (φ_1 and φ_2 or ...)`` with ``m`` sub-formulae over three signals."""
-    subs = [f"{'GF'[k % 2]}[{k % 5},{k % 5 + k % 40}] "
-            f"(x <= {k % 7} and y >= -{k % 3}.5 or not abs(z - {k % 11}) < 0.25)"
-            for k in range(m)]
-    level = 0
-    while len(subs) > 1:
-        word = ("and", "or")[level % 2]
-        pairs = [f"({a} {word} {b})" for a, b in zip(subs[::2], subs[1::2])]
-        subs = pairs + (subs[-1:] if len(subs) % 2 else [])
-        level += 1
-    return f"signal x, y, z\nconst c = 3\nspec G[0,500] {subs[0]}\n"
+CONSTANTS = "const c = 3\n"
 
 
 @pytest.mark.benchmark(group="check")
@@ -39,7 +22,7 @@ def test_bench_parse_check_paper(benchmark) -> None:
 
 @pytest.mark.benchmark(group="check")
 def test_bench_parse_check_2000_subformulae(benchmark) -> None:
-    text = generated_spec()
+    text = generated_spec(declarations=CONSTANTS)
     checked = benchmark(lambda: check(parse(text, "generated.stl")))
     frag = checked.require_fragment()
     assert frag.M == M and frag.tau == 4 + 39 + 1 and checked.horizon == 500 + 43

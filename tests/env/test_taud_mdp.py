@@ -76,6 +76,18 @@ def test_is_success_and_robustness_equal_the_compiled_spec_on_the_trajectory(rea
     assert outcomes == {True, False}, "the test should see both outcomes"
 
 
+
+def test_trajectory_is_a_copy_of_the_true_plant_states_so_far(reachable_spec):
+    rec = RecordStates(TwoWheeledRobot())
+    env = TauDMDP(rec, reachable_spec, d_sc=1, d_ca=1, d_sc_max=1, d_ca_max=1)
+    assert env.trajectory.shape == (0, 3)                      # nothing recorded before a reset
+    rollout(env, 0, steps=5)
+    np.testing.assert_array_equal(env.trajectory, np.array(rec.states))
+    env.trajectory[:] = np.nan                                  # a copy: the record is untouched
+    run = rollout(env, 1)
+    np.testing.assert_array_equal(env.trajectory, np.array(rec.states))
+    assert run["infos"][-1]["robustness"] == float(reachable_spec.robustness(env.trajectory))
+
 def test_episode_is_T_steps_then_truncated(small_robot_spec):
     env = TauDMDP(TwoWheeledRobot(), small_robot_spec, 1, 1, 1, 1)
     run = rollout(env, 0)

@@ -59,6 +59,20 @@ def test_vector_env_equals_n_single_envs_in_lock_step(small_robot_spec, mode, kw
     assert ends == 2
 
 
+
+def test_vector_trajectory_equals_the_single_envs_trajectories(small_robot_spec):
+    vec, ref = pair(small_robot_spec, AutoresetMode.NEXT_STEP)
+    vec.reset(seed=7)
+    ref.reset(seed=7)
+    for _ in range(6):
+        actions = np.full((N, 2), 0.5, dtype=np.float32)
+        vec.step(actions)
+        ref.step(actions)
+    got = vec.trajectory
+    assert got.shape == (N, 7, 3)
+    for i, env in enumerate(ref.envs):
+        np.testing.assert_allclose(got[i], env.trajectory, rtol=1e-12)
+
 def test_next_step_autoreset_step_ignores_actions_and_returns_first_observations(small_robot_spec):
     vec = TauDMDPVectorEnv(TwoWheeledRobotBatch(N), small_robot_spec, *ARGS)
     vec.reset(seed=0)
