@@ -45,6 +45,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                    help="continue the run in DIR (or in --out)")
     p.add_argument("--overwrite", action="store_true", help="replace an existing run folder")
     p.add_argument("--progress", choices=("auto", "bar", "log", "none"), default="auto")
+    p.add_argument("--tensorboard", action="store_true",
+                   help="also log evaluations to DIR/tensorboard (pip install 'stlc[tensorboard]')")
     p.set_defaults(func=run)
 
 
@@ -70,6 +72,8 @@ def _overrides(args: argparse.Namespace) -> dict[str, Any]:
         values["preprocess"] = False
     if args.no_past_actions:
         values["past_actions"] = False
+    if args.tensorboard:
+        values["tensorboard"] = True
     for item in args.set:
         key, sep, raw = item.partition("=")
         if not sep:

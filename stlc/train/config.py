@@ -74,6 +74,8 @@ class TrainConfig:
     """Torch device: cpu or cuda."""
     threads: int = 0
     """torch.set_num_threads; 0 keeps torch's default."""
+    tensorboard: bool = False
+    """Also log each evaluation to DIR/tensorboard (needs the `stlc[tensorboard]` extra)."""
 
     def resolved_target_entropy(self, act_dim: int) -> float:
         return float(-act_dim) if self.target_entropy is None else float(self.target_entropy)

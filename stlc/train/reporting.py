@@ -7,7 +7,13 @@ from __future__ import annotations
 
 import sys
 import time
+from pathlib import Path
 from typing import Any, Mapping
+
+from stlc.errors import UsageError
+
+TENSORBOARD_KEYS = ("return_mean", "success_rate", "robustness_mean", "alpha",
+                    "critic_loss", "actor_loss", "steps_per_s")
 
 
 def _fmt(value: float | None, spec: str = ".3g") -> str:
@@ -17,7 +23,8 @@ def _fmt(value: float | None, spec: str = ".3g") -> str:
 class Reporter:
     """Progress of one run; ``mode`` is "bar", "log" or "none" ("auto" picks by TTY)."""
 
-    def __init__(self, mode: str | bool | None, total: int, initial: int, n_seeds: int) -> None:
+    def __init__(self, mode: str | bool | None, total: int, initial: int, n_seeds: int,
+                 tensorboard_dir: Path | None = None) -> None:
         if mode in (None, "auto"):
             mode = "bar" if sys.stderr.isatty() else "log"
         elif mode is True:
@@ -34,6 +41,7 @@ class Reporter:
                             file=sys.stderr)
         self._last_step = initial
         self._last_time = time.perf_counter()
+        self.scalars = open_tensorboard(tensorboard_dir) if tensorboard_dir else None
 
     def message(self, text: str) -> None:
         """A line that does not break the bar."""
@@ -57,6 +65,8 @@ class Reporter:
 
     def evaluation(self, step: int, rows: list[Mapping[str, Any]]) -> None:
         """One line per evaluation (mean over seeds when there are several)."""
+        if self.scalars is not None:
+            log_scalars(self.scalars, step, rows)
         if self.mode == "none" or not rows:
             return
         mean = {k: sum(float(r[k]) for r in rows) / len(rows)
@@ -69,3 +79,26 @@ class Reporter:
     def close(self) -> None:
         if self.bar is not None:
             self.bar.close()
+        if self.scalars is not None:
+            self.scalars.close()
+
+
+def open_tensorboard(directory: Path) -> Any:
+    """A SummaryWriter, or a clear error naming the extra to install."""
+    try:
+        from torch.utils.tensorboard import SummaryWriter
+    except ModuleNotFoundError:
+        raise UsageError("tensorboard logging needs the tensorboard package: "
+                         "pip install 'stlc[tensorboard]'") from None
+    return SummaryWriter(log_dir=str(directory))
+
+
+def log_scalars(writer: Any, step: int, rows: list[Mapping[str, Any]]) -> None:
+    """One scalar per progress.csv column and seed (``success_rate/seed_0``), and their mean."""
+    for key in TENSORBOARD_KEYS:
+        values = [float(r[key]) for r in rows if r.get(key) not in (None, "")]
+        for row, value in zip(rows, values):
+            writer.add_scalar(f"{key}/seed_{row['seed']}", value, step)
+        if values:
+            writer.add_scalar(f"{key}/mean", sum(values) / len(values), step)
+    writer.flush()

@@ -105,7 +105,8 @@ class Session:
         if st.step > cfg.steps:
             raise UsageError(f"the checkpoint is at step {st.step}, beyond steps = {cfg.steps}; "
                              "pass a larger --steps to continue")
-        rep = Reporter(progress, cfg.steps, st.step, self.S)
+        rep = Reporter(progress, cfg.steps, st.step, self.S,
+                       tensorboard_dir=self.out / "tensorboard" if cfg.tensorboard else None)
         flag.note = rep.message
         try:
             obs = self._reset_lanes(np.ones(self.S, dtype=bool))

@@ -23,7 +23,7 @@ if TYPE_CHECKING:
     from stlc.train.session import Session
 
 RESUMABLE = frozenset({"steps", "device", "threads", "eval_every", "checkpoint_every",
-                       "keep_checkpoints"})
+                       "keep_checkpoints", "tensorboard"})
 """Config fields a resumed run may change: run length and bookkeeping, not the algorithm."""
 
 

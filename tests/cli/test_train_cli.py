@@ -161,3 +161,35 @@ def test_ctrl_c_saves_and_prints_the_resume_command(tmp_path: Path) -> None:
     assert proc.returncode == 130, err
     assert f"resume with: stlc train --resume {out}" in err and "Traceback" not in err
     assert checkpoint.load_latest(out) is not None
+
+
+def test_tensorboard_logs_each_evaluation(capsys: pytest.CaptureFixture[str], spec: Path,
+                                          tmp_path: Path) -> None:
+    pytest.importorskip("tensorboard")
+    from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
+
+    rc, _ = stlc(capsys, "train", spec, "--out", tmp_path / "tb", "--tensorboard", *TINY)
+    assert rc == 0
+    events = EventAccumulator(str(tmp_path / "tb" / "tensorboard"))
+    events.Reload()
+    steps = [e.step for e in events.Scalars("success_rate/mean")]
+    assert steps == [12, 24]
+    assert "critic_loss/seed_0" in events.Tags()["scalars"]
+
+
+def test_tensorboard_missing_package_is_a_clean_error(monkeypatch: pytest.MonkeyPatch) -> None:
+    import builtins
+
+    from stlc.errors import UsageError
+    from stlc.train.reporting import open_tensorboard
+
+    real_import = builtins.__import__
+
+    def no_tensorboard(name: str, *args: object, **kwargs: object) -> object:
+        if name == "torch.utils.tensorboard":
+            raise ModuleNotFoundError(name)
+        return real_import(name, *args, **kwargs)
+
+    monkeypatch.setattr(builtins, "__import__", no_tensorboard)
+    with pytest.raises(UsageError, match="stlc\\[tensorboard\\]"):
+        open_tensorboard(Path("unused"))
