@@ -44,10 +44,11 @@ class Reporter:
         self.scalars = open_tensorboard(tensorboard_dir) if tensorboard_dir else None
 
     def message(self, text: str) -> None:
-        """A line that does not break the bar."""
+        """A line that does not break the bar, printed in every mode: "none" silences the
+        progress (bar, evaluation lines), never what Ctrl-C did and how to resume."""
         if self.bar is not None:
             self.bar.write(text, file=sys.stderr)
-        elif self.mode != "none":
+        else:
             print(text, file=sys.stderr, flush=True)
 
     def tick(self, step: int, stats: Mapping[str, float | None]) -> None:

@@ -50,11 +50,16 @@ def fsync_dir(path: Path) -> None:
 def write_atomic(path: Path, data: bytes) -> None:
     """Write ``data`` to ``path`` so that readers see the old file or the new one, never half."""
     tmp = path.with_name(f".{path.name}.tmp{os.getpid()}")
-    with open(tmp, "wb") as fh:
-        fh.write(data)
-        fh.flush()
-        os.fsync(fh.fileno())
-    os.replace(tmp, path)
+    try:
+        with open(tmp, "wb") as fh:
+            fh.write(data)
+            fh.flush()
+            os.fsync(fh.fileno())
+        os.replace(tmp, path)
+    except OSError as exc:  # a full disk, a read-only folder: a message, not a traceback
+        tmp.unlink(missing_ok=True)
+        raise UsageError(f"could not write {path}: {exc.strerror or exc}; "
+                         "the previous version and the checkpoints are intact") from None
     fsync_dir(path.parent)
 
 
@@ -78,9 +83,12 @@ def check_out(out: Path, *, resume: bool, overwrite: bool) -> bool:
 def prepare(out_dir: str | Path, *, resume: bool, overwrite: bool) -> Path:
     """Check the output folder (see :func:`check_out`), clear it if asked, create it."""
     out = Path(out_dir)
-    if check_out(out, resume=resume, overwrite=overwrite):
-        shutil.rmtree(out)
-    (out / "checkpoints").mkdir(parents=True, exist_ok=True)
+    try:
+        if check_out(out, resume=resume, overwrite=overwrite):
+            shutil.rmtree(out)
+        (out / "checkpoints").mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise UsageError(f"cannot create the run folder {out}: {exc.strerror or exc}") from None
     return out
 
 
@@ -115,10 +123,14 @@ class ProgressLog:
         if not self.path.exists() or self.path.stat().st_size == 0:
             writer.writeheader()
         writer.writerows({k: _fmt(row.get(k)) for k in PROGRESS_COLUMNS} for row in rows)
-        with open(self.path, "a", encoding="utf-8") as fh:
-            fh.write(buf.getvalue())
-            fh.flush()
-            os.fsync(fh.fileno())
+        try:
+            with open(self.path, "a", encoding="utf-8") as fh:
+                fh.write(buf.getvalue())
+                fh.flush()
+                os.fsync(fh.fileno())
+        except OSError as exc:  # a full disk: stop cleanly; resume cuts a torn last line
+            raise UsageError(f"could not append to {self.path}: {exc.strerror or exc}; "
+                             "the checkpoints already written are intact") from None
 
     def truncate_after(self, step: int) -> None:
         """Drop rows written after ``step`` (they will be recomputed by the resumed run)."""

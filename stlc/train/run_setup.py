@@ -28,18 +28,24 @@ class RunPlan:
 def load_spec(path: str | Path) -> tuple[Any, str]:
     """Compile the spec at ``path`` and require the τd-MDP fragment; also return its text."""
     import stlc
+    from stlc.syntax.source import MAX_SOURCE_BYTES
 
     path = Path(path)
     try:
-        text = path.read_text(encoding="utf-8")
+        # bounded like the parser's own read: a 100 MB file or /dev/zero is refused by the
+        # size cap in stlc.load below, never read whole into memory here
+        with path.open("rb") as handle:
+            data = handle.read(MAX_SOURCE_BYTES + 1)
     except FileNotFoundError:
         raise UsageError(f"spec file {path} not found") from None
     except IsADirectoryError:
         raise UsageError(f"spec file {path} is a directory") from None
-    except UnicodeDecodeError:
-        text = ""  # stlc.load reports the byte offset
-    spec = stlc.load(path)
+    except OSError as exc:
+        raise UsageError(f"cannot read spec file {str(path)!r}: {exc.strerror or exc}") from None
+    spec = stlc.load(path)  # size cap, byte offsets of bad UTF-8, every spec error
     spec.checked.require_fragment()
+    # the text that is hashed into run.json, exactly as read_text() gave it (universal newlines)
+    text = data.decode("utf-8", "replace").replace("\r\n", "\n").replace("\r", "\n")
     return spec, text
 
 

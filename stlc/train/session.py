@@ -49,6 +49,7 @@ class Session:
         self.recent: deque[float] = deque(maxlen=10 * self.S)
         self.train_time = 0.0
         self.last_eval_step = 0
+        self.finite_at = 0  # the last step at which every update output was checked finite
         self.wall_base, self.t_open = 0.0, now()
 
     # ------------------------------------------------------------------ setup
@@ -70,7 +71,7 @@ class Session:
         self.buffer = self._buffer()
         if resume:
             restore(self)
-            self.last_eval_step = self.state.step
+            self.last_eval_step = self.finite_at = self.state.step
             self.recent.extend(self.state.recent_returns)
             self.wall_base, self.t_open = self.state.wall_time_s, now()
         info = {**self.run_info, **self.identity, "obs_dim": self.obs_dim, "act_dim": self.act_dim}
@@ -196,15 +197,16 @@ class Session:
     def _check_finite(self) -> None:
         bad = self.stats.first_bad()
         if bad is None:
+            self.finite_at = self.state.step
             return
         key, s = bad
-        start = self.state.step - CHECK_EVERY + 1
         last = f"the last good checkpoint is {self.last_ckpt}" if self.last_ckpt \
             else "no checkpoint was written"
+        # checks run every CHECK_EVERY steps and at each evaluation and checkpoint, so the
+        # last one passed bounds when it went bad better than CHECK_EVERY does
         raise NonFiniteError(
             f"training diverged: {key} became non-finite (NaN/inf) for seed {self.seeds[s]} "
-            f"by step {self.state.step} (checked every {CHECK_EVERY} steps, so at or after "
-            f"step {max(start, 1)}); stopping; {last}")
+            f"by step {self.state.step} (still finite at step {self.finite_at}); stopping; {last}")
 
     def _evaluate(self, rep: Reporter) -> None:
         self._check_finite()
