@@ -29,7 +29,7 @@ from stlc.check.spec import CheckedSpec
 from stlc.compile import runtime
 from stlc.compile.numpy_backend import ROB, SAT, ProgramShape, compile_source, emit_numpy_program
 from stlc.compile.plan import Plan, horizon, lower
-from stlc.compile.text import to_text
+from stlc.syntax.printer import to_text
 from stlc.compile.writer import Writer
 from stlc.errors import TraceError
 from stlc.syntax.ast import Always, interval_bounds
