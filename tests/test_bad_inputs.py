@@ -40,15 +40,15 @@ sys.path[:0] = [str(HERE / "env"), str(HERE / "train")]  # plants.py (tests/env)
 import stlc  # noqa: E402
 import stlc.env  # noqa: E402,F401  (registers stlc/TwoWheeledRobot-v0)
 import stlc.cli.train_cmd  # noqa: E402,F401  (imported up front: row 14 measures memory)
-import stlc.train.loop  # noqa: E402,F401
-import stlc.train.run_setup  # noqa: E402,F401
+import stlc.training.loop  # noqa: E402,F401
+import stlc.training.run_setup  # noqa: E402,F401
 from plants import Integrator  # noqa: E402
 from stlc.cli.main import main  # noqa: E402
 from stlc.env.robot import TwoWheeledRobot, TwoWheeledRobotBatch  # noqa: E402
 from stlc.env.taud_mdp import TauDMDP  # noqa: E402
 from stlc.errors import (SpecEncodingError, SpecError, SpecFragmentError, SpecNameError,  # noqa: E402
                          SpecSyntaxError, SpecTooDeepError, SpecValueError, TraceError)
-from stlc.train import checkpoint  # noqa: E402
+from stlc.training import checkpoint  # noqa: E402
 
 PENDULUM = ROOT / "specs" / "pendulum_swing_up.stl"
 XY = "signal x, y\n"
@@ -622,7 +622,7 @@ def test_row18_the_same_seed_gives_the_same_delays_and_noise(capsys, tmp_path):
 
 
 # ============================================================================ training runs
-# detailed: tests/train/test_loop.py, test_loop_signals.py (real processes), test_checkpoint.py,
+# detailed: tests/training/test_loop.py, test_loop_signals.py (real processes), test_checkpoint.py,
 # tests/cli/test_train_cli.py
 
 SMALL_TEXT = """\
@@ -677,7 +677,7 @@ def ctrl_c() -> None:
 
 
 def test_row19_ctrl_c_saves_and_prints_the_resume_command(capsys, tmp_path, monkeypatch):
-    # real processes: tests/train/test_loop_signals.py, tests/cli/test_train_cli.py::test_ctrl_c_...
+    # real processes: tests/training/test_loop_signals.py, tests/cli/test_train_cli.py::test_ctrl_c_...
     spec, out = write_spec(tmp_path, SMALL_TEXT, "small.stl"), tmp_path / "run"
     count_plant_steps(monkeypatch, lambda n: ctrl_c() if n == 18 else None)  # mid-episode 2
     code, _, err = stlc_cli(capsys, "train", spec, "--out", out, *tiny(10_000, eval_every=1000))
@@ -710,7 +710,7 @@ def test_row19_a_second_ctrl_c_exits_cleanly_and_keeps_the_checkpoints(capsys, t
 ], ids=["during_checkpoint", "during_progress_csv"])
 def test_row20_a_full_disk_stops_cleanly_and_keeps_the_previous_checkpoint(
         capsys, tmp_path, monkeypatch, eval_every, full_from, message):
-    # unit level: tests/train/test_checkpoint.py::test_a_full_disk_leaves_the_previous_checkpoint
+    # unit level: tests/training/test_checkpoint.py::test_a_full_disk_leaves_the_previous_checkpoint
     spec, out = write_spec(tmp_path, SMALL_TEXT, "small.stl"), tmp_path / "run"
     real_fsync, disk = os.fsync, {"full": False}
 
@@ -735,7 +735,7 @@ def test_row20_a_full_disk_stops_cleanly_and_keeps_the_previous_checkpoint(
 
 KILL_DURING_SAVE = """
 import os, signal, sys
-from stlc.train import checkpoint
+from stlc.training import checkpoint
 write = checkpoint._write
 def dying(path, data):
     if path.parent.name.startswith(".tmp-ckpt_36") and path.name == "buffer.safetensors":
@@ -788,7 +788,7 @@ class _Marker:
     ("pickle", "cannot parse: "),
 ])
 def test_row21_a_corrupt_checkpoint_names_the_last_good_one(capsys, run_copy, tmp_path, damage, reason):
-    # unit level: tests/train/test_checkpoint.py::test_corrupt_latest_is_refused_naming_the_last_good
+    # unit level: tests/training/test_checkpoint.py::test_corrupt_latest_is_refused_naming_the_last_good
     ck = checkpoint.checkpoints_dir(run_copy) / "ckpt_24"
     marker = tmp_path / "unpickled"
     if damage == "flip_byte":
@@ -827,7 +827,7 @@ def test_row22_a_checkpoint_of_another_spec_env_or_version_is_refused(capsys, ru
     assert code == 2 and 'env_id: run.json has "stlc/TwoWheeledRobot-v0", this run has "Pendulum-v1"' in err
     assert "action_space: run.json has" in err
     with monkeypatch.context() as m:
-        m.setattr("stlc.train.session_io.__version__", "99.0")
+        m.setattr("stlc.training.session_io.__version__", "99.0")
         code, _, err = stlc_cli(capsys, "train", "--resume", run_copy)
     assert code == 2 and f'stlc_version: run.json has "{stlc.__version__}", this run has "99.0"' in err
     code, _, err = stlc_cli(capsys, "train", "--resume", run_copy, "--set", "hidden=64")
@@ -844,8 +844,8 @@ def test_row22_a_checkpoint_of_another_spec_env_or_version_is_refused(capsys, ru
 
 @pytest.mark.parametrize("poison", ["alpha", "q"])
 def test_row23_nan_stops_with_the_step_and_keeps_good_checkpoints(capsys, tmp_path, monkeypatch, poison):
-    # unit level: tests/train/test_loop.py::test_nan_stops_the_run_with_the_step_and_keeps_...
-    from stlc.train.sac import SACAgent
+    # unit level: tests/training/test_loop.py::test_nan_stops_the_run_with_the_step_and_keeps_...
+    from stlc.sac.agent import SACAgent
 
     spec, out = write_spec(tmp_path, SMALL_TEXT, "small.stl"), tmp_path / "run"
     assert stlc_cli(capsys, "train", spec, "--out", out, *tiny(12))[0] == 0

@@ -18,10 +18,11 @@ from typing import Callable, Literal, Union
 
 from stlc.check import rewrite as rw
 from stlc.check.spec import Fragment, SubFormula
+from stlc.check.state_formula import _BOOLEAN, is_predicate, is_state_formula
 from stlc.check.walk import preorder
 from stlc.errors import SpecFragmentError
 from stlc.syntax.ast import (
-    Always, And, BoolConst, Comparison, Eventually, Implies, Node, Not, Or, Until,
+    Always, And, BoolConst, Eventually, Implies, Node, Not, Or, Until,
     interval_bounds,
 )
 
@@ -32,29 +33,7 @@ RULE_STATE = "ϕ ::= ψ | ¬ϕ | ϕ ∧ ϕ | ϕ ∨ ϕ"
 MAX_SUBFORMULAS = 100_000
 GENERAL = "it is valid STL: evaluate it with the general evaluator (`stlc.load(path)`)"
 
-_BOOLEAN = (Not, And, Or, Implies)
 Show = Callable[[Node], str]
-
-
-def is_predicate(node: Node) -> bool:
-    """ψ: a comparison of arithmetic expressions, or ``true``/``false``."""
-    return isinstance(node, (Comparison, BoolConst))
-
-
-def is_state_formula(node: Node) -> bool:
-    """ϕ: predicates under not/and/or/implies, no temporal operator anywhere.
-
-    >>> from stlc.syntax.ast import Interval, Number, SignalRef
-    >>> p = Comparison("<=", SignalRef("x", 0), Number(1.0))
-    >>> is_state_formula(Not(And(p, p)))
-    True
-    >>> is_state_formula(Always(Interval(Number(0.0), Number(1.0)), p))
-    False
-    """
-    for n in preorder(node, lambda n: isinstance(n, _BOOLEAN)):
-        if not isinstance(n, _BOOLEAN) and not is_predicate(n):
-            return False
-    return True
 
 
 def is_subformula(node: Node) -> bool:

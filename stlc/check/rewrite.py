@@ -10,6 +10,7 @@ from __future__ import annotations
 
 from typing import Callable, Optional, Union
 
+from stlc.check.state_formula import is_state_formula
 from stlc.check.walk import children
 from stlc.syntax.ast import (
     Always, And, BoolConst, Comparison, Eventually, Implies, Node, Not, Or, Until,
@@ -102,8 +103,6 @@ def negation(node: Node, show: Show, depth: int = 0) -> Piece:
 
     Raises :class:`NoRewrite` for until (its dual is not an until) or when too deep.
     """
-    from stlc.check.fragment import is_state_formula
-
     if depth > _DEPTH:
         raise NoRewrite
     if isinstance(node, Not):

@@ -43,7 +43,7 @@ def robustness_summary(rho: np.ndarray) -> dict[str, Any]:
 
 def run(args: argparse.Namespace) -> int:
     from stlc.errors import UsageError
-    from stlc.train.evaluate import evaluate_run
+    from stlc.training.evaluate import evaluate_run
 
     if args.episodes is not None and args.episodes <= 0:
         raise UsageError(f"--episodes must be > 0, got {args.episodes}")
@@ -68,8 +68,8 @@ def run(args: argparse.Namespace) -> int:
 
 
 def _figures(ev: Any, args: argparse.Namespace, out: Path) -> None:
-    from stlc.train.envs import ROBOT_ID
-    from stlc.train.plots import plot_robustness, plot_trajectories, regions_of
+    from stlc.training.envs import ROBOT_ID
+    from stlc.training.plots import plot_robustness, plot_trajectories, regions_of
 
     res = ev.result
     i = ev.seeds.index(args.seed) if args.seed is not None else 0

@@ -19,7 +19,7 @@ os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
 from typing import Sequence
 
 # sub-command modules, in the order `stlc --help` lists them
-COMMANDS = ("check", "compile", "train", "eval", "plot")
+COMMANDS = ("check", "compile", "train", "sweep", "eval", "plot", "export")
 
 
 def build_parser() -> argparse.ArgumentParser:

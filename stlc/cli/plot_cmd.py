@@ -32,7 +32,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from stlc.train.plots import csv_curve, plot_curves, runs_curve
+    from stlc.training.plots import csv_curve, plot_curves, runs_curve
 
     if args.label and len(args.label) != len(args.runs):
         raise UsageError(f"--label given {len(args.label)} times for {len(args.runs)} run folders; "

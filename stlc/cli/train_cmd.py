@@ -35,7 +35,12 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     seeds = p.add_mutually_exclusive_group()
     seeds.add_argument("--seed", type=int, metavar="S", help="one seed (default 0)")
     seeds.add_argument("--seeds", metavar="LIST", help="several seeds trained together, e.g. 0-7 or 0,3,5")
+    p.add_argument("--preset", metavar="NAME",
+                   help="start from a named config: paper (the text of the paper), authors "
+                        "(the authors' code: warm-up, wrapped heading, sequential SAC update)")
     p.add_argument("--config", metavar="FILE", help="TOML file of TrainConfig fields")
+    p.add_argument("--env-option", action="append", default=[], metavar="KEY=VALUE",
+                   help="a keyword argument of the plant, e.g. --env-option wrap_angle=true")
     p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                    help="override one config field (TOML value), e.g. --set hidden=64")
     p.add_argument("--device", choices=("cpu", "cuda"))
@@ -65,7 +70,7 @@ def parse_seeds(text: str) -> list[int]:
 
 
 def _overrides(args: argparse.Namespace) -> dict[str, Any]:
-    from stlc.train.config import toml_value
+    from stlc.config import toml_value
 
     values: dict[str, Any] = {k: getattr(args, k) for k in _OPTIONS if getattr(args, k) is not None}
     if args.no_preprocess:
@@ -75,11 +80,22 @@ def _overrides(args: argparse.Namespace) -> dict[str, Any]:
     if args.tensorboard:
         values["tensorboard"] = True
     for item in args.set:
-        key, sep, raw = item.partition("=")
-        if not sep:
-            raise UsageError(f"--set expects KEY=VALUE, got {item!r}")
-        values[key.strip()] = toml_value(raw.strip())
+        key, raw = _key_value(item, "--set")
+        values[key] = toml_value(raw)
+    options = dict(values.get("env_options", {}))
+    for item in args.env_option:
+        key, raw = _key_value(item, "--env-option")
+        options[key] = toml_value(raw)
+    if options:
+        values["env_options"] = options
     return values
+
+
+def _key_value(item: str, flag: str) -> tuple[str, str]:
+    key, sep, raw = item.partition("=")
+    if not sep or not key.strip():
+        raise UsageError(f"{flag} expects KEY=VALUE, got {item!r}")
+    return key.strip(), raw.strip()
 
 
 def _out_dir(args: argparse.Namespace) -> tuple[Path, bool]:
@@ -94,20 +110,23 @@ def _out_dir(args: argparse.Namespace) -> tuple[Path, bool]:
 
 
 def run(args: argparse.Namespace) -> int:
-    from stlc.train.loop import train
-    from stlc.train.run_dir import check_out
-    from stlc.train.run_setup import plan_run
+    from stlc.training.loop import train
+    from stlc.training.run_dir import check_out
+    from stlc.training.run_setup import plan_run
 
     out, resume = _out_dir(args)
     if resume and args.overwrite:
         raise UsageError("--resume and --overwrite contradict each other; choose one")
     check_out(out, resume=resume, overwrite=args.overwrite)  # before the slow work
     seeds = parse_seeds(args.seeds) if args.seeds else ([args.seed] if args.seed is not None else None)
-    plan = plan_run(spec_path=args.spec, env_id=args.env, seeds=seeds, overrides=_overrides(args),
+    overrides = _overrides(args)
+    if args.preset:
+        overrides = {"preset": args.preset, **overrides}
+    plan = plan_run(spec_path=args.spec, env_id=args.env, seeds=seeds, overrides=overrides,
                     config_file=args.config, out=out, resume=resume, command=command_line())
     result = train(plan.env_factory, plan.spec, plan.config, out, seeds=plan.seeds,
                    resume=resume, progress=args.progress, overwrite=args.overwrite,
-                   run_info=plan.run_info)
+                   run_info=plan.run_info, spec_text=plan.spec_text)
     if result.status == "interrupted":
         return 130
     print(f"done: {result.step} steps; checkpoint {result.checkpoint}\n"

@@ -21,7 +21,7 @@ from typing import Any
 
 import numpy as np
 
-from stlc.compile.gates import Gates, StateFormulas, pack
+from stlc.compile.gates import Gates, StateFormulas
 from stlc.compile.runtime import reward_values
 from stlc.errors import TraceError
 from stlc.syntax.ast import Always, And, BoolConst, Eventually, Implies, Not, Or

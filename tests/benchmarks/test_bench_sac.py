@@ -24,9 +24,9 @@ import torch
 import torch.nn.functional as F
 from torch import nn
 
-from stlc.train.buffer import Batch, ReplayBuffer
-from stlc.train.config import TrainConfig
-from stlc.train.sac import SACAgent
+from stlc.sac.buffer import Batch, ReplayBuffer
+from stlc.config import TrainConfig
+from stlc.sac.agent import SACAgent
 
 OBS, ACT, BATCH, HIDDEN = 25, 2, 64, 256
 LOOP_STEPS = 100

@@ -14,7 +14,7 @@ from pathlib import Path
 import pytest
 
 from stlc.cli.main import main
-from stlc.train import checkpoint
+from stlc.training import checkpoint
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -89,9 +89,36 @@ def test_existing_folder(capsys: pytest.CaptureFixture[str], spec: Path, tmp_pat
 
 def test_train_writes_the_run_folder(trained: Path) -> None:
     names = sorted(p.name for p in trained.iterdir())
-    assert names == ["checkpoints", "config.toml", "progress.csv", "run.json"]
+    assert names == ["checkpoints", "config.toml", "progress.csv", "run.json", "spec.stl"]
     assert [p.name for p in checkpoint.list_steps(trained)] == ["ckpt_12", "ckpt_24"]
     assert "hidden = 32" in (trained / "config.toml").read_text()
+
+
+def test_a_run_folder_is_portable(capsys: pytest.CaptureFixture[str], trained: Path,
+                                  tmp_path: Path) -> None:
+    """The run keeps its spec; run.json names no absolute path; a moved folder evaluates."""
+    import json
+
+    spec = trained.parent / "small.stl"
+    info = json.loads((trained / "run.json").read_text())
+    assert info["spec_path"] == "spec.stl"
+    assert (trained / "spec.stl").read_text() == spec.read_text()
+    for key, value in info.items():
+        if key not in ("command", "resumed_by"):  # the command is the user's own text
+            assert str(trained.parent) not in json.dumps(value), key
+    moved = _copy(trained, tmp_path / "elsewhere" / "run")
+    spec.rename(spec.with_suffix(".gone"))  # the original spec is no longer there
+    try:
+        rc, out = stlc(capsys, "eval", moved, "--episodes", "2", "--out-dir", tmp_path / "ev")
+    finally:
+        spec.with_suffix(".gone").rename(spec)
+    assert rc == 0, out
+
+
+def test_the_thread_choice_is_recorded(trained: Path) -> None:
+    import json
+
+    assert json.loads((trained / "run.json").read_text())["threads"] == {"threads": 1, "how": "config"}
 
 
 def test_eval_and_plot(capsys: pytest.CaptureFixture[str], trained: Path, tmp_path: Path) -> None:
@@ -181,7 +208,7 @@ def test_tensorboard_missing_package_is_a_clean_error(monkeypatch: pytest.Monkey
     import builtins
 
     from stlc.errors import UsageError
-    from stlc.train.reporting import open_tensorboard
+    from stlc.training.reporting import open_tensorboard
 
     real_import = builtins.__import__
 

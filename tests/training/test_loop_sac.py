@@ -6,9 +6,9 @@ from pathlib import Path
 import pytest
 import torch
 
-from stlc.train import checkpoint
-from stlc.train.config import TrainConfig
-from stlc.train.loop import train
+from stlc.training import checkpoint
+from stlc.config import TrainConfig
+from stlc.training.loop import train
 from test_loop_fakes import BandEnv
 
 CFG = TrainConfig(steps=40, hidden=32, buffer_size=100, batch_size=8, learning_starts=10,

@@ -7,15 +7,12 @@ kernels on fixed buffers.
 """
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
+from typing import Any
 
 import torch
 
-from stlc.train.fused import HALF_LOG_2PI, LOG_2
-from stlc.train.networks import MLPPass
-
-if TYPE_CHECKING:
-    from stlc.train.sac import SACAgent
+from stlc.sac.fused import HALF_LOG_2PI, LOG_2
+from stlc.sac.networks import MLPPass
 
 
 class Workspace:
@@ -25,7 +22,7 @@ class Workspace:
     inputs ``(S, 2, rows, D + A)`` seen as ``(2S, rows, D + A)``.
     """
 
-    def __init__(self, agent: SACAgent, B: int) -> None:
+    def __init__(self, agent: Any, B: int) -> None:
         S, D, A, dt, dev = agent.n_seeds, agent.obs_dim, agent.act_dim, agent.dtype, agent.device
         G = 2 * S
         new = lambda *shape, dtype=dt: torch.empty(shape, dtype=dtype, device=dev)  # noqa: E731

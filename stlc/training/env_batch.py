@@ -127,11 +127,12 @@ class VectorEnvs:
         self.single_action_space = vec.single_action_space
 
     @classmethod
-    def robot(cls, n: int, spec: Any, config: Any, obs_scale: Any) -> "VectorEnvs":
+    def robot(cls, n: int, spec: Any, config: Any, obs_scale: Any,
+              options: dict[str, Any] | None = None) -> "VectorEnvs":
         from stlc.env.robot import TwoWheeledRobotBatch
         from stlc.env.vector import TauDMDPVectorEnv
 
-        vec = TauDMDPVectorEnv(TwoWheeledRobotBatch(n), spec, config.d_sc, config.d_ca,
+        vec = TauDMDPVectorEnv(TwoWheeledRobotBatch(n, **(options or {})), spec, config.d_sc, config.d_ca,
                                config.d_sc_max, config.d_ca_max, preprocess=config.preprocess,
                                past_actions=config.past_actions, beta=config.beta,
                                obs_scale=obs_scale, autoreset_mode="Disabled")

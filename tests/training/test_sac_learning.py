@@ -10,9 +10,9 @@ import numpy as np
 import pytest
 import torch
 
-from stlc.train.buffer import ReplayBuffer
-from stlc.train.config import TrainConfig
-from stlc.train.sac import SACAgent
+from stlc.sac.buffer import ReplayBuffer
+from stlc.config import TrainConfig
+from stlc.sac.agent import SACAgent
 
 T = 50
 STEPS, WARMUP, LEARNING_STARTS = 3000, 500, 256

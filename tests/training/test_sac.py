@@ -11,9 +11,9 @@ import numpy as np
 import pytest
 import torch
 
-from stlc.train.buffer import Batch, ReplayBuffer
-from stlc.train.config import TrainConfig
-from stlc.train.sac import STATS, SACAgent
+from stlc.sac.buffer import Batch, ReplayBuffer
+from stlc.config import TrainConfig
+from stlc.sac.agent import STATS, SACAgent
 
 S, D, A, B, H = 2, 2, 1, 5, 3
 LOW, HIGH = np.array([-2.0]), np.array([1.0])
@@ -290,7 +290,7 @@ def test_load_state_dict_refuses_a_mismatch() -> None:
 
 @pytest.mark.parametrize("fused", [True, False])
 def test_flat_adam_matches_torch_adam(fused: bool) -> None:
-    from stlc.train.fused import FlatAdam
+    from stlc.sac.fused import FlatAdam
 
     p = torch.linspace(-1, 1, 11, dtype=torch.float64)
     ref = p.clone().requires_grad_(True)

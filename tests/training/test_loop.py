@@ -11,10 +11,11 @@ import pytest
 import torch
 
 from stlc.errors import UsageError
-from stlc.train import checkpoint
-from stlc.train.config import TrainConfig
-from stlc.train.loop import NonFiniteError, StopFlag, train
-from stlc.train.run_dir import PROGRESS_COLUMNS
+from stlc.training import checkpoint
+from stlc.config import TrainConfig
+from stlc.training.control import NonFiniteError, StopFlag
+from stlc.training.loop import train
+from stlc.training.run_dir import PROGRESS_COLUMNS
 from test_loop_fakes import BandEnv, FakeAgent
 
 CFG = TrainConfig(steps=60, hidden=32, buffer_size=200, batch_size=8, learning_starts=20,
@@ -125,7 +126,7 @@ def test_interrupt_finishes_the_episode_then_saves(tmp_path: Path, monkeypatch: 
             return super().step(action)
 
     flag = StopFlag()
-    monkeypatch.setattr("stlc.train.loop.StopFlag", lambda: flag)
+    monkeypatch.setattr("stlc.training.loop.StopFlag", lambda: flag)
     result = train(Interrupting, None, CFG, tmp_path / "r", make_agent=FakeAgent, progress="none")
     assert result.status == "interrupted" and result.step == 20  # the episode ends at 20
     assert checkpoint.step_of(result.checkpoint) == 20

@@ -29,7 +29,7 @@ import safetensors.torch
 import torch
 
 from stlc.errors import UsageError
-from stlc.train.run_dir import fsync_dir
+from stlc.training.run_dir import fsync_dir
 
 FORMAT = 1
 MANIFEST = "MANIFEST.json"

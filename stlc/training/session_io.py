@@ -1,4 +1,4 @@
-"""Saving a :class:`~stlc.train.session.Session` to a checkpoint and resuming it.
+"""Saving a :class:`~stlc.training.session.Session` to a checkpoint and resuming it.
 
 What must match for a resume (else it is refused, showing the difference): the
 run's identity (spec sha256, env id, observation/action spaces, seeds, stlc
@@ -9,18 +9,16 @@ from __future__ import annotations
 import shlex
 import sys
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, Mapping
+from typing import Any, Mapping
 
 import torch
 
 from stlc import __version__
 from stlc.errors import UsageError
-from stlc.train import checkpoint
-from stlc.train.loop_state import LoopState
-from stlc.train.run_dir import read_run_json
-
-if TYPE_CHECKING:
-    from stlc.train.session import Session
+from stlc.training import checkpoint
+from stlc.training.control import NonFiniteError
+from stlc.training.loop_state import LoopState
+from stlc.training.run_dir import read_run_json
 
 RESUMABLE = frozenset({"steps", "device", "threads", "eval_every", "checkpoint_every",
                        "keep_checkpoints", "tensorboard"})
@@ -45,13 +43,11 @@ def _require_finite(weights: Mapping[str, torch.Tensor], step: int) -> None:
     if floats and not bool(torch.stack([torch.isfinite(t).all() for t in floats]).all()):
         bad = next(k for k, t in weights.items()
                    if torch.is_floating_point(t) and not bool(torch.isfinite(t).all()))
-        from stlc.train.loop import NonFiniteError
-
         raise NonFiniteError(f"training diverged: weight {bad} is non-finite at step {step}; "
                              "not writing a checkpoint (the previous ones stay intact)")
 
 
-def save_checkpoint(s: "Session", name: str, *, with_buffer: bool) -> Path:
+def save_checkpoint(s: Any, name: str, *, with_buffer: bool) -> Path:
     """Write checkpoint ``name`` of session ``s`` (``best``: weights only)."""
     st = s.state
     weights = s.agent.state_dict()
@@ -78,7 +74,7 @@ def note(text: str) -> None:
     print(text, file=sys.stderr, flush=True)
 
 
-def restore(s: "Session") -> None:
+def restore(s: Any) -> None:
     """Load the newest good checkpoint into ``s``: agent, buffer, RNGs, counters, stats."""
     checkpoint.check_compatible(read_run_json(s.out), s.identity, "run.json")
     ck = checkpoint.load_latest(s.out)

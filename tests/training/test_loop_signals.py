@@ -10,7 +10,7 @@ from pathlib import Path
 
 import pytest
 
-from stlc.train import checkpoint
+from stlc.training import checkpoint
 
 HERE = Path(__file__).resolve().parent
 ROOT = HERE.parents[1]
@@ -19,8 +19,8 @@ SCRIPT = """
 import sys, time
 sys.path.insert(0, {here!r})
 from test_loop_fakes import BandEnv, FakeAgent
-from stlc.train.config import TrainConfig
-from stlc.train.loop import train
+from stlc.config import TrainConfig
+from stlc.training.loop import train
 
 
 class Announcing(BandEnv):

@@ -12,7 +12,7 @@ from typing import Any, Mapping, Sequence
 import numpy as np
 import torch
 
-from stlc.train.env_batch import ACTION_STREAM
+from stlc.training.env_batch import ACTION_STREAM
 
 # progress.csv column ← candidate keys of SACAgent.update's outputs
 LOSS_COLUMNS = {"critic_loss": ("critic_loss", "loss_q", "q_loss", "qf_loss"),

@@ -52,7 +52,7 @@ class Curve:
 
 def runs_curve(label: str, run_dirs: Sequence[Path]) -> Curve:
     """One curve from the progress.csv of several run folders, each seed one series."""
-    from stlc.train.run_dir import read_progress
+    from stlc.training.run_dir import read_progress
 
     series = []
     for run in run_dirs:

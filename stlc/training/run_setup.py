@@ -11,9 +11,9 @@ from pathlib import Path
 from typing import Any, Mapping, Sequence
 
 from stlc.errors import UsageError
-from stlc.train.config import TrainConfig, from_mapping, load_toml
-from stlc.train.envs import ROBOT_ID, EnvFactory, check_box_spaces, wrap
-from stlc.train.run_dir import read_config, read_run_json, sha256_text
+from stlc.config import TrainConfig, from_mapping, load_toml
+from stlc.training.envs import ROBOT_ID, EnvFactory, check_box_spaces, wrap
+from stlc.training.run_dir import SPEC_COPY, read_config, read_run_json, sha256_text, spec_file
 
 
 @dataclass
@@ -23,6 +23,7 @@ class RunPlan:
     config: TrainConfig
     seeds: list[int]
     run_info: dict[str, Any]
+    spec_text: str
 
 
 def load_spec(path: str | Path) -> tuple[Any, str]:
@@ -51,7 +52,7 @@ def load_spec(path: str | Path) -> tuple[Any, str]:
 
 def check_env(factory: EnvFactory, spec: Any, config: TrainConfig) -> None:
     """Build one wrapped env now, so a mismatch is a message, not a crash mid-run."""
-    plant = factory.make_plant()
+    plant = factory.make_plant(dict(config.env_options))
     try:
         check_box_spaces(plant, factory.env_id)
         wrap(plant, spec, config, factory.resolved_obs_scale(len(spec.signals))).close()
@@ -76,13 +77,16 @@ def plan_run(*, spec_path: str | None, env_id: str | None, seeds: Sequence[int] 
     if resume:
         saved = read_run_json(out)
         config = read_config(out)
-        spec_path = spec_path or saved.get("spec_path")
+        spec_path = spec_path or spec_file(out, saved)
         env_id = env_id or saved.get("env_id")
         seeds = seeds if seeds is not None else saved.get("seeds")
     else:
         if spec_path is None:
             raise UsageError("stlc train: a SPEC file is required (or --resume DIR)")
         config = TrainConfig()
+    overrides = dict(overrides)
+    if overrides.get("preset"):  # a preset is the base: a config file and --set apply on top
+        config = from_mapping({"preset": overrides.pop("preset")}, config)
     if config_file:
         config = load_toml(config_file, base=config)
     config = from_mapping(overrides, config)
@@ -91,7 +95,9 @@ def plan_run(*, spec_path: str | None, env_id: str | None, seeds: Sequence[int] 
     factory = EnvFactory(env_id or ROBOT_ID)
     check_env(factory, spec, config)
     scale = factory.resolved_obs_scale(len(spec.signals))
-    info = {"spec_path": str(Path(str(spec_path)).resolve()), "spec_sha256": sha256_text(text),
+    # the run keeps its own copy of the spec (spec.stl): the folder is portable, and run.json
+    # names no path of this machine
+    info = {"spec_path": SPEC_COPY, "spec_sha256": sha256_text(text),
             "env_id": factory.env_id, "obs_scale": None if scale is None else list(scale),
             "command": command}
-    return RunPlan(spec, factory, config, list(seeds or [0]), info)
+    return RunPlan(spec, factory, config, list(seeds or [0]), info, text)

@@ -9,8 +9,8 @@ import pytest
 import torch
 
 from stlc.errors import UsageError
-from stlc.train import checkpoint
-from stlc.train.checkpoint import CorruptCheckpoint
+from stlc.training import checkpoint
+from stlc.training.checkpoint import CorruptCheckpoint
 
 
 def _save(run: Path, step: int, **meta_extra: object) -> Path:

@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 import torch
 
-from stlc.train.buffer import Batch, ReplayBuffer
+from stlc.sac.buffer import Batch, ReplayBuffer
 
 
 def add_steps(buf: ReplayBuffer, start: int, n: int) -> None:

@@ -1,4 +1,4 @@
-"""One training run in progress: the body of :func:`stlc.train.loop.train`.
+"""One training run in progress: the body of :func:`stlc.training.loop.train`.
 
 Kept apart from ``loop.py`` so that the public entry point stays one screen; see
 that module for the algorithm and the checkpoint/resume contract.
@@ -13,16 +13,16 @@ import numpy as np
 import torch
 
 from stlc.errors import UsageError
-from stlc.train import checkpoint
-from stlc.train.config import TrainConfig
-from stlc.train.env_batch import TRAIN_STREAM, EnvBatch, episode_seed
-from stlc.train.envs import batch_factory, describe_space
-from stlc.train.evaluate import evaluate
-from stlc.train.loop import CHECK_EVERY, NonFiniteError, StopFlag, TrainResult, now, progress_log
-from stlc.train.loop_state import LoopState, UpdateStats
-from stlc.train.reporting import Reporter
-from stlc.train.run_dir import read_run_json, sha256_text, write_run_files
-from stlc.train.session_io import identity_of, restore, save_checkpoint
+from stlc.training import checkpoint
+from stlc.config import TrainConfig
+from stlc.training.env_batch import TRAIN_STREAM, EnvBatch, episode_seed
+from stlc.training.envs import batch_factory, describe_space
+from stlc.training.evaluate import evaluate
+from stlc.training.control import CHECK_EVERY, NonFiniteError, StopFlag, TrainResult, now
+from stlc.training.loop_state import LoopState, UpdateStats
+from stlc.training.reporting import Reporter
+from stlc.training.run_dir import ProgressLog, read_run_json, sha256_text, write_run_files
+from stlc.training.session_io import identity_of, restore, resume_command, save_checkpoint
 
 
 class Session:
@@ -30,19 +30,22 @@ class Session:
 
     def __init__(self, env_factory: Any, spec: Any, config: TrainConfig, out: Path,
                  seeds: list[int], run_info: dict[str, Any],
-                 make_agent: Callable[..., Any] | None, make_buffer: Callable[..., Any] | None) -> None:
-        from stlc.train.envs import seed_list
+                 make_agent: Callable[..., Any] | None, make_buffer: Callable[..., Any] | None,
+                 spec_text: str | None = None,
+                 stop_when: Callable[[], bool] | None = None) -> None:
+        from stlc.training.envs import seed_list
 
         self.cfg, self.out, self.seeds, self.spec = config, out, seed_list(seeds), spec
         self.S = len(self.seeds)
         self.make_batch = batch_factory(env_factory, spec, config)
         self.run_info = dict(run_info)
         self.make_agent, self.make_buffer = make_agent, make_buffer
+        self.spec_text, self.stop_when = spec_text, stop_when
         self.envs: EnvBatch | None = None
         self.eval_envs: EnvBatch | None = None
         self.state = LoopState.fresh(self.seeds)
         self.stats = UpdateStats()
-        self.progress = progress_log(out)
+        self.progress = ProgressLog(out / "progress.csv")
         self.last_ckpt: Path | None = None
         self.ep_len = np.zeros(self.S, dtype=np.int64)
         self.ep_return = np.zeros(self.S)
@@ -51,6 +54,7 @@ class Session:
         self.last_eval_step = 0
         self.finite_at = 0  # the last step at which every update output was checked finite
         self.wall_base, self.t_open = 0.0, now()
+        self.stop_requested = False
 
     # ------------------------------------------------------------------ setup
     def open(self, resume: bool) -> None:
@@ -69,29 +73,56 @@ class Session:
                                     describe_space(act_space), self.seeds)
         self.agent = self._agent()
         self.buffer = self._buffer()
+        threads = self._choose_threads()
         if resume:
             restore(self)
             self.last_eval_step = self.finite_at = self.state.step
             self.recent.extend(self.state.recent_returns)
             self.wall_base, self.t_open = self.state.wall_time_s, now()
-        info = {**self.run_info, **self.identity, "obs_dim": self.obs_dim, "act_dim": self.act_dim}
+        info = {**self.run_info, **self.identity, "obs_dim": self.obs_dim, "act_dim": self.act_dim,
+                "threads": threads}
         if resume:  # keep the command that started the run; list the resumes after it
             first = read_run_json(self.out)
             info["command"] = first.get("command", info.get("command"))
             info["resumed_by"] = [*first.get("resumed_by", []), self.run_info.get("command")]
-        write_run_files(self.out, self.cfg, info)
+        write_run_files(self.out, self.cfg, info, self.spec_text)
+
+    def _choose_threads(self) -> dict[str, Any]:
+        """``threads = 0``: time a throwaway agent at 1 thread and at all cores (threads.py)."""
+        if self.cfg.threads:
+            return {"threads": self.cfg.threads, "how": "config"}
+        if self.make_agent is not None:  # injected fakes (tests) have nothing to time
+            return {"threads": torch.get_num_threads(), "how": "not measured (custom agent)"}
+        from stlc.training.threads import choose_threads
+
+        probe, batch = self._agent(), self._probe_batch()
+        return choose_threads(lambda: probe.update(batch), device=self.cfg.device)
+
+    def _probe_batch(self) -> Any:
+        """A random mini-batch of the run's shapes, for timing only."""
+        from stlc.sac.buffer import ReplayBuffer
+
+        gen = np.random.default_rng(0)
+        buf = ReplayBuffer(self.cfg.batch_size, self.obs_dim, self.act_dim, n_seeds=self.S, seed=0)
+        for _ in range(self.cfg.batch_size):
+            buf.add(gen.standard_normal((self.S, self.obs_dim)).astype(np.float32),
+                    gen.uniform(self.low, self.high, (self.S, self.act_dim)).astype(np.float32),
+                    gen.standard_normal(self.S).astype(np.float32),
+                    gen.standard_normal((self.S, self.obs_dim)).astype(np.float32),
+                    np.zeros(self.S, dtype=bool))
+        return buf.sample(self.cfg.batch_size)
 
     def _agent(self) -> Any:
         make = self.make_agent
         if make is None:
-            from stlc.train.sac import SACAgent as make
+            from stlc.sac.agent import SACAgent as make
         return make(self.obs_dim, self.act_dim, self.low, self.high, self.cfg,
                     seeds=self.seeds, device=self.cfg.device)
 
     def _buffer(self) -> Any:
         make = self.make_buffer
         if make is None:
-            from stlc.train.buffer import ReplayBuffer as make
+            from stlc.sac.buffer import ReplayBuffer as make
         return make(self.cfg.buffer_size, self.obs_dim, self.act_dim, n_seeds=self.S,
                     seed=self.seeds)
 
@@ -111,7 +142,8 @@ class Session:
         flag.note = rep.message
         try:
             obs = self._reset_lanes(np.ones(self.S, dtype=bool))
-            while st.step < cfg.steps and not (flag.requested and not self.ep_len.any()):
+            while st.step < cfg.steps and not ((flag.requested or self.stop_requested)
+                                               and not self.ep_len.any()):
                 t0 = now()
                 obs = self._step(obs)
                 self.train_time += now() - t0
@@ -162,6 +194,9 @@ class Session:
         step, cfg = self.state.step, self.cfg
         if step % CHECK_EVERY == 0:
             self._check_finite()
+            if self.stop_when is not None and not self.stop_requested and self.stop_when():
+                self.stop_requested = True
+                rep.message("stop requested: finishing the current episode to save a checkpoint")
             rep.tick(step, {"recent_return": float(np.mean(self.recent)) if self.recent else None,
                             "success_rate": self.state.last_success,
                             "alpha": self.stats.latest_alpha()})
@@ -186,8 +221,6 @@ class Session:
         if self._ckpt_step() != self.state.step or self.last_ckpt is None:
             self._checkpoint(rep)
         if interrupted:
-            from stlc.train.session_io import resume_command
-
             rep.message(f"stopped at step {self.state.step}; checkpoint {self.last_ckpt}\n"
                         f"resume with: {resume_command(self.out)}")
         return TrainResult(self.out, self.state.step, "interrupted" if interrupted else "done",

@@ -18,7 +18,7 @@ from typing import Any
 
 import numpy as np
 
-from stlc.train.env_batch import EVAL_STREAM, EnvBatch, episode_seed
+from stlc.training.env_batch import EVAL_STREAM, EnvBatch, episode_seed
 
 
 @dataclass
@@ -120,11 +120,11 @@ def evaluate_run(run_dir: str | Path, which: str = "latest", *, episodes: int | 
     sha256 recorded at training time, so the regions and rewards are the ones trained on.
     """
     from stlc.errors import UsageError
-    from stlc.train import checkpoint
-    from stlc.train.envs import EnvFactory, batch_factory
-    from stlc.train.run_dir import read_config, read_run_json, sha256_text
-    from stlc.train.run_setup import load_spec
-    from stlc.train.sac import SACAgent
+    from stlc.training import checkpoint
+    from stlc.training.envs import EnvFactory, batch_factory
+    from stlc.training.run_dir import read_config, read_run_json, sha256_text, spec_file
+    from stlc.training.run_setup import load_spec
+    from stlc.sac.agent import SACAgent
 
     run = Path(run_dir)
     info, cfg = read_run_json(run), read_config(run)
@@ -132,9 +132,10 @@ def evaluate_run(run_dir: str | Path, which: str = "latest", *, episodes: int | 
     ck = ck or checkpoint.load(checkpoint.resolve(run, which))
     checkpoint.check_compatible(ck.meta, {k: info[k] for k in (
         "spec_sha256", "env_id", "observation_space", "action_space", "seeds")}, ck.path.name)
-    spec, text = load_spec(spec_path or info["spec_path"])
+    where = spec_path or spec_file(run, info)
+    spec, text = load_spec(where)
     if sha256_text(text) != info["spec_sha256"]:
-        raise UsageError(f"{spec_path or info['spec_path']} has changed since {run} was trained "
+        raise UsageError(f"{where} has changed since {run} was trained "
                          "(sha256 differs); pass --spec with the original spec file")
     seeds, episodes = list(info["seeds"]), episodes or cfg.eval_episodes
     envs = batch_factory(EnvFactory(info["env_id"]), spec, cfg)(len(seeds) * episodes)

@@ -8,9 +8,9 @@ import numpy as np
 import pytest
 
 from stlc.syntax import ast
-from stlc.train.env_batch import SerialEnvs
-from stlc.train.evaluate import evaluate
-from stlc.train.plots import (Curve, Region, csv_curve, plot_curves, plot_robustness,
+from stlc.training.env_batch import SerialEnvs
+from stlc.training.evaluate import evaluate
+from stlc.training.plots import (Curve, Region, csv_curve, plot_curves, plot_robustness,
                               plot_trajectories, regions_of, runs_curve)
 from test_loop_fakes import BandEnv, FakeAgent
 
@@ -98,7 +98,7 @@ def test_figures_are_written(tmp_path: Path) -> None:
 
 
 def test_runs_curve_reads_every_seed(tmp_path: Path) -> None:
-    from stlc.train.run_dir import ProgressLog
+    from stlc.training.run_dir import ProgressLog
 
     log = ProgressLog(tmp_path / "progress.csv")
     log.append([{"step": s, "seed": k, "return_mean": -s / 10 - k, "success_rate": 0.1 * k}

@@ -13,8 +13,8 @@ import numpy as np
 from gymnasium import spaces
 
 from stlc.errors import UsageError
-from stlc.train.config import TrainConfig
-from stlc.train.env_batch import BatchFactory, EnvBatch, SerialEnvs
+from stlc.config import TrainConfig
+from stlc.training.env_batch import BatchFactory, EnvBatch, SerialEnvs
 
 ROBOT_ID = "stlc/TwoWheeledRobot-v0"
 ROBOT_SHIFT = (2.5, 2.5)  # the paper normalises x0 − 2.5, x1 − 2.5
@@ -29,15 +29,19 @@ class EnvFactory:
     obs_scale: Any = None
     """Passed to TauDMDP; None picks the paper's for the robot and nothing otherwise."""
 
-    def make_plant(self) -> Any:
+    def make_plant(self, options: dict[str, Any] | None = None) -> Any:
+        """One plant; ``options`` (the config's ``env_options``) add to :attr:`kwargs`."""
         import gymnasium as gym
 
         import stlc.env  # noqa: F401  (registers stlc/TwoWheeledRobot-v0)
 
+        kwargs = {**self.kwargs, **(options or {})}
         try:
-            return gym.make(self.env_id, disable_env_checker=True, **self.kwargs)
+            return gym.make(self.env_id, disable_env_checker=True, **kwargs)
         except gym.error.Error as exc:
             raise UsageError(f"--env {self.env_id}: {exc}") from None
+        except TypeError as exc:  # an env option the env does not take
+            raise UsageError(f"--env {self.env_id}: bad env_options {kwargs}: {exc}") from None
 
     def resolved_obs_scale(self, n_signals: int) -> Any:
         if self.obs_scale is not None or self.env_id != ROBOT_ID:
@@ -97,22 +101,28 @@ def _registered(factory: EnvFactory, spec: Any, config: TrainConfig) -> BatchFac
     if spec is None:
         raise UsageError("an EnvFactory needs a spec to build the τd-MDP")
     scale = factory.resolved_obs_scale(len(spec.signals))
-    if factory.env_id == ROBOT_ID and not factory.kwargs:
-        return lambda n: _robot_vector(n, spec, config, scale)
+    if factory.env_id == ROBOT_ID:
+        options = {**factory.kwargs, **config.env_options}
+        return lambda n: _robot_vector(n, spec, config, scale, options)
 
     def build(n: int) -> EnvBatch:
-        plants = [factory.make_plant() for _ in range(n)]
+        plants = [factory.make_plant(dict(config.env_options)) for _ in range(n)]
         check_box_spaces(plants[0], factory.env_id)
         return SerialEnvs([wrap(p, spec, config, scale) for p in plants])
 
     return build
 
 
-def _robot_vector(n: int, spec: Any, config: TrainConfig, scale: Any) -> EnvBatch:
-    """The lock-step vector env over the batched robot (no per-env Python loop)."""
-    from stlc.train.env_batch import VectorEnvs
+def _robot_vector(n: int, spec: Any, config: TrainConfig, scale: Any,
+                  options: dict[str, Any]) -> EnvBatch:
+    """The lock-step vector env over the batched robot (no per-env Python loop); the batched
+    robot takes the same options as the registered one."""
+    from stlc.training.env_batch import VectorEnvs
 
-    return VectorEnvs.robot(n, spec, config, scale)
+    try:
+        return VectorEnvs.robot(n, spec, config, scale, options)
+    except TypeError as exc:
+        raise UsageError(f"--env {ROBOT_ID}: bad env_options {options}: {exc}") from None
 
 
 def describe_space(space: spaces.Box) -> dict[str, Any]:

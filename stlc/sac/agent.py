@@ -35,11 +35,11 @@ import numpy as np
 import torch
 from torch import Tensor
 
-from stlc.train.buffer import Batch
-from stlc.train.config import TrainConfig
-from stlc.train.fused import LOG_STD_MAX, LOG_STD_MIN, FlatAdam
-from stlc.train.networks import FlatParams, init_mlp_, mlp_forward, mlp_shapes
-from stlc.train.workspace import Workspace
+from stlc.sac.buffer import Batch
+from stlc.config import TrainConfig
+from stlc.sac.fused import LOG_STD_MAX, LOG_STD_MIN, FlatAdam
+from stlc.sac.networks import FlatParams, init_mlp_, mlp_forward, mlp_shapes
+from stlc.sac.workspace import Workspace
 
 STATS = ("critic_loss", "actor_loss", "alpha_loss", "alpha", "entropy", "q")
 """Keys of the dict returned by :meth:`SACAgent.update`, each a ``(S,)`` tensor."""

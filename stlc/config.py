@@ -46,6 +46,13 @@ class TrainConfig:
     """STL reward parameter β."""
     learning_starts: int = 0
     """Random-action steps before updates begin (paper text: 0; authors' code: 10,000)."""
+    update_order: str = "joint"
+    """``joint``: critic, actor and α losses at the same parameters, one Adam step (Algorithm 2's
+    single update line; stlc's fast path).  ``sequential``: critic step, then the actor against
+    the just-updated critic, then α from a fresh action sample (the authors' ``sac.py``, SB3)."""
+    alpha_loss: str = "alpha"
+    """``alpha``: J_α = α·(−log π − H_0) (the paper, CleanRL); ``log_alpha``: J = log α·(−log π − H_0)
+    (the authors' code, SB3): the same fixed point, a gradient smaller by the factor α."""
     updates_per_step: int = 1
     """Gradient updates per environment step."""
     eval_every: int = 10_000
@@ -73,9 +80,15 @@ class TrainConfig:
     device: str = "cpu"
     """Torch device: cpu or cuda."""
     threads: int = 0
-    """torch.set_num_threads; 0 keeps torch's default."""
+    """torch.set_num_threads; 0 picks the faster of 1 and all cores by timing a few updates at the
+    start of the run (the choice is recorded in run.json)."""
     tensorboard: bool = False
     """Also log each evaluation to DIR/tensorboard (needs the `stlc[tensorboard]` extra)."""
+    env_options: Mapping[str, Any] = dataclasses.field(default_factory=dict)
+    """Keyword arguments of the plant (``gym.make(env, **env_options)``; the batched robot takes
+    the same), e.g. ``{wrap_angle = true}`` for the robot."""
+    preset: str = ""
+    """The preset these values started from (``paper``, ``authors``; empty: stlc's defaults)."""
 
     def resolved_target_entropy(self, act_dim: int) -> float:
         return float(-act_dim) if self.target_entropy is None else float(self.target_entropy)
@@ -84,7 +97,20 @@ class TrainConfig:
         return validate(dataclasses.replace(self, **changes))
 
     def to_dict(self) -> dict[str, Any]:
-        return {k: v for k, v in dataclasses.asdict(self).items() if v is not None}
+        out = {k: v for k, v in dataclasses.asdict(self).items() if v is not None}
+        out["env_options"] = dict(self.env_options)
+        return out
+
+
+PRESETS: dict[str, dict[str, Any]] = {
+    "paper": {},
+    "authors": {"learning_starts": 10_000, "update_order": "sequential",
+                "alpha_loss": "log_alpha", "env_options": {"wrap_angle": True}},
+}
+"""Named starting points.  ``paper``: the text of Sections IV–V (Algorithm 2, Eq. (example)).
+``authors``: what their published code runs (pondbooks/STL_SAC_NCSs_Ver2): a 10,000-step random
+warm-up, the heading wrapped to [−π, π), the sequential SB3-style update with the loss on log α."""
+_CHOICES = {"update_order": ("joint", "sequential"), "alpha_loss": ("alpha", "log_alpha")}
 
 
 _POSITIVE_INT = ("steps", "hidden", "buffer_size", "batch_size", "updates_per_step",
@@ -110,14 +136,41 @@ def validate(cfg: TrainConfig) -> TrainConfig:
         raise UsageError(f"config: gamma must be in [0, 1), got {cfg.gamma}")
     if cfg.d_sc > cfg.d_sc_max:
         raise UsageError(f"config: d_sc = {cfg.d_sc} exceeds its bound d_sc_max = {cfg.d_sc_max}")
+    for name, choices in _CHOICES.items():
+        if getattr(cfg, name) not in choices:
+            raise UsageError(f"config: {name} must be one of {', '.join(choices)}; "
+                             f"got {getattr(cfg, name)!r}")
+    if cfg.preset and cfg.preset not in PRESETS:
+        raise UsageError(f"config: unknown preset {cfg.preset!r}; known presets: {', '.join(PRESETS)}")
+    if not isinstance(cfg.env_options, Mapping) or not all(isinstance(k, str) for k in cfg.env_options):
+        raise UsageError(f"config: env_options must be a table of name = value, got {cfg.env_options!r}")
     if cfg.d_ca > cfg.d_ca_max:
         raise UsageError(f"config: d_ca = {cfg.d_ca} exceeds its bound d_ca_max = {cfg.d_ca_max}")
     return cfg
 
 
+def preset(name: str) -> TrainConfig:
+    """The config of a named preset (see :data:`PRESETS`)."""
+    if name not in PRESETS:
+        raise UsageError(f"unknown preset {name!r}; known presets: {', '.join(PRESETS)}")
+    return _overlay({**PRESETS[name], "preset": name}, TrainConfig())
+
+
 def from_mapping(values: Mapping[str, Any], base: TrainConfig | None = None) -> TrainConfig:
-    """Overlay ``values`` on ``base`` (default config), checking names and types."""
-    base = base or TrainConfig()
+    """Overlay ``values`` on ``base`` (default config), checking names and types.
+
+    A ``preset`` key first replaces ``base`` by that preset, then the other keys apply on top,
+    so a saved config.toml (preset name plus every resolved field) reloads to itself.
+    """
+    if "preset" in values and values["preset"]:
+        if not isinstance(values["preset"], str):
+            raise UsageError(f"config: preset must be a name, got {values['preset']!r}")
+        base = preset(values["preset"])
+        values = {k: v for k, v in values.items() if k != "preset"}
+    return _overlay(values, base or TrainConfig())
+
+
+def _overlay(values: Mapping[str, Any], base: TrainConfig) -> TrainConfig:
     known = {f.name: f for f in fields(TrainConfig)}
     changes: dict[str, Any] = {}
     for key, value in values.items():
@@ -135,6 +188,12 @@ def from_mapping(values: Mapping[str, Any], base: TrainConfig | None = None) -> 
                 raise UsageError(f"config: {name} must be an integer, got {value!r}")
         if isinstance(default, float) and isinstance(value, int) and not isinstance(value, bool):
             value = float(value)
+        if isinstance(default, str) and not isinstance(value, str):
+            raise UsageError(f"config: {name} must be a string, got {value!r}")
+        if name == "env_options":
+            if not isinstance(value, Mapping):
+                raise UsageError(f"config: env_options must be a table of name = value, got {value!r}")
+            value = {**base.env_options, **value}
         changes[name] = value
     return validate(dataclasses.replace(base, **changes))
 
@@ -160,15 +219,29 @@ def toml_value(raw: str) -> Any:
         return raw
 
 
+def toml_text(value: Any) -> str:
+    """One value as TOML: booleans, numbers, strings, lists and inline tables of those."""
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, str):
+        return '"' + value.replace("\\", "\\\\").replace('"', '\\"') + '"'
+    if isinstance(value, Mapping):
+        return "{" + ", ".join(f"{_toml_key(k)} = {toml_text(v)}" for k, v in value.items()) + "}"
+    if isinstance(value, (list, tuple)):
+        return "[" + ", ".join(toml_text(v) for v in value) + "]"
+    if isinstance(value, float) and not math.isfinite(value):
+        return "nan" if math.isnan(value) else ("inf" if value > 0 else "-inf")
+    return repr(value)
+
+
+def _toml_key(key: str) -> str:
+    bare = key and all(c.isalnum() or c in "_-" for c in key)
+    return key if bare else toml_text(key)
+
+
 def dump_toml(cfg: TrainConfig) -> str:
     """The resolved config as TOML text (saved with each run)."""
     lines = ["[train]"]
     for key, value in cfg.to_dict().items():
-        if isinstance(value, bool):
-            text = "true" if value else "false"
-        elif isinstance(value, str):
-            text = '"' + value.replace("\\", "\\\\").replace('"', '\\"') + '"'
-        else:
-            text = repr(value)
-        lines.append(f"{key} = {text}")
+        lines.append(f"{key} = {toml_text(value)}")
     return "\n".join(lines) + "\n"

@@ -1,7 +1,8 @@
 """The run folder: what a training run leaves behind, and how it is (re)opened.
 
     DIR/
-      run.json          what was trained: spec path + sha256, env id, spaces, seeds, command
+      run.json          what was trained: spec sha256, env id, spaces, seeds, command, threads
+      spec.stl          a copy of the spec trained on (the folder is portable)
       config.toml       the resolved TrainConfig
       progress.csv      one row per evaluation and seed (the paper's two indices + losses)
       checkpoints/      ckpt_<step>/ (last K) and best/ (see checkpoint.py)
@@ -22,11 +23,28 @@ from pathlib import Path
 from typing import Any, Iterable, Mapping
 
 from stlc.errors import UsageError
-from stlc.train.config import TrainConfig, dump_toml, load_toml
+from stlc.config import TrainConfig, dump_toml, load_toml
 
 PROGRESS_COLUMNS = ("step", "seed", "return_mean", "return_std", "success_rate",
                     "robustness_mean", "alpha", "critic_loss", "actor_loss",
                     "wall_time_s", "steps_per_s")
+
+
+SPEC_COPY = "spec.stl"
+"""The run's own copy of its spec, next to run.json."""
+
+
+def spec_file(out: Path, info: Mapping[str, Any]) -> Path:
+    """Where a run's spec is: its copy, else (runs made before copies) run.json's path."""
+    copy = out / SPEC_COPY
+    if copy.is_file():
+        return copy
+    saved = info.get("spec_path")
+    if not saved:
+        raise UsageError(f"{out}: the run names no spec (no {SPEC_COPY}, no spec_path in run.json); "
+                         "pass the spec file")
+    path = Path(saved)
+    return path if path.is_absolute() else out / path
 
 
 def sha256_text(text: str) -> str:
@@ -92,7 +110,10 @@ def prepare(out_dir: str | Path, *, resume: bool, overwrite: bool) -> Path:
     return out
 
 
-def write_run_files(out: Path, config: TrainConfig, run_info: Mapping[str, Any]) -> None:
+def write_run_files(out: Path, config: TrainConfig, run_info: Mapping[str, Any],
+                    spec_text: str | None = None) -> None:
+    if spec_text is not None:
+        write_atomic(out / SPEC_COPY, spec_text.encode("utf-8"))
     write_atomic(out / "config.toml", dump_toml(config).encode("utf-8"))
     write_atomic(out / "run.json", (json.dumps(dict(run_info), indent=2) + "\n").encode("utf-8"))
 

@@ -1,0 +1,66 @@
+"""How a training run is steered from outside: Ctrl-C, the stop flag, the result, divergence.
+
+Shared by the loop (``loop.py``), the session that runs it (``session.py``) and sweeps, so
+that none of them has to import another to learn these names.
+"""
+from __future__ import annotations
+
+import signal
+import sys
+import threading
+import time
+from contextlib import contextmanager
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Callable, Iterator
+
+from stlc.errors import UsageError
+
+CHECK_EVERY = 1000
+"""Steps between host syncs (finite-flag test, progress bar); also at evals and checkpoints."""
+
+
+class NonFiniteError(UsageError):
+    """A loss, Q value or α became NaN/inf: the run stops, the last good checkpoint stays."""
+
+
+@dataclass
+class TrainResult:
+    """How a run ended: ``status`` is "done" or "interrupted" (Ctrl-C, checkpoint saved)."""
+
+    out_dir: Path
+    step: int
+    status: str
+    checkpoint: Path | None
+
+
+class StopFlag:
+    """Set by the first Ctrl-C; the second one raises KeyboardInterrupt (quit, no save)."""
+
+    def __init__(self) -> None:
+        self.requested = False
+        self.note: Callable[[str], None] = lambda text: print(text, file=sys.stderr, flush=True)
+
+    def handle(self, signum: int, frame: Any) -> None:
+        if self.requested:
+            raise KeyboardInterrupt
+        self.requested = True
+        self.note("interrupt: finishing the current episode to save a checkpoint "
+                  "(Ctrl-C again quits at once; the last checkpoint stays intact)")
+
+
+@contextmanager
+def sigint_to(flag: StopFlag) -> Iterator[None]:
+    """Route SIGINT to ``flag`` while training (main thread only; restored afterwards)."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    previous = signal.signal(signal.SIGINT, flag.handle)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, previous)
+
+
+def now() -> float:
+    return time.perf_counter()
