@@ -103,7 +103,10 @@ class TrainConfig:
 
 
 PRESETS: dict[str, dict[str, Any]] = {
-    "paper": {},
+    "paper": {"hidden": 256, "buffer_size": 100_000, "batch_size": 64, "lr": 3e-4, "tau_soft": 0.01,
+              "gamma": 0.99, "target_entropy": None, "alpha_init": 1.0, "beta": 100.0,
+              "learning_starts": 0, "updates_per_step": 1, "update_order": "joint",
+              "alpha_loss": "alpha", "env_options": {}},
     "authors": {"learning_starts": 10_000, "update_order": "sequential",
                 "alpha_loss": "log_alpha", "env_options": {"wrap_angle": True}},
 }

@@ -1,0 +1,169 @@
+"""Where the trials run: in this process one after another, or as Ray tasks.
+
+Ray (``pip install 'stlc[ray]'``) is the engine for parallel sweeps: with no address it
+starts a local Ray sized to the machine (one trial per core, one torch thread each);
+``--address auto`` or ``ray://host:port`` joins an existing cluster, whose nodes must all
+see the output folder (a shared file system) and have stlc installed.  Ray retries a trial
+whose worker or node dies, and the retried trial resumes from its newest checkpoint (see
+``trial.py``); stlc schedules nothing itself.
+
+Ctrl-C (either engine) asks every running trial to stop at its next episode boundary with a
+checkpoint; a second Ctrl-C quits at once (the checkpoints already written stay intact).
+The same command with ``--resume`` carries on and skips the finished trials.
+"""
+from __future__ import annotations
+
+import signal
+import threading
+from pathlib import Path
+from typing import Any, Callable, Iterator, Sequence
+
+from stlc.errors import UsageError
+from stlc.sweep.trial import STOP_FILE, TrialResult, finished_step, run_trial
+
+Say = Callable[[str], None]
+
+
+def ray_available() -> bool:
+    try:
+        import ray  # noqa: F401
+    except ImportError:
+        return False
+    return True
+
+
+class Interrupt:
+    """First Ctrl-C: write the stop file (trials checkpoint and return); second: quit."""
+
+    def __init__(self, out: Path, say: Say) -> None:
+        self.out, self.say, self.requested = out, say, False
+
+    def handle(self, signum: int, frame: Any) -> None:
+        if self.requested:
+            raise KeyboardInterrupt
+        self.requested = True
+        (self.out / STOP_FILE).touch()
+        self.say("interrupt: every running trial stops at its next checkpoint "
+                 "(Ctrl-C again quits at once; the checkpoints written stay intact)")
+
+    def __enter__(self) -> "Interrupt":
+        self.previous = None
+        if threading.current_thread() is threading.main_thread():
+            self.previous = signal.signal(signal.SIGINT, self.handle)
+        return self
+
+    def __exit__(self, *exc: Any) -> None:
+        if self.previous is not None:
+            signal.signal(signal.SIGINT, self.previous)
+
+
+def _ended(result: TrialResult, say: Say) -> TrialResult:
+    minutes = result.wall_s / 60
+    text = {"done": f"finished at step {result.step:,} ({minutes:.1f} min)",
+            "skipped": f"already finished (step {result.step:,}); skipped",
+            "interrupted": f"stopped at step {result.step:,} with a checkpoint",
+            "failed": f"FAILED at step {result.step:,}: {result.message}"}[result.status]
+    say(f"{result.name}: {text}")
+    return result
+
+
+def run_serial(trials: Sequence[Any], out: Path, *, command: str, say: Say,
+               max_retries: int = 3) -> list[TrialResult]:
+    """One trial after another in this process (no Ray); Ctrl-C is the trainer's own."""
+    results: list[TrialResult] = []
+    for trial in trials:
+        for attempt in range(max_retries + 1):
+            try:
+                result = run_trial(trial, out, command=command)
+                break
+            except (KeyboardInterrupt, MemoryError):
+                raise
+            except Exception as exc:  # a crash, not a user error: resume from the checkpoint
+                if attempt == max_retries:
+                    result = TrialResult(trial.name, "failed", finished_step(trial.folder(out)) or 0,
+                                         f"{type(exc).__name__}: {exc} (after {max_retries} retries)")
+                else:
+                    say(f"{trial.name}: crashed ({type(exc).__name__}: {exc}); retrying from "
+                        f"its newest checkpoint ({attempt + 1}/{max_retries})")
+        results.append(_ended(result, say))
+        if result.status == "interrupted":
+            break
+    return results
+
+
+def _ray_task(trial: Any, out: str, command: str) -> TrialResult:
+    """The body of a Ray task: one torch thread, idle threads that sleep."""
+    import os
+
+    os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
+    return run_trial(trial, out, command=command, threads=trial.config.threads or 1)
+
+
+def init_ray(address: str | None, say: Say) -> Any:
+    """Start a local Ray sized to this machine, or connect to ``address``."""
+    import logging
+
+    import ray
+
+    from stlc.training.threads import available_cores
+
+    env = {"env_vars": {"OMP_WAIT_POLICY": "PASSIVE", "OMP_NUM_THREADS": "1"}}
+    try:
+        if address is None:
+            ray.init(num_cpus=available_cores(), include_dashboard=False, log_to_driver=False,
+                     logging_level=logging.WARNING, runtime_env=env)
+        else:
+            ray.init(address=address, log_to_driver=False, logging_level=logging.WARNING,
+                     runtime_env=env)
+    except (ConnectionError, RuntimeError, ValueError) as exc:
+        where = "a local Ray" if address is None else f"the Ray cluster at {address}"
+        raise UsageError(f"could not start {where}: {exc}") from None
+    cpus = int(ray.cluster_resources().get("CPU", 1))
+    say(f"ray: {'local, ' if address is None else address + ', '}{cpus} CPUs")
+    return ray
+
+
+def run_ray(trials: Sequence[Any], out: Path, *, command: str, say: Say, address: str | None,
+            max_concurrent: int | None, max_retries: int = 3) -> list[TrialResult]:
+    """Every trial as a Ray task (num_cpus=1), at most ``max_concurrent`` at once."""
+    ray = init_ray(address, say)
+    task = ray.remote(num_cpus=1, max_retries=max_retries, retry_exceptions=True)(_ray_task)
+    capacity = max_concurrent or max(1, int(ray.cluster_resources().get("CPU", 1)))
+    pending, running = list(trials), {}
+    results: list[TrialResult] = []
+    try:
+        with Interrupt(out, say) as interrupt:
+            while pending or running:
+                while pending and len(running) < capacity and not interrupt.requested:
+                    trial = pending.pop(0)
+                    running[task.remote(trial, str(out), command)] = trial
+                if not running:
+                    break
+                done, _ = ray.wait(list(running), num_returns=1, timeout=1.0)
+                for ref in done:
+                    results.append(_ended(_result_of(ray, ref, running.pop(ref), out, max_retries),
+                                          say))
+    except KeyboardInterrupt:
+        for ref in running:
+            ray.cancel(ref, force=True)
+        raise
+    finally:
+        ray.shutdown()
+    return results
+
+
+def _result_of(ray: Any, ref: Any, trial: Any, out: Path, retries: int) -> TrialResult:
+    try:
+        return ray.get(ref)
+    except Exception as exc:  # retries exhausted: the worker kept dying or crashing
+        cause = getattr(exc, "cause", None) or exc
+        return TrialResult(trial.name, "failed", finished_step(trial.folder(out)) or 0,
+                           f"{type(cause).__name__}: {cause} (after {retries} retries)")
+
+
+def iter_unfinished(trials: Sequence[Any], out: Path) -> Iterator[Any]:
+    from stlc.sweep.trial import is_finished
+
+    for trial in trials:
+        if not is_finished(trial.folder(out), trial.config.steps):
+            yield trial

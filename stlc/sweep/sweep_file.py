@@ -1,0 +1,189 @@
+"""SWEEP.toml → a checked list of trials, before anything starts.
+
+    spec = "specs/two_wheeled_robot.stl"     # relative to this file
+    env = "stlc/TwoWheeledRobot-v0"          # optional
+    seeds = [0, 1, 2, 3, 4]                  # or "0-4"
+    steps = 600000                           # optional: the config's steps
+    preset = "authors"                       # optional: the base of every variant
+    [base]                                   # TrainConfig fields for every variant
+    eval_every = 10000
+    [variants.proposed]                      # one table per variant: what it changes
+    [variants.tau_mdp]
+    past_actions = false
+    seeds = [0, 1]                           # optional: this variant's own seeds
+    spec = "specs/other.stl"                 # optional: its own spec / env
+
+A variant's name may hold ``/`` (``"authors/proposed"``): its trials then live in nested
+folders, ``DIR/authors/proposed/seed0``.  Precedence, lowest first: stlc's defaults, the
+preset (top level, or the variant's own), ``[base]``, the variant's table, ``steps``.
+Every mistake names the file and the key; nothing is started until the whole file is good.
+"""
+from __future__ import annotations
+
+import re
+import sys
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Mapping
+
+from stlc.config import TrainConfig, from_mapping
+from stlc.errors import UsageError
+
+if sys.version_info >= (3, 11):
+    import tomllib
+else:  # pragma: no cover - Python 3.10
+    import tomli as tomllib
+
+TOP_KEYS = ("spec", "env", "seeds", "steps", "preset", "base", "variants", "max_retries")
+VARIANT_KEYS = ("seeds", "spec", "env")
+"""Keys of a variant table that are not TrainConfig fields."""
+_NAME = re.compile(r"^[A-Za-z0-9_.-]+(/[A-Za-z0-9_.-]+)*$")
+
+
+@dataclass(frozen=True)
+class Trial:
+    """One (variant, seed): a run folder ``DIR/<variant>/seed<seed>``."""
+
+    variant: str
+    seed: int
+    config: TrainConfig
+    spec_path: Path
+    spec_text: str
+    env_id: str | None
+
+    @property
+    def name(self) -> str:
+        return f"{self.variant}/seed{self.seed}"
+
+    def folder(self, out: Path) -> Path:
+        return out / self.variant / f"seed{self.seed}"
+
+
+@dataclass(frozen=True)
+class Sweep:
+    """A checked sweep file: its trials in file order (variants, then seeds)."""
+
+    path: Path
+    trials: tuple[Trial, ...]
+    variants: tuple[str, ...]
+    max_retries: int = 3
+
+    @property
+    def total_steps(self) -> int:
+        return sum(t.config.steps for t in self.trials)
+
+
+def _fail(path: Path, where: str, message: str) -> UsageError:
+    return UsageError(f"{path}: {where}: {message}")
+
+
+def parse_seeds(value: Any, path: Path, where: str) -> list[int]:
+    """``[0, 1, 2]`` or ``"0-4"`` / ``"0,3,5"`` → distinct non-negative seeds."""
+    seeds: list[int] = []
+    if isinstance(value, str):
+        try:
+            for part in value.split(","):
+                lo, sep, hi = part.strip().partition("-")
+                seeds += list(range(int(lo), int(hi) + 1)) if sep else [int(lo)]
+        except ValueError:
+            raise _fail(path, where, f"expected seeds like [0, 1, 2] or \"0-4\", got {value!r}") from None
+    elif isinstance(value, list) and all(isinstance(s, int) and not isinstance(s, bool) for s in value):
+        seeds = list(value)
+    else:
+        raise _fail(path, where, f"expected a list of integers or a range like \"0-4\", got {value!r}")
+    if not seeds:
+        raise _fail(path, where, "no seeds: give at least one")
+    if len(set(seeds)) != len(seeds) or min(seeds) < 0:
+        raise _fail(path, where, f"seeds must be distinct non-negative integers, got {seeds}")
+    return seeds
+
+
+def _table(value: Any, path: Path, where: str) -> Mapping[str, Any]:
+    if not isinstance(value, Mapping):
+        raise _fail(path, where, f"expected a table, got {value!r}")
+    return value
+
+
+def _config(values: Mapping[str, Any], path: Path, where: str) -> TrainConfig:
+    try:
+        return from_mapping(values)
+    except UsageError as exc:  # "config: unknown key 'x'; known keys: …" → with file and table
+        raise _fail(path, where, str(exc).removeprefix("config: ")) from None
+
+
+def _spec(value: Any, path: Path, where: str) -> tuple[Path, str]:
+    if not isinstance(value, str) or not value:
+        raise _fail(path, where, f"expected the path of a .stl spec, got {value!r}")
+    spec_path = (path.parent / value) if not Path(value).is_absolute() else Path(value)
+    try:
+        text = spec_path.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise _fail(path, where, f"spec file {spec_path} not found (paths are relative to the "
+                                 "sweep file)") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise _fail(path, where, f"cannot read spec file {spec_path}: {exc}") from None
+    return spec_path, text.replace("\r\n", "\n").replace("\r", "\n")
+
+
+def load(path: str | Path) -> Sweep:
+    """Read and check a sweep file (every spec compiled, every config validated)."""
+    path = Path(path)
+    try:
+        data = tomllib.loads(path.read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        raise UsageError(f"sweep file {path} not found") from None
+    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
+        raise UsageError(f"{path}: not valid TOML: {exc}") from None
+    for key in data:
+        if key not in TOP_KEYS:
+            raise _fail(path, f"key {key!r}", f"unknown key; known keys: {', '.join(TOP_KEYS)}")
+    if "spec" not in data:
+        raise _fail(path, "spec", "missing: name the .stl spec to train on")
+    if "variants" not in data or not data["variants"]:
+        raise _fail(path, "variants", "missing: add at least one [variants.NAME] table")
+    seeds = parse_seeds(data.get("seeds", [0]), path, "seeds")
+    base = dict(_table(data.get("base", {}), path, "[base]"))
+    if "preset" in data:
+        base = {"preset": data["preset"], **base}
+    if "steps" in data:
+        base["steps"] = data["steps"]
+    _config(base, path, "[base]")
+    retries = data.get("max_retries", 3)
+    if not isinstance(retries, int) or isinstance(retries, bool) or retries < 0:
+        raise _fail(path, "max_retries", f"expected an integer >= 0, got {retries!r}")
+    default_spec = _spec(data["spec"], path, "spec")
+    trials: list[Trial] = []
+    variants = _table(data["variants"], path, "[variants]")
+    for name, table in variants.items():
+        where = f"[variants.{name}]" if "/" not in name else f'[variants."{name}"]'
+        if not _NAME.match(name):
+            raise _fail(path, where, "a variant name is letters, digits, _ . - and / between parts")
+        table = _table(table, path, where)
+        fields = {k: v for k, v in table.items() if k not in VARIANT_KEYS}
+        merged = {**base, **fields}
+        if "preset" in fields:  # the variant's own preset replaces the base preset
+            merged = {"preset": fields["preset"], **{k: v for k, v in base.items() if k != "preset"},
+                      **fields}
+        if "steps" in data and "steps" not in fields:
+            merged["steps"] = data["steps"]
+        config = _config(merged, path, where)
+        spec_path, text = _spec(table["spec"], path, f"{where} spec") if "spec" in table else default_spec
+        env = table.get("env", data.get("env"))
+        if env is not None and not isinstance(env, str):
+            raise _fail(path, f"{where} env", f"expected a gymnasium env id, got {env!r}")
+        own_seeds = parse_seeds(table["seeds"], path, f"{where} seeds") if "seeds" in table else seeds
+        trials += [Trial(name, s, config, spec_path, text, env) for s in own_seeds]
+    _check_specs(path, trials)
+    return Sweep(path, tuple(trials), tuple(variants), retries)
+
+
+def _check_specs(path: Path, trials: list[Trial]) -> None:
+    """Compile each distinct spec once and require the τd-MDP fragment (errors name the spec)."""
+    from stlc.errors import SpecError
+    from stlc.training.run_setup import load_spec
+
+    for spec_path in dict.fromkeys(t.spec_path for t in trials):
+        try:
+            load_spec(spec_path)
+        except SpecError as exc:  # its message already points at line:col of the spec
+            raise UsageError(f"{path}: spec {spec_path}:\n{exc}") from None

@@ -1,0 +1,97 @@
+"""Run one trial wherever it lands: a fresh run folder, or the resumption of an existing one.
+
+The same function runs in-process (no Ray) and inside a Ray worker.  It receives the spec
+*text*, not a path, so a worker on another node needs nothing but stlc installed and the
+shared output folder.  A trial whose folder holds a checkpoint at its last step is finished
+and returns at once; any other folder with a run.json resumes from its newest good
+checkpoint, so a retried or re-launched trial continues instead of starting over.
+"""
+from __future__ import annotations
+
+import os
+import shutil
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from stlc.errors import SpecError, TraceError, UsageError
+
+STOP_FILE = ".stop"
+"""Created in the sweep folder to ask every running trial to stop at its next checkpoint."""
+
+
+@dataclass(frozen=True)
+class TrialResult:
+    name: str
+    status: str          # "done", "skipped" (already finished), "interrupted" or "failed"
+    step: int
+    message: str = ""
+    wall_s: float = 0.0
+
+
+def finished_step(folder: Path) -> int | None:
+    """Step of the newest complete checkpoint in ``folder`` (None: no run or none yet)."""
+    from stlc.training import checkpoint
+
+    if not (folder / "run.json").is_file():
+        return None
+    steps = [checkpoint.step_of(p) for p in checkpoint.list_steps(folder)]
+    steps = [s for s in steps if s is not None]
+    return max(steps) if steps else None
+
+
+def is_finished(folder: Path, steps: int) -> bool:
+    done = finished_step(folder)
+    return done is not None and done >= steps
+
+
+def _clear_stale_start(folder: Path) -> None:
+    """A trial killed between creating its folder and writing run.json leaves only an empty
+    ``checkpoints/``; remove exactly that, never anything with content."""
+    if folder.is_dir() and not (folder / "run.json").exists():
+        entries = list(folder.iterdir())
+        if all(e.name == "checkpoints" and e.is_dir() and not any(e.iterdir()) for e in entries):
+            shutil.rmtree(folder)
+
+
+def run_trial(trial: Any, out: str | Path, *, command: str, progress: str = "none",
+              threads: int | None = None) -> TrialResult:
+    """Train (or resume, or skip) ``trial`` into ``out/<variant>/seed<k>``; never raises for
+    a user error: a bad config or a diverged run comes back as status "failed" with its message
+    (a retry would fail the same way); other exceptions propagate, so Ray retries them."""
+    from stlc.training.envs import ROBOT_ID, EnvFactory
+    from stlc.training.loop import train
+    from stlc.training.run_dir import SPEC_COPY, sha256_text
+
+    out = Path(out)
+    folder = trial.folder(out)
+    t0 = time.perf_counter()
+    config = trial.config if threads is None else trial.config.replace(threads=threads)
+    if is_finished(folder, config.steps):
+        return TrialResult(trial.name, "skipped", finished_step(folder) or 0)
+    _clear_stale_start(folder)
+    resume = (folder / "run.json").is_file()
+    try:
+        spec = _compile(trial.spec_text, folder / SPEC_COPY)
+        factory = EnvFactory(trial.env_id or ROBOT_ID)
+        scale = factory.resolved_obs_scale(len(spec.signals))
+        info = {"spec_path": SPEC_COPY, "spec_sha256": sha256_text(trial.spec_text),
+                "env_id": factory.env_id, "obs_scale": None if scale is None else list(scale),
+                "command": command, "sweep_trial": trial.name, "host": os.uname().nodename}
+        result = train(factory, spec, config, folder, seeds=[trial.seed], resume=resume,
+                       progress=progress, run_info=info, spec_text=trial.spec_text,
+                       stop_when=lambda: (out / STOP_FILE).exists())
+    except (UsageError, SpecError, TraceError) as exc:
+        return TrialResult(trial.name, "failed", finished_step(folder) or 0, str(exc),
+                           time.perf_counter() - t0)
+    return TrialResult(trial.name, result.status, result.step, "", time.perf_counter() - t0)
+
+
+def _compile(text: str, where: Path) -> Any:
+    """The spec from its text (the worker may not see the sweep file's folder)."""
+    from stlc.compile.api import loads
+
+    spec = loads(text, filename=str(where))
+    spec.checked.require_fragment()
+    return spec
