@@ -38,15 +38,12 @@ from torch import Tensor
 from stlc.sac.buffer import Batch
 from stlc.config import TrainConfig
 from stlc.sac.fused import LOG_STD_MAX, LOG_STD_MIN, FlatAdam
-from stlc.sac.networks import FlatParams, init_mlp_, mlp_forward, mlp_shapes
+from stlc.sac.networks import FlatParams, derived_seed, init_mlp_, mlp_forward, mlp_shapes
+from stlc.sac.sequential import SequentialWorkspace, update_sequential
 from stlc.sac.workspace import Workspace
 
 STATS = ("critic_loss", "actor_loss", "alpha_loss", "alpha", "entropy", "q")
 """Keys of the dict returned by :meth:`SACAgent.update`, each a ``(S,)`` tensor."""
-
-
-def _derived_seed(seed: int, stream: int) -> int:
-    return int(np.random.SeedSequence([seed, stream]).generate_state(1)[0])
 
 
 class SACAgent:
@@ -89,14 +86,17 @@ class SACAgent:
         self.grads = FlatParams(shapes, self.device, dtype)
         self.target = FlatParams(mlp_shapes("critic_target", (obs_dim + act_dim, H, H, 1), (S, 2)),
                                  self.device, dtype)
-        init_gens = [torch.Generator().manual_seed(_derived_seed(s, 0)) for s in self.seeds]
+        init_gens = [torch.Generator().manual_seed(derived_seed(s, 0)) for s in self.seeds]
         init_mlp_(self.params, "actor", init_gens)
         init_mlp_(self.params, "critic", init_gens)
         self.params["log_alpha"].fill_(math.log(config.alpha_init))
         self._critic_flat = self.params.block("critic.")
         self.target.flat.copy_(self._critic_flat)
-        self.generators = [torch.Generator(self.device).manual_seed(_derived_seed(s, 1)) for s in self.seeds]
+        self.generators = [torch.Generator(self.device).manual_seed(derived_seed(s, 1)) for s in self.seeds]
         self.optimizer = FlatAdam(self.params.flat, config.lr)
+        self.sequential = config.update_order == "sequential"
+        self._workspace = SequentialWorkspace if self.sequential else Workspace
+        self.spans = {net: self.params.block_span(net) for net in ("actor.", "critic.", "log_alpha")}
         self.updates = torch.zeros((), dtype=torch.int64, device=self.device)
 
         self.actor_layers = self.params.layers("actor")
@@ -190,7 +190,8 @@ class SACAgent:
         """One SAC step for every seed; returns :data:`STATS` as ``(S,)`` tensors (no host sync).
 
         ``noise`` (tests): the standard-normal draws ``(S, 2B, A)`` for the rows [s ; s'],
-        instead of drawing them from the seeds' generators.
+        instead of drawing them from the seeds' generators; in sequential order
+        ``(S, 3B, A)``, the last B rows for α's fresh sample of the updated actor.
         """
         obs, act, rew, next_obs, done = (
             t if t.device == self.device and t.dtype == self.dtype else t.to(self.device, self.dtype)
@@ -198,32 +199,18 @@ class SACAgent:
         B = obs.shape[1]
         w = self._work.get(B)
         if w is None:
-            w = self._work[B] = Workspace(self, B)
+            w = self._work[B] = self._workspace(self, B)
         # the returned statistics (fresh per update) double as α and −entropy buffers
         stats = torch.empty(len(STATS), self.n_seeds, dtype=self.dtype, device=self.device)
         alpha, alpha_col, alpha_3d = stats[3], stats[3, :, None], stats[3, :, None, None]
-        neg_entropy = stats[4]
         torch.exp(self.params["log_alpha"], out=alpha)
 
         # actor on [s ; s'] in one pass; noise from each seed's own generator
         w.x_s.copy_(obs)
         w.x_n.copy_(next_obs)
         w.actor.forward()
-        if noise is None:
-            for e, gen in zip(w.eps, self.generators):
-                e.normal_(generator=gen)
-        else:
-            w.eps.copy_(noise.transpose(1, 2))
-        torch.clamp(w.raw, LOG_STD_MIN, LOG_STD_MAX, out=w.log_std)
-        torch.exp(w.log_std, out=w.std)
-        torch.addcmul(w.mu, w.std, w.eps, out=w.u)
-        torch.tanh(w.u, out=w.a)
-        # log π = Σ_A −ε²/2 − log(2π)/2 − log σ − log(1 − tanh²u), with the stable
-        # log(1 − tanh²u) = 2(log 2 − u − softplus(−2u)); softplus(−2u) = −2·softplus(u; β=−2)
-        torch._C._nn.softplus(w.u, -2.0, 20.0, out=w.tmp2)
-        torch.addcmul(w.logp_const, w.eps, w.eps, value=-0.5, out=w.tmp)
-        w.tmp.sub_(w.log_std).add_(w.u, alpha=2.0).add_(w.tmp2, alpha=-4.0)
-        torch.sum(w.tmp, dim=1, out=w.logp)
+        self._fill_noise(w, noise)
+        w.pi.run()
 
         # target: clipped double Q of the target critics at (s', a')
         w.zt_obs.copy_(w.x_n_b)
@@ -234,7 +221,7 @@ class SACAgent:
         torch.mul(done, -self.gamma, out=w.y).add_(self.gamma)  # γ(1 − d): exactly 0 at a termination
         torch.addcmul(rew, w.y, w.v, out=w.y)
 
-        # both critics on [(s, a) ; (s, ã)] in one pass
+        # critic inputs [(s, a) ; (s, ã)]
         w.zc_obs.copy_(w.x_s_b)
         if self._unit_box:
             w.zc_act.copy_(act[:, None])
@@ -242,34 +229,10 @@ class SACAgent:
             torch.sub(act, self.action_bias, out=w.act_n).div_(self.action_scale)
             w.zc_act.copy_(w.act_n[:, None])
         w.zc_pi.copy_(w.a_s_t_b)
-        w.critic.forward()
-
-        # dJ/dQ: critic rows 2(Q − y)/B; policy rows −1/B on the smaller critic (ties: Q_1)
-        torch.sub(w.q_data, w.y_b, out=w.diff)
-        torch.mul(w.diff, 2.0 / B, out=w.dq_data)
-        torch.le(w.q_pi0, w.q_pi1, out=w.first)
-        torch.mul(w.first, w.neg_inv_b, out=w.dq_pi0)
-        torch.sub(w.neg_inv_b, w.dq_pi0, out=w.dq_pi1)
-        w.critic.backward(w.dq_t)
-        torch.bmm(w.w0_act_t, w.g0_pi_t, out=w.da2)
-        torch.sum(w.da2_v, dim=1, out=w.da)
-
-        # actor: J_π through ã = tanh(μ + σε) (critic gradient d_a) and log π (rows of s)
-        torch.mul(w.a_s, w.a_s, out=w.t_s)
-        torch.addcmul(w.da, w.da, w.t_s, value=-1.0, out=w.d_mu)  # d_a·(1 − a²)
-        w.d_mu.addcmul_(w.a_s, alpha_3d, value=2.0 / B)  # + (α/B)·∂log π/∂u, ∂log π/∂u = 2a
-        torch.mul(w.std_s, w.eps_s, out=w.d_ls)
-        w.d_ls.mul_(w.d_mu).sub_(alpha_3d, alpha=1.0 / B)  # ∂u/∂log σ = σε, ∂log π/∂log σ = −1
-        torch.eq(w.log_std_s, w.raw_s, out=w.clamp_ok)
-        w.d_ls.mul_(w.clamp_ok)
-        w.actor.backward(w.d_out)
-
-        # temperature: dJ_α/dlog α = α·mean(−log π − H_0) = J_α itself
-        torch.mean(w.logp_s, dim=1, out=neg_entropy)
-        torch.add(neg_entropy, self.target_entropy, out=stats[2]).mul_(alpha).neg_()
-        self.grads["log_alpha"].copy_(stats[2])
-
-        self.optimizer.step(self.grads.flat)
+        if self.sequential:
+            update_sequential(self, w, stats)
+        else:
+            self._joint_step(w, stats)
         self.target.flat.lerp_(self._critic_flat, self.tau)
         self.updates.add_(1)
 
@@ -280,3 +243,63 @@ class SACAgent:
         torch.sum(w.q_data, dim=(1, 2), out=stats[5])
         stats.mul_(w.stat_scale)
         return dict(zip(STATS, stats.unbind(0)))
+
+    def _fill_noise(self, w: Workspace, noise: Tensor | None) -> None:
+        blocks = [w.eps, w.fresh.eps] if self.sequential else [w.eps]
+        if noise is None:
+            for s, gen in enumerate(self.generators):
+                for block in blocks:
+                    block[s].normal_(generator=gen)
+            return
+        rows = sum(block.shape[2] for block in blocks)
+        if noise.shape != (self.n_seeds, rows, self.act_dim):
+            raise ValueError(f"SACAgent.update: noise must have shape {(self.n_seeds, rows, self.act_dim)}, "
+                             f"got {tuple(noise.shape)}")
+        start = 0
+        for block in blocks:
+            block.copy_(noise[:, start:start + block.shape[2]].transpose(1, 2))
+            start += block.shape[2]
+
+    def _joint_step(self, w: Workspace, stats: Tensor) -> None:
+        """Both critics on [(s, a) ; (s, ã)] in one pass, every gradient at θ_t, one Adam step."""
+        B = w.x_s.shape[1]
+        w.critic.forward()
+        # dJ/dQ: critic rows 2(Q − y)/B; policy rows −1/B on the smaller critic (ties: Q_1)
+        torch.sub(w.q_data, w.y_b, out=w.diff)
+        torch.mul(w.diff, 2.0 / B, out=w.dq_data)
+        torch.le(w.q_pi0, w.q_pi1, out=w.first)
+        torch.mul(w.first, w.neg_inv_b, out=w.dq_pi0)
+        torch.sub(w.neg_inv_b, w.dq_pi0, out=w.dq_pi1)
+        w.critic.backward(w.dq_t)
+        self._actor_grad(w, stats[3, :, None, None])
+        self._alpha_grad(w.logp_s, stats)
+        self.optimizer.step(self.grads.flat)
+
+    def _actor_grad(self, w: Workspace, alpha_3d: Tensor) -> None:
+        """J_π's gradient through ã = tanh(μ + σε) (the critics' input gradient, after their
+        backward on the (s, ã) rows) and through log π, rows of s; into the actor's gradient."""
+        B = w.x_s.shape[1]
+        torch.bmm(w.w0_act_t, w.g0_pi_t, out=w.da2)
+        torch.sum(w.da2_v, dim=1, out=w.da)
+        torch.mul(w.a_s, w.a_s, out=w.t_s)
+        torch.addcmul(w.da, w.da, w.t_s, value=-1.0, out=w.d_mu)  # d_a·(1 − a²)
+        w.d_mu.addcmul_(w.a_s, alpha_3d, value=2.0 / B)  # + (α/B)·∂log π/∂u, ∂log π/∂u = 2a
+        torch.mul(w.std_s, w.eps_s, out=w.d_ls)
+        w.d_ls.mul_(w.d_mu).sub_(alpha_3d, alpha=1.0 / B)  # ∂u/∂log σ = σε, ∂log π/∂log σ = −1
+        torch.eq(w.log_std_s, w.raw_s, out=w.clamp_ok)
+        w.d_ls.mul_(w.clamp_ok)
+        w.actor.backward(w.d_out)
+
+    def _alpha_grad(self, logp: Tensor, stats: Tensor) -> None:
+        """dJ_α/dlog α into the gradient, J_α into ``stats[2]``; log π from α's sample, ``(S, B)``.
+
+        J = α·mean(−log π − H_0) has itself as gradient; J = log α·(…) has mean(−log π − H_0).
+        """
+        neg_entropy, grad = stats[4], self.grads["log_alpha"]
+        torch.mean(logp, dim=1, out=neg_entropy)
+        torch.add(neg_entropy, self.target_entropy, out=grad).neg_()
+        if self.config.alpha_loss == "alpha":
+            grad.mul_(stats[3])
+            stats[2].copy_(grad)
+        else:
+            torch.mul(grad, self.params["log_alpha"], out=stats[2])

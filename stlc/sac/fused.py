@@ -37,19 +37,30 @@ class FlatAdam:
         self.fused = _fused_available(param)
 
     def step(self, grad: Tensor) -> None:
+        """One Adam step of every parameter (``grad`` covers the whole flat tensor)."""
+        self.tick()
+        self.apply(grad, 0, self.param.numel())
+
+    def tick(self) -> None:
+        """Advance the step count; then :meth:`apply` each range once (sequential SAC steps its
+        critic, actor and log α ranges one after another, all at the same step count)."""
         self.step_count.add_(1)
+
+    def apply(self, grad: Tensor, start: int, stop: int) -> None:
+        """Adam update of ``param[start:stop]`` with ``grad[start:stop]`` at the current step count."""
         b1, b2 = self.betas
+        p, g = self.param[start:stop], grad[start:stop]
+        m, v = self.exp_avg[start:stop], self.exp_avg_sq[start:stop]
         if self.fused:
-            torch._fused_adam_([self.param], [grad], [self.exp_avg], [self.exp_avg_sq], [],
-                               [self.step_count], lr=self.lr, beta1=b1, beta2=b2,
-                               weight_decay=0.0, eps=self.eps, amsgrad=False, maximize=False)
+            torch._fused_adam_([p], [g], [m], [v], [], [self.step_count], lr=self.lr, beta1=b1,
+                               beta2=b2, weight_decay=0.0, eps=self.eps, amsgrad=False, maximize=False)
             return
         # torch.optim.Adam's single-tensor formula (needs the step on the host: CPU only path)
         t = float(self.step_count)
-        self.exp_avg.lerp_(grad, 1 - b1)
-        self.exp_avg_sq.mul_(b2).addcmul_(grad, grad, value=1 - b2)
-        denom = (self.exp_avg_sq.sqrt() / math.sqrt(1 - b2**t)).add_(self.eps)
-        self.param.addcdiv_(self.exp_avg, denom, value=-self.lr / (1 - b1**t))
+        m.lerp_(g, 1 - b1)
+        v.mul_(b2).addcmul_(g, g, value=1 - b2)
+        denom = (v.sqrt() / math.sqrt(1 - b2**t)).add_(self.eps)
+        p.addcdiv_(m, denom, value=-self.lr / (1 - b1**t))
 
 
 def _fused_available(param: Tensor) -> bool:

@@ -23,6 +23,7 @@ from __future__ import annotations
 import math
 from typing import NamedTuple, Sequence
 
+import numpy as np
 import torch
 from torch import Tensor
 
@@ -78,11 +79,16 @@ class FlatParams:
 
     def block(self, prefix: str) -> Tensor:
         """The flat slice covering every tensor whose name starts with ``prefix``."""
+        start, stop = self.block_span(prefix)
+        return self.flat[start:stop]
+
+    def block_span(self, prefix: str) -> tuple[int, int]:
+        """``(start, stop)`` in the flat buffer of the tensors whose names start with ``prefix``."""
         spans = [o for n, o in self.offsets.items() if n.startswith(prefix)]
         start, stop = min(s for s, _ in spans), max(e for _, e in spans)
         if sum(e - s for s, e in spans) != stop - start:
             raise ValueError(f"tensors of {prefix!r} are not contiguous in the flat buffer")
-        return self.flat[start:stop]
+        return start, stop
 
     def layers(self, net: str) -> list[Layer]:
         """:class:`Layer` views per layer, the leading dims flattened to G."""
@@ -95,6 +101,11 @@ class FlatParams:
             out.append(Layer(w, b.unsqueeze(1), b.unsqueeze(2)))
             layer += 1
         return out
+
+
+def derived_seed(seed: int, stream: int) -> int:
+    """An independent 32-bit seed per (run seed, stream): 0 initialises the weights, 1 draws noise."""
+    return int(np.random.SeedSequence([seed, stream]).generate_state(1)[0])
 
 
 def init_mlp_(params: FlatParams, net: str, generators: Sequence[torch.Generator]) -> None:
@@ -138,7 +149,8 @@ class MLPPass:
     ``grad_rows``: only the first rows count for the weight gradients; ``backprop_rows``:
     rows whose gradient flows back to the first layer (SAC's critic pass differentiates
     the policy rows w.r.t. the input action but not the weights; the actor pass needs no
-    gradient for its s' rows at all).
+    gradient for its s' rows at all). ``grad_rows=0``: input gradient only, the weight
+    gradients are left alone (the sequential update's actor step through the new critic).
     """
 
     def __init__(self, layers: Sequence[Layer], x: Tensor, grads: Sequence[Layer] | None = None,
@@ -175,8 +187,9 @@ class MLPPass:
         """
         assert self.grads is not None
         head, g_head, n = self.layers[-1], self.grads[-1], self.n
-        torch.bmm(grad_out_t[..., :n], self.in_n[-1], out=g_head.w)
-        torch.sum(grad_out_t[..., :n], dim=2, keepdim=True, out=g_head.b_col)
+        if n:
+            torch.bmm(grad_out_t[..., :n], self.in_n[-1], out=g_head.w)
+            torch.sum(grad_out_t[..., :n], dim=2, keepdim=True, out=g_head.b_col)
         if head.w.shape[1] == 1:  # one output: the back-projection is an outer product
             torch.mul(grad_out_t.transpose(1, 2), head.w, out=self.g[-1])
         else:
@@ -184,8 +197,9 @@ class MLPPass:
         for i in range(len(self.layers) - 2, -1, -1):
             g = self.g[i]
             torch.ops.aten.threshold_backward.grad_input(g, self.h_rb[i], 0.0, grad_input=g)
-            torch.bmm(self.g_n_t[i], self.in_n[i], out=self.grads[i].w)
-            torch.sum(self.g_n[i], dim=1, keepdim=True, out=self.grads[i].b_row)
+            if n:
+                torch.bmm(self.g_n_t[i], self.in_n[i], out=self.grads[i].w)
+                torch.sum(self.g_n[i], dim=1, keepdim=True, out=self.grads[i].b_row)
             if i > 0:
                 torch.bmm(g, self.layers[i].w, out=self.g[i - 1])
         return self.g[0]

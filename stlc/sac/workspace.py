@@ -12,7 +12,34 @@ from typing import Any
 import torch
 
 from stlc.sac.fused import HALF_LOG_2PI, LOG_2
+from stlc.sac.fused import LOG_STD_MAX, LOG_STD_MIN
 from stlc.sac.networks import MLPPass
+
+
+class SquashedSample:
+    """A tanh-Gaussian sample for the actor head ``(S, 2A, R)``: ε, log σ, σ, u, a = tanh u, log π.
+
+    The caller fills ``eps`` with standard normals, then :meth:`run` writes the rest.
+    """
+
+    def __init__(self, head_t: torch.Tensor, A: int, logp_const: torch.Tensor) -> None:
+        S, R = head_t.shape[0], head_t.shape[2]
+        new = lambda *shape: torch.empty(shape, dtype=head_t.dtype, device=head_t.device)  # noqa: E731
+        self.mu, self.raw, self.logp_const = head_t[:, :A], head_t[:, A:], logp_const
+        self.eps, self.log_std, self.std, self.u, self.a, self.tmp, self.tmp2 = (new(S, A, R) for _ in range(7))
+        self.logp = new(S, R)
+
+    def run(self) -> None:
+        torch.clamp(self.raw, LOG_STD_MIN, LOG_STD_MAX, out=self.log_std)
+        torch.exp(self.log_std, out=self.std)
+        torch.addcmul(self.mu, self.std, self.eps, out=self.u)
+        torch.tanh(self.u, out=self.a)
+        # log π = Σ_A −ε²/2 − log(2π)/2 − log σ − log(1 − tanh²u), with the stable
+        # log(1 − tanh²u) = 2(log 2 − u − softplus(−2u)); softplus(−2u) = −2·softplus(u; β=−2)
+        torch._C._nn.softplus(self.u, -2.0, 20.0, out=self.tmp2)
+        torch.addcmul(self.logp_const, self.eps, self.eps, value=-0.5, out=self.tmp)
+        self.tmp.sub_(self.log_std).add_(self.u, alpha=2.0).add_(self.tmp2, alpha=-4.0)
+        torch.sum(self.tmp, dim=1, out=self.logp)
 
 
 class Workspace:
@@ -34,8 +61,10 @@ class Workspace:
         self.actor = MLPPass(agent.actor_layers, self.x, agent.actor_grads, grad_rows=B, backprop_rows=B)
         out = self.actor.out_t
         self.mu, self.raw = out[:, :A], out[:, A:]
-        self.eps, self.log_std, self.std, self.u, self.a, self.tmp, self.tmp2 = (new(S, A, 2 * B) for _ in range(7))
-        self.logp = new(S, 2 * B)
+        self.pi = SquashedSample(out, A, self.logp_const)
+        pi = self.pi
+        self.eps, self.log_std, self.std, self.u, self.a = pi.eps, pi.log_std, pi.std, pi.u, pi.a
+        self.logp = pi.logp
         self.logp_s, self.logp_n = self.logp[:, :B], self.logp[:, B:]
         self.a_s_t_b = self.a[..., :B].transpose(1, 2)[:, None]  # broadcast over the 2 critics
         self.a_n_t_b = self.a[..., B:].transpose(1, 2)[:, None]
@@ -51,7 +80,7 @@ class Workspace:
         self.v, self.y = new(S, B), new(S, B)
         self.y_b = self.y[:, None]
         # critics at [(s, a) ; (s, ã)]
-        zc = new(S, 2, 2, B, D + A)
+        self.zc = zc = new(S, 2, 2, B, D + A)
         self.zc_obs, self.zc_act, self.zc_pi = zc[..., :D], zc[:, :, 0, :, D:], zc[:, :, 1, :, D:]
         self.act_n = new(S, B, A)
         self.critic = MLPPass(agent.critic_layers, zc.view(G, 2 * B, D + A), agent.critic_grads, grad_rows=B)
