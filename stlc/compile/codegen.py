@@ -67,8 +67,8 @@ def _names(signals: tuple[str, ...]) -> str:
     return repr(tuple(signals))
 
 
-def _embed(w: Writer, const: str, source: str) -> None:
-    """A source file as a tuple of ``repr`` lines joined at import time."""
+def embed_source(w: Writer, const: str, source: str) -> None:
+    """A source file as a tuple of ``repr`` lines joined at import time (``stlc export`` uses it too)."""
     w.writeline(f"{const} = '\\n'.join((")
     with w.indent():
         for line in source.splitlines():
@@ -101,7 +101,7 @@ def emit_module(spec: Any) -> str:
     w.writeline()
     here = Path(__file__).parent
     for const, name in _EMBEDDED:
-        _embed(w, const, (here / name).read_text(encoding="utf-8"))
+        embed_source(w, const, (here / name).read_text(encoding="utf-8"))
     _loader(w)
     w.writeline("# ----- numpy programs (generated: one operation per line)")
     w.extend(_lines(compiled.numpy_source))
