@@ -53,6 +53,10 @@ class TrainConfig:
     alpha_loss: str = "alpha"
     """``alpha``: J_α = α·(−log π − H_0) (the paper, CleanRL); ``log_alpha``: J = log α·(−log π − H_0)
     (the authors' code, SB3): the same fixed point, a gradient smaller by the factor α."""
+    learner: str = "fast"
+    """``fast``: the batched SAC with hand-written gradients (``stlc.sac.agent.SACAgent``);
+    ``plain``: the autograd reference (``stlc.sac.plain.PlainSAC``), slower, easiest to change.
+    Both run the same update (tested equal) and write interchangeable checkpoints."""
     updates_per_step: int = 1
     """Gradient updates per environment step."""
     eval_every: int = 10_000
@@ -113,7 +117,8 @@ PRESETS: dict[str, dict[str, Any]] = {
 """Named starting points.  ``paper``: the text of Sections IV–V (Algorithm 2, Eq. (example)).
 ``authors``: what their published code runs (pondbooks/STL_SAC_NCSs_Ver2): a 10,000-step random
 warm-up, the heading wrapped to [−π, π), the sequential SB3-style update with the loss on log α."""
-_CHOICES = {"update_order": ("joint", "sequential"), "alpha_loss": ("alpha", "log_alpha")}
+_CHOICES = {"update_order": ("joint", "sequential"), "alpha_loss": ("alpha", "log_alpha"),
+            "learner": ("fast", "plain")}
 
 
 _POSITIVE_INT = ("steps", "hidden", "buffer_size", "batch_size", "updates_per_step",

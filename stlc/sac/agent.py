@@ -9,14 +9,17 @@ One update, for every seed, from a mini-batch (s, a, r, s', d) with d = *termina
     ã, log π = π(s; ε)                             (reparameterised)
     J_π  = mean (α log π − min_j Q_j(s, ã))         (gradient into θ_π only)
     J_α  = α · mean(−log π − H_0),  α = exp(log_alpha), gradient on log_alpha
-           (the paper's and CleanRL's form; SB3 uses log_alpha·(…)); log π detached
+           (the paper's and CleanRL's form; ``alpha_loss = "log_alpha"``: log α·(…), as
+           SB3 and the authors' code); log π detached
 
-then one Adam step (lr for all) on θ_Q, θ_π, log_alpha together, and the soft update
-θ_Q⁻ ← ξθ_Q + (1 − ξ)θ_Q⁻ with the new θ_Q. All three losses are evaluated at step t's
-parameters (as rlkit does, and as Algorithm 2's single "update θ_Q, θ_π" line reads),
-not sequentially as in CleanRL/SB3, where the actor sees the just-updated critic: this
-lets one actor pass serve s and s' and one critic pass serve (s, a) and (s, ã). The α in
-y and J_π is α_t (detached). Min-Q ties send the gradient to Q_1 (measure zero).
+then (``update_order = "joint"``) one Adam step (lr for all) on θ_Q, θ_π, log_alpha
+together, and the soft update θ_Q⁻ ← ξθ_Q + (1 − ξ)θ_Q⁻ with the new θ_Q. All three
+losses are evaluated at step t's parameters (as rlkit does, and as Algorithm 2's single
+"update θ_Q, θ_π" line reads): this lets one actor pass serve s and s' and one critic
+pass serve (s, a) and (s, ã). ``"sequential"`` (the authors' code, CleanRL, SB3: the
+actor sees the just-updated critic, α a fresh sample of the updated actor) is in
+``sequential.py``; ``plain.py`` is the autograd reference of both. The α in y and J_π is
+α_t (detached). Min-Q ties send the gradient to Q_1 (measure zero).
 
 Actor: tanh-squashed Gaussian, 2×H ReLU, log-std clamped to [−20, 2]. The actor and the
 critics work in the normalised action box [−1, 1]^A (log π is a density there, so

@@ -114,7 +114,9 @@ class Session:
 
     def _agent(self) -> Any:
         make = self.make_agent
-        if make is None:
+        if make is None and self.cfg.learner == "plain":
+            from stlc.sac.plain import PlainSAC as make
+        elif make is None:
             from stlc.sac.agent import SACAgent as make
         return make(self.obs_dim, self.act_dim, self.low, self.high, self.cfg,
                     seeds=self.seeds, device=self.cfg.device)
