@@ -110,7 +110,8 @@ def init_ray(address: str | None, say: Say) -> Any:
     env = {"env_vars": {"OMP_WAIT_POLICY": "PASSIVE", "OMP_NUM_THREADS": "1"}}
     try:
         if address is None:
-            ray.init(num_cpus=available_cores(), include_dashboard=False, log_to_driver=False,
+            ray.init(address="local", num_cpus=available_cores(), include_dashboard=False,
+                     log_to_driver=False,
                      logging_level=logging.WARNING, runtime_env=env)
         else:
             ray.init(address=address, log_to_driver=False, logging_level=logging.WARNING,

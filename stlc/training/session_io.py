@@ -61,6 +61,11 @@ def save_checkpoint(s: Any, name: str, *, with_buffer: bool) -> Path:
 
 
 def _check_config(saved: Mapping[str, Any], now: Mapping[str, Any], name: str) -> None:
+    """Refuse a resume whose algorithm differs.  A field the checkpoint lacks was added to stlc
+    after the run started: the run has been running with that field's default all along."""
+    from stlc.config import TrainConfig
+
+    saved = {**TrainConfig().to_dict(), **saved}
     keys = (set(saved) | set(now)) - RESUMABLE
     diffs = [f"  {k}: {name} has {saved.get(k)!r}, now {now.get(k)!r}"
              for k in sorted(keys) if saved.get(k) != now.get(k)]

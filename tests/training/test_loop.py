@@ -133,3 +133,15 @@ def test_interrupt_finishes_the_episode_then_saves(tmp_path: Path, monkeypatch: 
     with pytest.raises(KeyboardInterrupt):
         flag.handle(2, None)  # the second one quits at once
     np.testing.assert_equal(_final_weights(tmp_path / "r")["w"].shape, (1, 2, 1))
+
+
+def test_a_field_added_after_the_run_started_resumes_at_its_default() -> None:
+    """A checkpoint written before a config field existed has been running at its default."""
+    from stlc.training.session_io import _check_config
+
+    now = TrainConfig().to_dict()
+    older = {k: v for k, v in now.items() if k not in ("update_order", "alpha_loss", "env_options")}
+    _check_config(older, now, "ckpt_10")  # no difference: the defaults are what it ran
+    changed = {**now, "update_order": "sequential"}
+    with pytest.raises(UsageError, match=r"update_order: ckpt_10 has 'joint', now 'sequential'"):
+        _check_config(older, changed, "ckpt_10")

@@ -1,0 +1,108 @@
+"""Reading SWEEP.toml: precedence, names, and a clear error (file, key) for every mistake."""
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from stlc.cli.main import main
+from stlc.errors import UsageError
+from stlc.sweep import sweep_file
+from tests.sweep.conftest import BASE, TWO_VARIANTS, write_sweep
+
+
+def test_trials_in_file_order_with_their_folders(two_by_two: Path, tmp_path: Path) -> None:
+    sweep = sweep_file.load(two_by_two)
+    assert [t.name for t in sweep.trials] == ["proposed/seed0", "proposed/seed1",
+                                               "tau_mdp/seed0", "tau_mdp/seed1"]
+    assert sweep.trials[2].folder(tmp_path) == tmp_path / "tau_mdp" / "seed0"
+    assert sweep.trials[0].config.past_actions and not sweep.trials[2].config.past_actions
+    assert {t.config.steps for t in sweep.trials} == {96}
+    assert sweep.total_steps == 4 * 96
+
+
+def test_precedence_preset_then_base_then_variant(tmp_path: Path) -> None:
+    body = """\
+[variants."authors/proposed"]
+preset = "authors"
+[variants."authors/slow"]
+preset = "authors"
+learning_starts = 7
+steps = 50
+[variants.plain]
+"""
+    path = write_sweep(tmp_path, body, base=BASE + "learning_starts = 3\n")
+    a, slow, plain = (sweep_file.load(path).trials[i] for i in (0, 2, 4))
+    assert a.variant == "authors/proposed" and a.config.preset == "authors"
+    assert a.config.update_order == "sequential" and a.config.env_options == {"wrap_angle": True}
+    assert a.config.learning_starts == 3          # [base] overrides the preset
+    assert slow.config.learning_starts == 7 and slow.config.steps == 50   # the variant overrides both
+    assert plain.config.preset == "" and plain.config.learning_starts == 3
+    assert a.folder(tmp_path) == tmp_path / "authors" / "proposed" / "seed0"
+
+
+def test_seed_ranges_and_a_variant_s_own_seeds(tmp_path: Path) -> None:
+    path = write_sweep(tmp_path, '[variants.a]\n[variants.b]\nseeds = [7]\n', seeds='"0-2,5"')
+    assert [t.name for t in sweep_file.load(path).trials] == [
+        "a/seed0", "a/seed1", "a/seed2", "a/seed5", "b/seed7"]
+
+
+@pytest.mark.parametrize("body, top, message", [
+    (TWO_VARIANTS + "[variants.x]\nhiden = 3\n", "",
+     r"\[variants\.x\]: unknown key 'hiden'"),
+    (TWO_VARIANTS, "colour = 1\n", r"key 'colour': unknown key; known keys: spec, env"),
+    (TWO_VARIANTS + "[variants.y]\nseeds = []\n", "", r"\[variants\.y\] seeds: no seeds"),
+    (TWO_VARIANTS + "[variants.z]\npreset = \"mine\"\n", "", r"unknown preset 'mine'"),
+    (TWO_VARIANTS + "[variants.w]\nbatch_size = 0\n", "", r"\[variants\.w\]: batch_size must be > 0"),
+    (TWO_VARIANTS + "[variants.v]\nspec = \"nowhere.stl\"\n", "", r"spec file .*nowhere\.stl not found"),
+    ("", "", r"variants: missing"),
+    (TWO_VARIANTS + '[variants."bad name"]\n', "", r"a variant name is letters"),
+])
+def test_a_bad_sweep_file_names_the_file_and_the_key(tmp_path: Path, body: str, top: str,
+                                                    message: str) -> None:
+    path = write_sweep(tmp_path, body)
+    path.write_text(top + path.read_text())
+    with pytest.raises(UsageError, match=message) as err:
+        sweep_file.load(path)
+    assert str(path) in str(err.value)
+
+
+def test_empty_seeds_at_the_top(tmp_path: Path) -> None:
+    with pytest.raises(UsageError, match=r"seeds: no seeds"):
+        sweep_file.load(write_sweep(tmp_path, TWO_VARIANTS, seeds="[]"))
+
+
+def test_missing_spec_key_and_missing_spec_file(tmp_path: Path) -> None:
+    path = tmp_path / "s.toml"
+    path.write_text("seeds = [0]\n[variants.a]\n")
+    with pytest.raises(UsageError, match=r"s\.toml: spec: missing"):
+        sweep_file.load(path)
+    path.write_text('spec = "gone.stl"\n[variants.a]\n')
+    with pytest.raises(UsageError, match=r"spec file .*gone\.stl not found"):
+        sweep_file.load(path)
+
+
+def test_a_spec_outside_the_fragment_is_refused_with_its_position(tmp_path: Path) -> None:
+    path = write_sweep(tmp_path, TWO_VARIANTS)
+    (tmp_path / "small.stl").write_text("signal x\nspec G[0,3] F[0,2] G[0,1] x <= 1\n")
+    with pytest.raises(UsageError, match=r"small\.stl:2:"):
+        sweep_file.load(path)
+
+
+def test_cli_exits_2_and_starts_nothing(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    path = write_sweep(tmp_path, TWO_VARIANTS + "[variants.x]\nhiden = 3\n")
+    out = tmp_path / "out"
+    assert main(["sweep", str(path), "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert "unknown key 'hiden'" in err and str(path) in err and "Traceback" not in err
+    assert not out.exists()
+
+
+def test_only_selects_trials_and_says_when_nothing_matches(two_by_two: Path, tmp_path: Path,
+                                                           capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["sweep", str(two_by_two), "--out", str(tmp_path / "o"), "--dry-run",
+                 "--only", "tau_mdp"]) == 0
+    listed = capsys.readouterr().out.splitlines()
+    assert [line.split()[0] for line in listed] == ["tau_mdp/seed0", "tau_mdp/seed1"]
+    assert main(["sweep", str(two_by_two), "--out", str(tmp_path / "o"), "--only", "nope"]) == 2
+    assert "matches no trial; variants: proposed, tau_mdp" in capsys.readouterr().err

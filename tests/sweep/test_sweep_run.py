@@ -1,0 +1,151 @@
+"""Sweeps end to end: serial and on local Ray; a killed worker and a Ctrl-C lose nothing.
+
+The comparisons are exact: a trial resumed from a checkpoint replays the run it continues
+(see stlc.training.loop), so every progress.csv column but the timings must equal an
+uninterrupted sweep's.
+"""
+from __future__ import annotations
+
+import csv
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from stlc.cli.main import main
+from tests.sweep.conftest import TWO_VARIANTS, write_sweep
+
+TIMING = ("wall_time_s", "steps_per_s")
+TRIALS = ("proposed/seed0", "proposed/seed1", "tau_mdp/seed0", "tau_mdp/seed1")
+
+
+def progress(out: Path) -> dict[str, list[dict[str, str]]]:
+    table = {}
+    for name in TRIALS:
+        with open(out / name / "progress.csv", newline="") as fh:
+            table[name] = [{k: v for k, v in row.items() if k not in TIMING}
+                           for row in csv.DictReader(fh)]
+    return table
+
+
+def sweep_cli(*args: object) -> subprocess.Popen:
+    env = {**os.environ, "PYTHONUNBUFFERED": "1"}
+    return subprocess.Popen([sys.executable, "-m", "stlc.cli.main", "sweep", *map(str, args)],
+                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=env)
+
+
+def wait_for_rows(out: Path, timeout: float = 120.0) -> None:
+    """Until some trial has written an evaluation (and so has trained a while)."""
+    end = time.monotonic() + timeout
+    while time.monotonic() < end:
+        for name in TRIALS:
+            path = out / name / "progress.csv"
+            if path.exists() and len(path.read_text().splitlines()) >= 2:
+                return
+        time.sleep(0.1)
+    raise AssertionError("no trial wrote an evaluation in time")
+
+
+def trial_workers(driver: int) -> list[int]:
+    """Ray worker processes running a trial *of this driver's* local cluster (its descendants;
+    another sweep on the machine has workers of its own, which must be left alone)."""
+    parent: dict[int, int] = {}
+    title: dict[int, str] = {}
+    for proc in Path("/proc").iterdir():
+        if not proc.name.isdigit():
+            continue
+        try:
+            stat = (proc / "stat").read_text()
+            title[int(proc.name)] = (proc / "cmdline").read_bytes().replace(b"\0", b" ").decode()
+        except OSError:
+            continue
+        parent[int(proc.name)] = int(stat.rsplit(")", 1)[1].split()[1])
+
+    def descends(pid: int) -> bool:
+        while pid > 1:
+            pid = parent.get(pid, 0)
+            if pid == driver:
+                return True
+        return False
+
+    return sorted(p for p, t in title.items() if "ray::_ray_task" in t and descends(p))
+
+
+@pytest.fixture(scope="module")
+def reference(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, dict]:
+    """The uninterrupted sweep, serial and in-process: what every other way must reproduce."""
+    folder = tmp_path_factory.mktemp("reference")
+    path = write_sweep(folder, TWO_VARIANTS, steps=1200)
+    assert main(["sweep", str(path), "--out", str(folder / "out"), "--serial"]) == 0
+    return path, progress(folder / "out")
+
+
+def test_serial_sweep_writes_ordinary_run_folders(reference: tuple[Path, dict],
+                                                  capsys: pytest.CaptureFixture[str]) -> None:
+    path, table = reference
+    out = path.parent / "out"
+    for name in TRIALS:
+        trial = out / name
+        assert {"run.json", "config.toml", "progress.csv", "spec.stl", "checkpoints"} <= \
+            {p.name for p in trial.iterdir()}
+        assert [int(r["step"]) for r in table[name]] == [48 * k for k in range(1, 26)]
+    assert main(["eval", str(out / "tau_mdp" / "seed1"), "--episodes", "2",
+                 "--out-dir", str(path.parent / "ev")]) == 0
+    capsys.readouterr()
+    # re-running a finished sweep with --resume is a no-op
+    before = {p: p.stat().st_mtime_ns for p in out.rglob("progress.csv")}
+    assert main(["sweep", str(path), "--out", str(out), "--resume"]) == 0
+    assert "all 4 trials are finished; nothing to do" in capsys.readouterr().err
+    assert before == {p: p.stat().st_mtime_ns for p in out.rglob("progress.csv")}
+    # and without --resume the folder is not reused by accident
+    assert main(["sweep", str(path), "--out", str(out)]) == 2
+    assert "pass --resume" in capsys.readouterr().err
+
+
+ray = pytest.importorskip("ray", reason="the Ray extra is not installed")
+
+
+def test_ray_sweep_equals_the_serial_one(reference: tuple[Path, dict], tmp_path: Path) -> None:
+    path, table = reference
+    proc = sweep_cli(path, "--out", tmp_path / "out")
+    log, _ = proc.communicate(timeout=300)
+    assert proc.returncode == 0, log
+    assert "ray: local, " in log and "sweep finished: 4 trials" in log
+    assert "tau_mdp/seed1" in log and "ETA" in log  # one line per trial evaluation
+    assert progress(tmp_path / "out") == table
+
+
+def test_a_killed_worker_is_retried_from_its_checkpoint(reference: tuple[Path, dict],
+                                                        tmp_path: Path) -> None:
+    path, table = reference
+    out = tmp_path / "out"
+    proc = sweep_cli(path, "--out", out)
+    wait_for_rows(out)
+    pids = trial_workers(proc.pid)
+    assert pids, "no running trial worker found"
+    os.kill(pids[0], signal.SIGKILL)
+    log, _ = proc.communicate(timeout=300)
+    assert proc.returncode == 0, log
+    assert progress(out) == table
+
+
+def test_ctrl_c_then_resume_gives_the_uninterrupted_result(reference: tuple[Path, dict],
+                                                           tmp_path: Path) -> None:
+    path, table = reference
+    out = tmp_path / "out"
+    proc = sweep_cli(path, "--out", out)
+    wait_for_rows(out)
+    proc.send_signal(signal.SIGINT)
+    log, _ = proc.communicate(timeout=300)
+    assert proc.returncode == 130, log
+    assert "stops at its next checkpoint" in log and "--resume" in log
+    assert "Traceback" not in log and "stopped; carry on with:" in log
+    assert "stopped at step" in log  # a trial was caught mid-run and checkpointed
+    proc = sweep_cli(path, "--out", out, "--resume")
+    log, _ = proc.communicate(timeout=300)
+    assert proc.returncode == 0, log
+    assert progress(out) == table
