@@ -206,3 +206,23 @@ def test_d_env_steps_stlc_8_seeds(benchmark, threads: int) -> None:
     agent = SACAgent(OBS, ACT, -1.0, 1.0, TrainConfig(), seeds=range(8))
     benchmark.pedantic(make_loop(agent.act, agent.update, 8, loop_steps(benchmark)), rounds=3, warmup_rounds=1)
     report_rate(benchmark, 8 * LOOP_STEPS)
+
+
+# ------------------------------------------------------------------ learners × update orders
+@pytest.mark.parametrize("n_seeds", [1, 5], ids=lambda n: f"seeds{n}")
+@pytest.mark.parametrize("order", ["joint", "sequential"])
+@pytest.mark.parametrize("learner", ["fast", "plain"])
+def test_e_update_learner_order(benchmark, learner: str, order: str, n_seeds: int) -> None:
+    """One update of SACAgent (fast) or PlainSAC (plain), each order, 1 thread, paper sizes."""
+    from stlc.sac.plain import PlainSAC
+
+    old = torch.get_num_threads()
+    torch.set_num_threads(1)
+    try:
+        make = SACAgent if learner == "fast" else PlainSAC
+        agent = make(OBS, ACT, -1.0, 1.0, TrainConfig(update_order=order), seeds=range(n_seeds))
+        batch = fixed_batch(n_seeds)
+        rounds = 20 if learner == "fast" else 8
+        benchmark.pedantic(agent.update, args=(batch,), rounds=rounds, iterations=5, warmup_rounds=2)
+    finally:
+        torch.set_num_threads(old)
