@@ -16,6 +16,7 @@ from pathlib import Path
 from typing import Any
 
 from stlc.compile.compiled import CompiledSpec
+from stlc.compile.plan import predicate_checks
 from stlc.compile.writer import Writer
 
 _EMBEDDED = (("_KERNELS_SOURCE", "kernels_numpy.py"), ("_RUNTIME_SOURCE", "runtime.py"),
@@ -152,10 +153,13 @@ def _evaluator(w: Writer, compiled: CompiledSpec) -> None:
     w.writeline()
     w.writeline("_PROGRAMS = {")
     with w.indent():
-        for n in names:
+        for job in compiled.jobs:
+            n = job.name
             shape = compiled.shapes[n]
+            checks = tuple((str(a), str(b)) for a, b in predicate_checks(job.plan)[1])
             w.writeline(f"{n!r}: _rt.Program(_np_{n}, {int(shape.n_float)}, {int(shape.n_bool)}, "
-                        f"{tuple((int(a), int(b), bool(c)) for a, b, c in shape.roots)!r}),")
+                        f"{tuple((int(a), int(b), bool(c)) for a, b, c in shape.roots)!r}, "
+                        f"checks={checks!r}),")
     w.writeline("}")
     w.writeline("_EVAL = _rt.Evaluator(SIGNALS, HORIZON, _PROGRAMS, TraceError, KIND, TAU, FLAG_KINDS,")
     with w.indent():

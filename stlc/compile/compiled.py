@@ -28,7 +28,7 @@ import numpy as np
 from stlc.check.spec import CheckedSpec
 from stlc.compile import runtime
 from stlc.compile.numpy_backend import ROB, SAT, ProgramShape, compile_source, emit_numpy_program
-from stlc.compile.plan import Plan, horizon, lower
+from stlc.compile.plan import Plan, horizon, lower, predicate_checks
 from stlc.syntax.printer import to_text
 from stlc.compile.writer import Writer
 from stlc.errors import TraceError
@@ -119,7 +119,8 @@ class CompiledSpec:
         self._torch_source: str | None = None
         fns = compile_source(self.numpy_source, [f"_np_{j.name}" for j in self.jobs])
         programs = {j.name: runtime.Program(fns[f"_np_{j.name}"], shapes[j.name].n_float,
-                                            shapes[j.name].n_bool, shapes[j.name].roots)
+                                            shapes[j.name].n_bool, shapes[j.name].roots,
+                                            checks=predicate_checks(j.plan)[1])
                     for j in self.jobs}
         self.shapes = shapes
         frag = self.fragment

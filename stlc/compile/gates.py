@@ -22,7 +22,8 @@ from typing import Any, Callable, Sequence
 
 import numpy as np
 
-from stlc.compile.plan import Plan
+from stlc.compile.kernels_numpy import NonFinite
+from stlc.compile.plan import Plan, predicate_checks
 
 Step = tuple[Callable[..., Any], tuple[Any, ...]]
 _ARITH = {"add": np.add, "sub": np.subtract, "mul": np.multiply, "div": np.divide,
@@ -225,6 +226,7 @@ class StateFormulas:
         self.weights = (2.0 ** np.arange(n_in) * M)[:, None]
         self.columns = np.arange(M)
         self.x = np.zeros((N, n_signals))
+        self.checks: tuple[tuple[str, str], ...] = ()
         self.steps = self._general_steps(plan, general, col)
 
     def _bits(self, x: np.ndarray) -> None:
@@ -248,8 +250,10 @@ class StateFormulas:
         return self.dag(self.bits)
 
     def _general_steps(self, plan: Plan, general: list[int], col: dict[int, int]) -> list[Step]:
-        """Ufunc steps for predicates over arithmetic, writing their bit columns."""
+        """Ufunc steps for predicates over arithmetic, writing their bit columns; a side
+        computed by arithmetic is tested finite (``checks``: the NaN rule, plan.predicate_checks)."""
         steps: list[Step] = []
+        sides, self.checks = predicate_checks(plan)
         value: dict[int, Any] = {}
         need = set(general)
         for i in range(len(plan.ops) - 1, -1, -1):
@@ -267,4 +271,16 @@ class StateFormulas:
                 f = _CMP[op.cmp] if op.kind == "pred" else _ARITH[op.kind]
                 steps.append((f, (*(value[a] for a in op.args), dest)))
                 value[i] = dest
+                if i in sides:
+                    steps.append((_require_finite, (dest, sides[i])))
         return steps
+
+
+def _require_finite(v: np.ndarray, check: int) -> None:
+    """Raise NonFinite (row, check) at the first NaN/inf of one value per row."""
+    with np.errstate(all="ignore"):
+        if math.isfinite(float(np.add.reduce(v))):
+            return
+    bad = np.flatnonzero(~np.isfinite(v))
+    if bad.size:
+        raise NonFinite(check, int(bad[0]), 0, float(v[bad[0]]))

@@ -27,6 +27,7 @@ min(B1,B2))``, and every composite is idempotent (``f∘f = f``), so a window of
 """
 from __future__ import annotations
 
+import math
 from typing import Any, Sequence
 
 import numpy as np
@@ -36,6 +37,26 @@ from numpy.lib.stride_tricks import as_strided
 VAN_HERK_MIN_WINDOW = 1 << 22
 
 Array = np.ndarray
+
+
+class NonFinite(ArithmeticError):
+    """A predicate side is NaN/inf at a step the formula needs (the driver names the predicate)."""
+
+    def __init__(self, check: int, row: int, time: int, value: float) -> None:
+        super().__init__(check, row, time, value)
+        self.check, self.row, self.time, self.value = check, row, time, value
+
+
+def finite(v: Array, L: int, width: int, check: int, start: int) -> None:
+    """Raise :class:`NonFinite` at the first NaN/inf of ``v`` (flat, ``width`` valid steps per row
+    from time ``start``); one sum when all is well, garbage columns never reported."""
+    if math.isfinite(float(np.add.reduce(v))):
+        return
+    bad = np.flatnonzero(~np.isfinite(v))
+    bad = bad[bad % L < width]
+    if bad.size:
+        p = int(bad[0])
+        raise NonFinite(check, p // L, start + p % L, float(v[p]))
 
 
 def _rows(m: int, L: int) -> tuple[int, int]:

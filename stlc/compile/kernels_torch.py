@@ -223,6 +223,22 @@ def _smooth_until(p: Tensor, q: Tensor, a: int, b: int, n: int, T: float) -> Ten
     return T * torch.logsumexp(terms / T, dim=-1)
 
 
+class NonFinite(ArithmeticError):
+    """A predicate side is NaN/inf at a step the formula needs (the driver names the predicate)."""
+
+    def __init__(self, check: int, row: int, time: int, value: float) -> None:
+        super().__init__(check, row, time, value)
+        self.check, self.row, self.time, self.value = check, row, time, value
+
+
+def finite(v: Tensor, check: int, start: int) -> None:
+    """Raise :class:`NonFinite` at the first NaN/inf of the (batch, steps) side ``v`` (from ``start``)."""
+    if bool(torch.isfinite(v).all()):
+        return
+    row, col = (int(i) for i in torch.nonzero(~torch.isfinite(v.detach()))[0])
+    raise NonFinite(check, row, start + col, float(v.detach()[row, col]))
+
+
 def run(fn: Callable[..., tuple], x: Tensor, R: int, roots: Sequence[tuple[int, int, bool]],
         sat: bool, T: float | None) -> list[Tensor]:
     """Call a generated torch program on (B, N, n) ``x``; one (B, cols) tensor per root.
@@ -239,8 +255,14 @@ def run(fn: Callable[..., tuple], x: Tensor, R: int, roots: Sequence[tuple[int, 
     rows = max(1, CHUNK_BYTES // max(1, N * x.element_size())) if blocks else B
     if rows >= B:
         return _run_block(fn, x, R, roots, sat, T)
-    blocks = [_run_block(fn, x[b:b + rows], R, roots, sat, T) for b in range(0, B, rows)]
-    return [torch.cat(parts) for parts in zip(*blocks)]
+    parts = []
+    for b in range(0, B, rows):
+        try:
+            parts.append(_run_block(fn, x[b:b + rows], R, roots, sat, T))
+        except NonFinite as exc:
+            exc.row += b
+            raise
+    return [torch.cat(cols) for cols in zip(*parts)]
 
 
 def _run_block(fn: Callable[..., tuple], x: Tensor, R: int, roots: Sequence[tuple[int, int, bool]],

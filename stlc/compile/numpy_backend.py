@@ -17,7 +17,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Sequence
 
-from stlc.compile.plan import ARITH, SIGNAL, TEMPORAL, Op, Plan
+from stlc.compile.plan import ARITH, SIGNAL, TEMPORAL, Op, Plan, predicate_checks
 from stlc.compile.schedule import Schedule, schedule
 from stlc.compile.writer import Writer, number
 
@@ -79,6 +79,7 @@ def emit_numpy_program(w: Writer, name: str, plan: Plan, ranges: Sequence[tuple[
     names: dict[int, str] = {}
     body = Writer()
     ops = _OpWriter(body, plan, sched, names, regs, mode)
+    sides = predicate_checks(plan)[0]
     with body.indent():
         for i, op in enumerate(plan.ops):
             if sched.start[i] is None or op.is_const:
@@ -88,6 +89,8 @@ def emit_numpy_program(w: Writer, name: str, plan: Plan, ranges: Sequence[tuple[
                 continue
             names[i] = regs.take(_cls(op, mode))
             ops.write(i, op)
+            if i in sides:   # the NaN rule for predicate sides (plan.predicate_checks)
+                body.writeline(f"_k.finite({names[i]}[:m{i}], L, m{i} - K, {sides[i]}, {sched.start[i]})")
             for a in set(op.args):
                 uses[a] -= op.args.count(a)
                 if uses[a] == 0 and a in names and not names[a].startswith("s"):

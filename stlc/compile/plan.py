@@ -21,7 +21,7 @@ must produce.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Sequence
 
 from stlc.syntax.ast import (
@@ -55,6 +55,8 @@ class Op:
     cmp: str = ""
     lo: int = 0
     hi: int = 0
+    node: object = field(default=None, compare=False, hash=False, repr=False)
+    """A predicate's source ``Comparison`` (for error messages; the first one when shared)."""
 
     @property
     def is_const(self) -> bool:
@@ -154,14 +156,47 @@ class _Builder:
             return self.const(_fold(kind, [o.value for o in ops]), None)
         return self.add(Op(kind, args))
 
-    def pred(self, cmp: str, left: int, right: int) -> int:
+    def pred(self, cmp: str, left: int, right: int, node: object = None) -> int:
         lo, ro = self.ops[left], self.ops[right]
         if lo.is_const and ro.is_const:
             l, r = lo.value, ro.value
             rho = r - l if cmp in ("<=", "<") else l - r
             truth = {"<=": l <= r, "<": l < r, ">=": l >= r, ">": l > r}[cmp]
             return self.const(rho, truth)
-        return self.add(Op("pred", (left, right), cmp=cmp))
+        return self.add(Op("pred", (left, right), cmp=cmp, node=node))
+
+
+def predicate_checks(plan: Plan) -> tuple[dict[int, int], tuple[tuple[str, str], ...]]:
+    """The NaN rule for predicates: which ops to test, and how to name each test's predicate.
+
+    A predicate side computed by arithmetic (``x / y``) can be ±inf or NaN on a finite trace;
+    such a side is tested right after it is computed.  Returns {side op: check id} and, per
+    check id, (``line:col`` of the predicate, its printed text).  Plain signals and constants
+    are finite already (the trace check, the compiler), so most specs have no checks at all.
+    """
+    from stlc.syntax.printer import to_text
+
+    sides: dict[int, int] = {}
+    named: list[tuple[str, str]] = []
+    for op in plan.ops:
+        if op.kind != "pred":
+            continue
+        for a in op.args:
+            if plan.ops[a].kind in ARITH and a not in sides:
+                sides[a] = len(named)
+                span = getattr(op.node, "span", None)
+                where = f"{span.line}:{span.column}" if span is not None else "?:?"
+                named.append((where, _short(to_text(op.node)) if op.node is not None else "?"))
+    return sides, tuple(named)
+
+
+def _short(text: str, limit: int = 60, parens: int = 8) -> str:
+    """A predicate's text for a message: at most ``limit`` characters and ``parens`` '('."""
+    cut = min(len(text), limit)
+    opened = [i for i, ch in enumerate(text) if ch == "("]
+    if len(opened) > parens:
+        cut = min(cut, opened[parens])
+    return text if cut == len(text) else text[:cut].rstrip() + " …"
 
 
 def _fold(kind: str, v: list[float]) -> float:
@@ -215,7 +250,7 @@ def _build(b: _Builder, node: object, positive: bool, args: list[int]) -> int:
     if isinstance(node, BinOp):
         return b.arith(_BINOPS[node.op], (args[0], args[1]))
     if isinstance(node, Comparison):
-        return b.pred(node.op if positive else FLIP[node.op], args[0], args[1])
+        return b.pred(node.op if positive else FLIP[node.op], args[0], args[1], node)
     if isinstance(node, Not):
         return args[0]
     if isinstance(node, (And, Or, Implies)):

@@ -13,7 +13,10 @@ Rules applied here, in one place:
 * **NaN/inf** anywhere in a trace raises ``TraceError`` naming the batch index,
   signal and time step.  The check costs one reduction (a sum is finite only if
   every element is); the offender is located only on failure.
-* **Arithmetic** follows IEEE: ``x / 0`` is ``±inf``, as numpy and torch compute it.
+* **Arithmetic** follows IEEE (``x / 0`` is ``±inf``), but a predicate side computed by
+  arithmetic that is NaN or ±inf at a step the formula needs raises ``TraceError`` naming
+  the predicate (``line:col`` and text), the batch index and the time step: a finite trace
+  whose predicate is not finite is a modelling error, not a robustness value.
 * **Flags** come from the distance ``d`` between ``te`` and the last *event*
   (a failure for G, a satisfaction for F), capped at ``n = te - ts + 1``:
   G: ``f = d/n`` (−inf when ``d = 0``); F: ``f = (n - d)/n`` (−inf when ``d = n``).
@@ -41,6 +44,8 @@ class Program(NamedTuple):
     n_bool: int
     roots: tuple[tuple[int, int, bool], ...]
     torch: Callable[..., tuple] | None = None
+    checks: tuple[tuple[str, str], ...] = ()
+    """(``line:col``, text) of the predicate of each NaN-rule check the program makes."""
 
 
 def is_tensor(x: Any) -> bool:
@@ -127,13 +132,28 @@ def run_numpy(prog: Program, x: np.ndarray, R: int, dtype: Any, out_dtype: Any,
             chunk = flat[b0 * L * n:(b0 + rows) * L * n]
             if check is not None:
                 check(chunk.reshape(rows, L, n), b0)
-            values = prog.numpy([chunk[i::n] for i in range(n)], F, Bo, rows, L, R)
+            try:
+                values = prog.numpy([chunk[i::n] for i in range(n)], F, Bo, rows, L, R)
+            except ArithmeticError as exc:     # a kernel's NonFinite: make the row absolute
+                if hasattr(exc, "check"):
+                    exc.row += b0               # type: ignore[attr-defined]
+                raise
             for out, v, (off, _, _), c in zip(outs, values, prog.roots, cols):
                 if np.ndim(v) == 0:
                     out[b0:b0 + rows] = v
                 else:
                     out[b0:b0 + rows] = v[:rows * L].reshape(rows, L)[:, off:off + c]
     return outs
+
+
+def nonfinite_error(prog: Program, exc: BaseException, error: type) -> Exception | None:
+    """The spec's error for a kernel's NonFinite (None for any other ArithmeticError)."""
+    if not hasattr(exc, "check") or exc.check >= len(prog.checks):   # type: ignore[attr-defined]
+        return None
+    where, text = prog.checks[exc.check]                              # type: ignore[attr-defined]
+    return error(f"predicate {text} at {where} evaluates to {exc.value} at batch index "  # type: ignore[attr-defined]
+                 f"{exc.row}, time step {exc.time} although the trace is finite (NaN rule: "  # type: ignore[attr-defined]
+                 "a predicate side must be finite; e.g. a division by a signal that is 0 there)")
 
 
 def flag_tables(kinds: Sequence[str], spans: Sequence[int]) -> list[np.ndarray]:
@@ -224,7 +244,8 @@ class Evaluator:
              temperature: float | None = None) -> list:
         prog = self.programs[name]
         if torch:
-            return self.tk.run(prog.torch, x, R, prog.roots, name != "rob", temperature)
+            return self._guarded(prog, self.tk.run, prog.torch, x, R, prog.roots, name != "rob",
+                                 temperature)
         if temperature is not None:
             raise ValueError("smooth min/max (temperature=) needs torch tensors")
 
@@ -233,8 +254,18 @@ class Evaluator:
 
         rob = name == "rob"
         dtype = x.dtype if rob else np.float64
-        return run_numpy(prog, x if rob else x.astype(np.float64, copy=False), R, dtype,
-                         dtype if rob else np.bool_, check)
+        return self._guarded(prog, run_numpy, prog, x if rob else x.astype(np.float64, copy=False),
+                             R, dtype, dtype if rob else np.bool_, check)
+
+    def _guarded(self, prog: Program, run: Callable[..., list], *args: Any) -> list:
+        """``run(*args)``, a predicate's NaN/inf turned into the spec's error (NaN rule)."""
+        try:
+            return run(*args)
+        except ArithmeticError as exc:
+            err = nonfinite_error(prog, exc, self.error)
+            if err is None:
+                raise
+            raise err from None
 
     def robustness(self, traces: Any, all_times: bool = False, temperature: float | None = None) -> Any:
         """ρ(x_{0:}, Φ) per trace, or ρ(x_{t:}, Φ) for every t ∈ [0, N−1−horizon].
@@ -265,8 +296,9 @@ class Evaluator:
     def flags(self, windows: Any, raw: bool = False) -> Any:
         """Flag state f̂ (Eq. transformed), shape (batch, M); ``raw=True``: f with −inf."""
         x, batched, like = self._window(windows)
-        noevent = run_numpy(self.programs["flags"], x.astype(np.float64, copy=False), 0,
-                            np.float64, np.bool_)
+        prog = self.programs["flags"]
+        noevent = self._guarded(prog, run_numpy, prog, x.astype(np.float64, copy=False), 0,
+                                np.float64, np.bool_)
         tables = self.tables if raw else self.tables_hat
         f = np.stack([t[event_distance(ne)] for t, ne in zip(tables, noevent)], axis=1)
         return _back(f.astype(_float(x), copy=False), batched, like)
@@ -275,8 +307,9 @@ class Evaluator:
         """R_z per window: see the module docstring for the exact (overflow-free) formula."""
         yes, no = reward_values(self.kind or "G", beta)
         x, batched, like = self._window(windows)
-        (sat,) = run_numpy(self.programs["reward"], x.astype(np.float64, copy=False), 1,
-                           np.float64, np.bool_)
+        prog = self.programs["reward"]
+        (sat,) = self._guarded(prog, run_numpy, prog, x.astype(np.float64, copy=False), 1,
+                               np.float64, np.bool_)
         r = np.where(sat[:, 0], yes, no).astype(_float(x), copy=False)
         return _back(r, batched, like)
 

@@ -11,7 +11,7 @@ from __future__ import annotations
 from typing import Sequence
 
 from stlc.compile.numpy_backend import ROB, SAT
-from stlc.compile.plan import SIGNAL, TEMPORAL, Op, Plan
+from stlc.compile.plan import SIGNAL, TEMPORAL, Op, Plan, predicate_checks
 from stlc.compile.schedule import Schedule, schedule
 from stlc.compile.writer import Writer, number
 
@@ -25,6 +25,7 @@ def emit_torch_program(w: Writer, name: str, plan: Plan, ranges: Sequence[tuple[
     """Write ``def name(S, R, T)`` returning the roots (tensors or numbers)."""
     sched = schedule(plan, ranges, symbolic)
     uses = plan.uses()
+    sides = predicate_checks(plan)[0]
     w.writeline(f"def {name}(S, R, T):")
     with w.indent():
         for s in plan.signals():
@@ -35,6 +36,8 @@ def emit_torch_program(w: Writer, name: str, plan: Plan, ranges: Sequence[tuple[
             if sched.start[i] is None or op.kind == SIGNAL or op.is_const:
                 continue
             _emit_op(w, i, op, plan, sched, mode)
+            if i in sides:   # the NaN rule for predicate sides (plan.predicate_checks)
+                w.writeline(f"_kt.finite(v{i}, {sides[i]}, {sched.start[i]})")
             dead = []
             for a in sorted(set(op.args)):
                 uses[a] -= op.args.count(a)

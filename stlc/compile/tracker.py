@@ -131,6 +131,8 @@ class FlagTracker:
         self._sat_table = _sat_table(inputs, gates, M)
         self._combine = (inputs, gates)
         self._rewards: dict[float, np.ndarray] = {}
+        self._steps = 0                                   # updates so far, and per row the
+        self._origin = np.zeros(N, dtype=np.int64)        # count at its last reset: its time step
 
     def _tables(self, tables: list[np.ndarray], view: Any) -> None:
         """TRANS, F̂, f and "holds" indexed by the state σ (see the class docstring)."""
@@ -185,8 +187,24 @@ class FlagTracker:
         if rows is None:
             return x
         full = np.zeros((self.batch_size, len(self.signals)))
+        if x.shape[0]:      # rows kept are evaluated on a restarted state, never on zeros (x / y)
+            full[:] = x[0]
         full[rows] = x
         return full
+
+    def _evaluate(self, x: np.ndarray, codes: bool, time_from: int) -> np.ndarray:
+        """The state formulas on x; a predicate side that is NaN/inf raises TraceError (NaN rule)."""
+        try:
+            return self._state.codes(x) if codes else self._state(x)
+        except ArithmeticError as exc:
+            if not hasattr(exc, "check"):
+                raise
+            where, text = self._state.checks[exc.check]           # type: ignore[attr-defined]
+            row = exc.row                                          # type: ignore[attr-defined]
+            t = time_from - int(self._origin[row]) if time_from >= 0 else 0
+            raise TraceError(f"predicate {text} at {where} evaluates to {exc.value} at batch "  # type: ignore[attr-defined]
+                             f"index {row}, time step {t} although the state is finite (NaN rule: "
+                             "a predicate side must be finite)") from None
 
     def _gather(self) -> None:
         """The state at each sub-formula's te (a fixed number of steps back)."""
@@ -212,12 +230,15 @@ class FlagTracker:
         """
         rows: Any = slice(None)
         if mask is None:
-            noevent = self._state(self._valid(x0))
+            noevent = self._evaluate(self._valid(x0), False, -1)
         else:
             rows = np.asarray(mask, dtype=bool).reshape(self.batch_size)
+            if not rows.any():
+                return self._flags(out)
             x0 = np.asarray(x0)
             x0 = x0[rows] if x0.shape[:1] == (self.batch_size,) else x0
-            noevent = self._state(self._valid(x0, rows))
+            noevent = self._evaluate(self._valid(x0, rows), False, -1)
+        self._origin[rows] = self._steps
         fill = np.where(noevent, self._full, self._start)
         self._ring[:, rows] = fill[rows]
         self._gather()
@@ -233,7 +254,8 @@ class FlagTracker:
         ``out`` (N, M) receives the result (no new array); ``raw=True`` gives f.
         """
         x = self._valid(x)
-        step = self._state.codes(x) if self._combined else self._state(x)
+        self._steps += 1
+        step = self._evaluate(x, self._combined, self._steps)
         np.add(self._ring[self._slot], step, out=self._idx, casting="unsafe")
         if self._depth > 1:
             self._slot = (self._slot + 1) % self._depth
