@@ -35,6 +35,10 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                         "'paper/*' or '*/seed0' (repeatable)")
     p.add_argument("--dry-run", action="store_true", help="check the file and list the trials")
     p.add_argument("--report", metavar="DIR", help="write DIR/report.md, report.csv and figures")
+    p.add_argument("--collect", nargs=2, metavar=("DIR", "DEST"),
+                   help="copy the finished trials' small files (progress.csv, config.toml, "
+                        "run.json, spec.stl) of sweep DIR to DEST, for committing")
+    p.add_argument("--partial", action="store_true", help="with --collect: unfinished trials too")
     p.add_argument("--reference", action="append", default=[], metavar="NAME=FOLDER",
                    help="with --report: per-seed CSVs (success<k>.csv, returns<k>.csv) to set "
                         "beside the variant NAME, e.g. proposed=../shared/paper-results/tau_delta_preprocess")
@@ -42,6 +46,13 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    if args.collect:
+        from stlc.sweep.collect import collect
+
+        src, dest = (Path(p).expanduser() for p in args.collect)
+        names = collect(src, dest, partial=args.partial)
+        print(f"copied {len(names)} trial(s) to {dest}" + "".join(f"\n  {n}" for n in names))
+        return 0
     if args.report:
         if args.sweep_file or args.out:
             raise UsageError("stlc sweep --report DIR takes no SWEEP.toml or --out")

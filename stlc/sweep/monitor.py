@@ -57,20 +57,23 @@ class Monitor:
             self._poll()
 
     def _poll(self) -> None:
+        fresh: list[tuple[Any, dict[str, Any]]] = []
         for trial in self.trials:
             path = trial.folder(self.out) / "progress.csv"
             try:
                 rows = read_progress(path) if path.exists() else []
             except OSError:
                 continue
-            new = [r for r in rows if r["step"] > self.seen.get(trial.name, 0)]
             if rows:
                 self.steps[trial.name] = rows[-1]["step"]
-            for row in new:
-                self.seen[trial.name] = row["step"]
-                self.say(self.line(trial, row))
+            if self.start_steps is None:  # what earlier sessions did is not this one's speed
+                self.seen[trial.name] = rows[-1]["step"] if rows else 0
+            fresh += [(trial, r) for r in rows if r["step"] > self.seen.get(trial.name, 0)]
         if self.start_steps is None:
             self.start_steps = self.done_steps()
+        for trial, row in fresh:
+            self.seen[trial.name] = row["step"]
+            self.say(self.line(trial, row))
 
     def done_steps(self) -> int:
         return sum(min(self.steps.get(t.name, 0), t.config.steps) for t in self.trials)

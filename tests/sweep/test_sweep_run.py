@@ -149,3 +149,18 @@ def test_ctrl_c_then_resume_gives_the_uninterrupted_result(reference: tuple[Path
     log, _ = proc.communicate(timeout=300)
     assert proc.returncode == 0, log
     assert progress(out) == table
+
+
+def test_collect_copies_the_small_files_of_finished_trials(reference: tuple[Path, dict],
+                                                           tmp_path: Path,
+                                                           capsys: pytest.CaptureFixture[str]) -> None:
+    path, table = reference
+    out = path.parent / "out"
+    assert main(["sweep", "--collect", str(out), str(tmp_path / "res")]) == 0
+    assert "copied 4 trial(s)" in capsys.readouterr().out
+    files = sorted(p.relative_to(tmp_path / "res").as_posix() for p in (tmp_path / "res").rglob("*")
+                   if p.is_file())
+    assert files == sorted(f"{t}/{n}" for t in TRIALS
+                           for n in ("config.toml", "progress.csv", "run.json", "spec.stl"))
+    assert main(["sweep", "--report", str(tmp_path / "res")]) == 0  # a report from the copy
+    assert "proposed" in capsys.readouterr().out

@@ -1,0 +1,213 @@
+"""Section V from a sweep folder: Figs. 3-6 with the authors' curves, the interval table, the claims.
+
+    python examples/paper_section5/analyse.py ~/sweeps/s5            # a live sweep folder
+    python examples/paper_section5/analyse.py examples/paper_section5/results --readme
+
+DIR holds ``<preset>/<variant>/seed<k>/progress.csv`` (what ``stlc sweep`` writes for
+``section5.toml``, or the committed ``results/``).  The authors' per-seed data (15 seeds, an
+evaluation every 10,000 steps, row i at i·10,000 steps) are read from ``authors_results/``.
+``--readme`` rewrites the part of this folder's README between the ``results`` markers.
+"""
+from __future__ import annotations
+
+import argparse
+import re
+from pathlib import Path
+
+import numpy as np
+
+from stlc.sweep.report import Curves, bootstrap_ci, read_reference, read_sweep
+
+HERE = Path(__file__).resolve().parent
+AUTHORS = HERE / "authors_results"
+VARIANTS = {  # stlc variant → (the authors' folder, label)
+    "proposed": ("tau_delta_preprocess", "τd-MDP + preprocessing (proposed)"),
+    "no_preprocess": ("tau_delta_nopreprocess", "τd-MDP, no preprocessing"),
+    "tau_mdp": ("tau_preprocess", "τ-MDP + preprocessing"),
+}
+PRESETS = {"authors": "stlc, preset authors (their code)", "paper": "stlc, preset paper (the text)"}
+CHECKPOINTS = (100_000, 200_000, 300_000, 400_000, 500_000, 600_000)
+FIGURES = (  # (file, metric, variants), the paper's Sec. V.A and V.B
+    ("fig3_learning_curves_delay.png", "returns", ("proposed", "tau_mdp")),
+    ("fig4_success_delay.png", "success", ("proposed", "tau_mdp")),
+    ("fig5_learning_curves_preprocess.png", "returns", ("proposed", "no_preprocess")),
+    ("fig6_success_preprocess.png", "success", ("proposed", "no_preprocess")),
+)
+EARLY = 150_000
+"""Claim 3 (the τ-MDP's return rises faster early) is judged on the mean return up to here."""
+
+
+def load(folder: Path) -> dict[tuple[str, str], Curves]:
+    """(source, variant) → curves; source is a preset name or ``"published"``."""
+    out = {}
+    for c in read_sweep(folder):
+        preset, _, variant = c.name.partition("/")
+        out[(preset, variant)] = c
+    for variant, (theirs, _) in VARIANTS.items():
+        out[("published", variant)] = read_reference(variant, AUTHORS / theirs)
+    return out
+
+
+def at(c: Curves, step: int, metric: str = "success") -> np.ndarray:
+    values = c.success if metric == "success" else c.returns
+    hit = np.flatnonzero(c.steps == step)
+    return values[:, hit[0]][~np.isnan(values[:, hit[0]])] if hit.size else np.zeros(0)
+
+
+def cell(v: np.ndarray) -> str:
+    if v.size == 0:
+        return "–"
+    lo, hi = bootstrap_ci(v)
+    return f"{v.mean():.2f} [{lo:.2f}, {hi:.2f}] (n={v.size})"
+
+
+def overlap(a: np.ndarray, b: np.ndarray) -> str:
+    if a.size < 2 or b.size < 2:
+        return "–"
+    (alo, ahi), (blo, bhi) = bootstrap_ci(a), bootstrap_ci(b)
+    return "agree" if alo <= bhi and blo <= ahi else ("stlc higher" if alo > bhi else "stlc lower")
+
+
+def interval_table(data: dict[tuple[str, str], Curves]) -> str:
+    lines = ["| variant | steps | " + " | ".join(PRESETS[p] for p in PRESETS) +
+             " | authors' published 15 seeds | preset authors vs published |",
+             "|---|---|" + "---|" * (len(PRESETS) + 2)]
+    for variant, (_, label) in VARIANTS.items():
+        for step in CHECKPOINTS:
+            ours = [at(data[(p, variant)], step) if (p, variant) in data else np.zeros(0) for p in PRESETS]
+            theirs = at(data[("published", variant)], step - 0)
+            if all(o.size == 0 for o in ours):
+                continue
+            lines.append(f"| {label} | {step // 1000}k | " + " | ".join(cell(o) for o in ours) +
+                         f" | {cell(theirs)} | {overlap(ours[0], theirs)} |")
+    return "\n".join(lines)
+
+
+def per_seed_table(data: dict[tuple[str, str], Curves]) -> str:
+    lines = ["| source | variant | last step (all seeds) | success per seed |", "|---|---|---|---|"]
+    for (source, variant), c in sorted(data.items()):
+        if source == "published" or not c.steps.size:
+            continue
+        full = ~np.isnan(c.success).any(axis=0)
+        if not full.any():
+            continue
+        last = int(np.flatnonzero(full)[-1])
+        seeds = ", ".join(f"{s}: {v:.2f}" for s, v in zip(c.seeds, c.success[:, last]))
+        lines.append(f"| {source} | {variant} | {int(c.steps[last]) // 1000}k | {seeds} |")
+    return "\n".join(lines)
+
+
+def difference_ci(a: np.ndarray, b: np.ndarray, samples: int = 10_000, seed: int = 0) -> tuple[float, float, float]:
+    """Mean of a − mean of b with a 95% bootstrap interval (independent resampling of each)."""
+    gen = np.random.default_rng(seed)
+    da = gen.choice(a, (samples, a.size)).mean(axis=1)
+    db = gen.choice(b, (samples, b.size)).mean(axis=1)
+    lo, hi = np.quantile(da - db, [0.025, 0.975])
+    return float(a.mean() - b.mean()), float(lo), float(hi)
+
+
+def verdict(diff: tuple[float, float, float]) -> str:
+    d, lo, hi = diff
+    word = "holds" if lo > 0 else ("reversed" if hi < 0 else "not resolved (interval spans 0)")
+    return f"{d:+.2f} [{lo:+.2f}, {hi:+.2f}]: {word}"
+
+
+def last_common(a: Curves, b: Curves) -> int | None:
+    steps = [int(s) for s in set(a.steps) & set(b.steps)
+             if not np.isnan(a.success[:, a.steps == s]).any() and not np.isnan(b.success[:, b.steps == s]).any()]
+    return max(steps) if steps else None
+
+
+def early_return(c: Curves) -> np.ndarray:
+    """Per seed: the mean of the return curve over the evaluations up to EARLY steps."""
+    keep = (c.steps > 0) & (c.steps <= EARLY)
+    if not keep.any() or np.isnan(c.returns[:, keep]).any():
+        return np.zeros(0)
+    return c.returns[:, keep].mean(axis=1)
+
+
+def claims(data: dict[tuple[str, str], Curves]) -> str:
+    lines = ["| source | claim | difference of means [95% bootstrap interval] | at |", "|---|---|---|---|"]
+    for source in (*PRESETS, "published"):
+        p = data.get((source, "proposed"))
+        for other, text in (("tau_mdp", "1. τd-MDP + preprocessing beats the τ-MDP in success"),
+                            ("no_preprocess", "2. τd-MDP + preprocessing beats τd-MDP without preprocessing")):
+            o = data.get((source, other))
+            if p is None or o is None or (step := last_common(p, o)) is None:
+                continue
+            lines.append(f"| {source} | {text} | {verdict(difference_ci(at(p, step), at(o, step)))} "
+                         f"| {step // 1000}k |")
+        t = data.get((source, "tau_mdp"))
+        if p is not None and t is not None and early_return(t).size and early_return(p).size:
+            lines.append(f"| {source} | 3. the τ-MDP's return rises faster early (mean return over "
+                         f"the evaluations ≤ {EARLY // 1000}k) | "
+                         f"{verdict(difference_ci(early_return(t), early_return(p)))} | ≤ {EARLY // 1000}k |")
+    return "\n".join(lines)
+
+
+def figures(data: dict[tuple[str, str], Curves], out: Path) -> list[Path]:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    out.mkdir(parents=True, exist_ok=True)
+    styles = {"authors": "-", "paper": ":", "published": "--"}
+    names = {"authors": "stlc (authors' code)", "paper": "stlc (paper's text)", "published": "authors' data"}
+    written = []
+    for name, metric, variants in FIGURES:
+        fig, ax = plt.subplots(figsize=(6.6, 4.3))
+        for i, variant in enumerate(variants):
+            for source in ("authors", "paper", "published"):
+                c = data.get((source, variant))
+                if c is None or not c.steps.size:
+                    continue
+                values = c.success if metric == "success" else c.returns
+                with np.errstate(all="ignore"):
+                    mean, std = np.nanmean(values, axis=0), np.nanstd(values, axis=0)
+                ax.plot(c.steps / 1000, mean, styles[source], color=f"C{i}",
+                        label=f"{names[source]}: {VARIANTS[variant][1]} ({len(c.seeds)} seeds)")
+                ax.fill_between(c.steps / 1000, mean - std, mean + std, color=f"C{i}", alpha=0.1)
+        ax.set_xlabel("environment steps (×1000)")
+        ax.set_ylabel("success rate" if metric == "success" else "mean discounted return")
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=6.5)
+        fig.tight_layout()
+        fig.savefig(out / name, dpi=120)
+        plt.close(fig)
+        written.append(out / name)
+    return written
+
+
+def report(folder: Path) -> str:
+    data = load(folder)
+    return (f"### Success rate: stlc's mean [95% bootstrap interval] beside the authors'\n\n"
+            f"{interval_table(data)}\n\n### Per-seed success at the last step all seeds reached\n\n"
+            f"{per_seed_table(data)}\n\n### The paper's three claims, on each source's data\n\n"
+            f"{claims(data)}\n")
+
+
+def update_readme(text: str) -> None:
+    readme = HERE / "README.md"
+    body = readme.read_text(encoding="utf-8")
+    new = re.sub(r"(<!-- results:start -->\n).*?(<!-- results:end -->)",
+                 lambda m: m.group(1) + text + m.group(2), body, flags=re.S)
+    readme.write_text(new, encoding="utf-8")
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("folder", type=Path)
+    parser.add_argument("--figures", type=Path, default=HERE / "figures")
+    parser.add_argument("--readme", action="store_true", help="write the tables into README.md")
+    args = parser.parse_args()
+    text = report(args.folder)
+    for path in figures(load(args.folder), args.figures):
+        print(path)
+    print(text)
+    if args.readme:
+        update_readme(text)
+
+
+if __name__ == "__main__":
+    main()
