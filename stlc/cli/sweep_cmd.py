@@ -130,17 +130,18 @@ def launch(sweep: object, out: Path, args: argparse.Namespace) -> int:
             state = "to run" if t in todo else "finished"
             print(f"{t.name:<28} {t.config.steps:>9,} steps  preset={t.config.preset or '-'}  {state}")
         return 0
+    use_ray = not args.serial and ray_available()
+    if args.address and not use_ray:
+        raise UsageError("--address needs Ray: pip install 'stlc[ray]'"
+                         if not args.serial else "--address and --serial contradict each other")
     _prepare(out, sweep.path, args.resume)  # type: ignore[attr-defined]
     if not todo:
         say(f"{out}: all {len(trials)} trials are finished; nothing to do")
         return 0
-    use_ray = not args.serial and ray_available()
     engine = ("ray" if args.address is None else f"ray at {args.address}") if use_ray else "serial"
     say(f"sweep {sweep.path.name}: {len(trials)} trials, {len(trials) - len(todo)} finished, "  # type: ignore[attr-defined]
         f"{len(todo)} to run ({engine}) → {out}")
     if not use_ray:
-        if args.address:
-            raise UsageError("--address needs Ray: pip install 'stlc[ray]'")
         if not args.serial:
             say("Ray is not installed: the trials run one after another in this process; "
                 "for one trial per core (or a cluster): pip install 'stlc[ray]'")

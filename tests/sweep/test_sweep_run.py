@@ -164,3 +164,18 @@ def test_collect_copies_the_small_files_of_finished_trials(reference: tuple[Path
                            for n in ("config.toml", "progress.csv", "run.json", "spec.stl"))
     assert main(["sweep", "--report", str(tmp_path / "res")]) == 0  # a report from the copy
     assert "proposed" in capsys.readouterr().out
+
+
+def test_without_ray_the_trials_run_in_process_and_it_says_how_to_parallelise(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch) -> None:
+    import stlc.sweep.engines as engines
+
+    monkeypatch.setattr(engines, "ray_available", lambda: False)
+    path = write_sweep(tmp_path, "[variants.only]\n", steps=24, seeds="[3]")
+    assert main(["sweep", str(path), "--out", str(tmp_path / "o")]) == 0
+    err = capsys.readouterr().err
+    assert "(serial)" in err and "pip install 'stlc[ray]'" in err
+    assert (tmp_path / "o" / "only" / "seed3" / "progress.csv").exists()
+    assert main(["sweep", str(path), "--out", str(tmp_path / "o2"), "--address", "auto"]) == 2
+    assert "--address needs Ray" in capsys.readouterr().err
+    assert not (tmp_path / "o2").exists()  # nothing started
