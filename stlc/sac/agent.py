@@ -205,7 +205,7 @@ class SACAgent:
             w = self._work[B] = self._workspace(self, B)
         # the returned statistics (fresh per update) double as α and −entropy buffers
         stats = torch.empty(len(STATS), self.n_seeds, dtype=self.dtype, device=self.device)
-        alpha, alpha_col, alpha_3d = stats[3], stats[3, :, None], stats[3, :, None, None]
+        alpha, alpha_col = stats[3], stats[3, :, None]
         torch.exp(self.params["log_alpha"], out=alpha)
 
         # actor on [s ; s'] in one pass; noise from each seed's own generator

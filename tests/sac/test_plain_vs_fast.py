@@ -81,8 +81,10 @@ def test_fast_equals_plain_float64(D: int, A: int, B: int, H: int, S: int, order
         high = low + np.array(data.draw(st.lists(st.floats(0.1, 4), min_size=A, max_size=A)))
     cfg = TrainConfig(hidden=H, lr=1e-2, gamma=0.9, tau_soft=0.1, update_order=order,
                       alpha_loss=alpha_loss, target_entropy=data.draw(st.sampled_from([None, 0.5])))
+    # not tighter: where |u| > 10 softplus takes its linear branch, and autograd's derivative
+    # of that differs from the fast path's exact ∂log π/∂u = 2·tanh u by ~e⁻²⁰
     run_both(D, A, B, H, S, low, high, cfg, torch.float64, updates=3, seed=seed, given_noise=given_noise,
-             rtol=1e-9, atol=1e-11)
+             rtol=1e-7, atol=1e-9)
 
 
 @pytest.mark.parametrize("S", [1, 3])

@@ -302,3 +302,22 @@ def test_flat_adam_matches_torch_adam(fused: bool) -> None:
         ref.grad = g.clone()
         ref_opt.step()
     torch.testing.assert_close(p, ref.detach(), rtol=1e-12, atol=1e-15)
+
+
+@pytest.mark.parametrize("fused", [True, False])
+def test_flat_adam_ranges_step_like_one_step(fused: bool) -> None:
+    """tick() then apply() on consecutive ranges (the sequential update) equals one step()."""
+    from stlc.sac.fused import FlatAdam
+
+    whole, parts = torch.linspace(-1, 1, 11, dtype=torch.float64), torch.linspace(-1, 1, 11, dtype=torch.float64)
+    a, b = FlatAdam(whole, lr=0.01), FlatAdam(parts, lr=0.01)
+    a.fused, b.fused = a.fused and fused, b.fused and fused
+    for t in range(4):
+        g = torch.cos(torch.arange(11.0, dtype=torch.float64) * (t + 2))
+        a.step(g)
+        b.tick()
+        for start, stop in ((0, 4), (4, 10), (10, 11)):
+            b.apply(g, start, stop)
+    torch.testing.assert_close(parts, whole, rtol=0, atol=1e-15)
+    torch.testing.assert_close(b.exp_avg_sq, a.exp_avg_sq, rtol=0, atol=1e-15)
+    assert float(b.step_count) == 4.0
