@@ -2,7 +2,8 @@
 
 Writes ``DIR/eval/<checkpoint>/``: ``summary.json``, ``robustness.png`` (histogram of
 ρ over the episodes) and ``trajectories.png`` (paths in the plane of the first two
-signals, coloured by time, over the regions the spec names).
+signals, coloured by time, over the regions the spec names).  ``--gif FILE`` also animates
+one episode (path and flags, the controller's delayed sample against the true state).
 """
 from __future__ import annotations
 
@@ -30,6 +31,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--paths", type=int, default=20, metavar="N", help="trajectories to draw")
     p.add_argument("--seed", type=int, metavar="K", help="the seed to draw (default: the first)")
     p.add_argument("--out-dir", metavar="DIR", help="default: DIR/eval/<checkpoint>")
+    p.add_argument("--gif", metavar="FILE.gif", help="animate one episode of the drawn seed")
+    p.add_argument("--episode", type=int, default=0, metavar="J",
+                   help="which evaluation episode --gif animates (default 0)")
     p.set_defaults(func=run)
 
 
@@ -47,6 +51,8 @@ def run(args: argparse.Namespace) -> int:
 
     if args.episodes is not None and args.episodes <= 0:
         raise UsageError(f"--episodes must be > 0, got {args.episodes}")
+    if args.gif is not None and not str(args.gif).lower().endswith(".gif"):
+        raise UsageError(f"--gif {args.gif}: the file name must end in .gif")
     ev = evaluate_run(args.run, args.checkpoint, episodes=args.episodes, spec_path=args.spec,
                       eval_seed=args.eval_seed)
     res = ev.result
@@ -64,7 +70,32 @@ def run(args: argparse.Namespace) -> int:
     (out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n", encoding="utf-8")
     _figures(ev, args, out)
     _print(summary, ev.seeds, out)
+    if args.gif:
+        print(f"wrote {_gif(ev, args)}", file=sys.stdout)
     return 0
+
+
+def _gif(ev: Any, args: argparse.Namespace) -> Path:
+    from stlc.errors import UsageError
+    from stlc.training.animation import animate_episode, episode_of
+    from stlc.training.envs import ROBOT_ID
+    from stlc.training.plots import regions_of
+    from stlc.training.run_dir import read_config
+
+    res = ev.result
+    episodes = res.success.shape[1]
+    if not 0 <= args.episode < episodes:
+        raise UsageError(f"--episode {args.episode}: the evaluation ran episodes 0..{episodes - 1}")
+    if res.trajectories is None:
+        raise UsageError("--gif: this env does not record its plant trajectory")
+    i = ev.seeds.index(args.seed) if args.seed is not None else 0
+    cfg = read_config(Path(args.run))
+    ep = episode_of(res.trajectories[i * episodes + args.episode], ev.spec, cfg.d_sc, cfg.d_ca,
+                    bool(res.success[i, args.episode]))
+    robot = ev.env_id == ROBOT_ID and len(ev.spec.signals) >= 2
+    return animate_episode(ep, Path(args.gif), regions=regions_of(ev.spec.checked.formula) if robot else (),
+                           path_view=robot, arena=(0.0, 5.0, 0.0, 5.0) if robot else None,
+                           title=f"{ev.checkpoint}, seed {ev.seeds[i]}, episode {args.episode}:")
 
 
 def _figures(ev: Any, args: argparse.Namespace, out: Path) -> None:
