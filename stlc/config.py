@@ -77,6 +77,10 @@ class TrainConfig:
     """Known bound on d_sc."""
     d_ca_max: int = 5
     """Known bound on d_ca."""
+    delay_model: str = "fixed"
+    """``fixed``: the delays are d_sc and d_ca (the paper).  ``episode``: drawn uniformly from
+    [0, d_sc_max] and [0, d_ca_max] at each reset.  ``step``: redrawn at every decision from those
+    ranges, packets that arrive out of order handled by the newest-packet rule (stlc.env.delays)."""
     preprocess: bool = True
     """Use the preprocessed state ẑ (flags) instead of the raw window z."""
     past_actions: bool = True
@@ -94,6 +98,13 @@ class TrainConfig:
     preset: str = ""
     """The preset these values started from (``paper``, ``authors``; empty: stlc's defaults)."""
 
+    def delays(self) -> dict[str, Any]:
+        """The τd-MDP's delay arguments for this config (see :attr:`delay_model`)."""
+        if self.delay_model == "fixed":
+            return {"d_sc": self.d_sc, "d_ca": self.d_ca, "delay_model": None}
+        ranges = {"d_sc": (0, self.d_sc_max), "d_ca": (0, self.d_ca_max)}
+        return {**ranges, "delay_model": "step" if self.delay_model == "step" else None}
+
     def resolved_target_entropy(self, act_dim: int) -> float:
         return float(-act_dim) if self.target_entropy is None else float(self.target_entropy)
 
@@ -110,14 +121,15 @@ PRESETS: dict[str, dict[str, Any]] = {
     "paper": {"hidden": 256, "buffer_size": 100_000, "batch_size": 64, "lr": 3e-4, "tau_soft": 0.01,
               "gamma": 0.99, "target_entropy": None, "alpha_init": 1.0, "beta": 100.0,
               "learning_starts": 0, "updates_per_step": 1, "update_order": "joint",
-              "alpha_loss": "alpha", "env_options": {}},
-    "authors": {"learning_starts": 10_000, "update_order": "sequential",
+              "alpha_loss": "alpha", "env_options": {}, "delay_model": "fixed"},
+    "authors": {"delay_model": "fixed", "learning_starts": 10_000, "update_order": "sequential",
                 "alpha_loss": "log_alpha", "env_options": {"wrap_angle": True}},
 }
 """Named starting points.  ``paper``: the text of Sections IV–V (Algorithm 2, Eq. (example)).
 ``authors``: what their published code runs (pondbooks/STL_SAC_NCSs_Ver2): a 10,000-step random
 warm-up, the heading wrapped to [−π, π), the sequential SB3-style update with the loss on log α."""
 _CHOICES = {"update_order": ("joint", "sequential"), "alpha_loss": ("alpha", "log_alpha"),
+            "delay_model": ("fixed", "episode", "step"),
             "learner": ("fast", "plain")}
 
 

@@ -132,8 +132,10 @@ class VectorEnvs:
         from stlc.env.robot import TwoWheeledRobotBatch
         from stlc.env.vector import TauDMDPVectorEnv
 
-        vec = TauDMDPVectorEnv(TwoWheeledRobotBatch(n, **(options or {})), spec, config.d_sc, config.d_ca,
-                               config.d_sc_max, config.d_ca_max, preprocess=config.preprocess,
+        delays = config.delays()
+        vec = TauDMDPVectorEnv(TwoWheeledRobotBatch(n, **(options or {})), spec, delays["d_sc"],
+                               delays["d_ca"], config.d_sc_max, config.d_ca_max,
+                               delay_model=delays["delay_model"], preprocess=config.preprocess,
                                past_actions=config.past_actions, beta=config.beta,
                                obs_scale=obs_scale, autoreset_mode="Disabled")
         return cls(vec)

@@ -68,7 +68,9 @@ def wrap(plant: Any, spec: Any, config: TrainConfig, obs_scale: Any) -> Any:
     """The τd-MDP of Definition 1 around one plant, with the config's delays and β."""
     from stlc.env.taud_mdp import TauDMDP
 
-    return TauDMDP(plant, spec, config.d_sc, config.d_ca, config.d_sc_max, config.d_ca_max,
+    delays = config.delays()
+    return TauDMDP(plant, spec, delays["d_sc"], delays["d_ca"], config.d_sc_max, config.d_ca_max,
+                   delay_model=delays["delay_model"],
                    preprocess=config.preprocess, past_actions=config.past_actions,
                    beta=config.beta, obs_scale=obs_scale)
 

@@ -1,0 +1,62 @@
+"""``delay_model`` in the config reaches both the generic wrapper and the lock-step robot."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import stlc
+from stlc.config import TrainConfig, from_mapping
+from stlc.errors import UsageError
+from stlc.training.envs import EnvFactory, batch_factory
+
+SPEC = """\
+signal x, y, theta
+region1 = 3.75 <= x <= 5 and 3.75 <= y <= 5
+region2 = 3.75 <= x <= 5 and 1.25 <= y <= 2.5
+spec G[0,10] (F[0,2] region1 and F[0,2] region2)
+"""
+
+
+def test_fixed_delays_are_the_paper_s() -> None:
+    assert TrainConfig().delays() == {"d_sc": 3, "d_ca": 4, "delay_model": None}
+
+
+@pytest.mark.parametrize("model, per_step", [("episode", None), ("step", "step")])
+def test_random_delays_span_zero_to_the_bounds(model: str, per_step: str | None) -> None:
+    cfg = TrainConfig(d_sc_max=2, d_ca_max=5, delay_model=model)
+    assert cfg.delays() == {"d_sc": (0, 2), "d_ca": (0, 5), "delay_model": per_step}
+
+
+def test_an_unknown_delay_model_is_refused() -> None:
+    with pytest.raises(UsageError, match="delay_model must be one of fixed, episode, step"):
+        from_mapping({"delay_model": "random"})
+
+
+@pytest.mark.parametrize("env_id", ["stlc/TwoWheeledRobot-v0", "Pendulum-v1"])
+def test_per_episode_delays_vary_over_resets(env_id: str) -> None:
+    spec = stlc.loads(SPEC if env_id.startswith("stlc") else
+                      "signal c, s, w\nspec F[0,5] G[0,2] c >= 0.9\n")
+    cfg = TrainConfig(d_sc=0, d_ca=0, d_sc_max=3, d_ca_max=3, delay_model="episode")
+    factory = EnvFactory(env_id, obs_scale=None)
+    batch = batch_factory(factory, spec, cfg)(8)
+    batch.reset(list(range(8)))
+    engines = [getattr(getattr(e, "engine", None), "delays", None)
+               for e in getattr(batch, "envs", [])] or [batch.vec.engine.delays]
+    drawn = np.concatenate([np.atleast_1d(np.asarray(d.d_sc)).ravel() for d in engines])
+    assert drawn.min() >= 0 and drawn.max() <= 3 and len(set(drawn.tolist())) > 1
+    batch.close()
+
+
+def test_a_run_trains_and_resumes_under_per_step_delays(tmp_path) -> None:
+    from stlc.training.loop import train
+
+    spec = stlc.loads(SPEC)
+    cfg = TrainConfig(steps=24, hidden=16, batch_size=8, buffer_size=100, eval_every=12,
+                      eval_episodes=2, checkpoint_every=12, threads=1, d_sc=0, d_ca=0,
+                      d_sc_max=2, d_ca_max=2, delay_model="step")
+    full = train(EnvFactory(), spec, cfg, tmp_path / "full", progress="none")
+    half = train(EnvFactory(), spec, cfg.replace(steps=12), tmp_path / "half", progress="none")
+    resumed = train(EnvFactory(), spec, cfg, tmp_path / "half", resume=True, progress="none")
+    assert full.status == half.status == resumed.status == "done"
+    cut = lambda p: [line.split(",")[:9] for line in (p / "progress.csv").read_text().splitlines()]  # noqa: E731
+    assert cut(tmp_path / "full") == cut(tmp_path / "half")
