@@ -59,6 +59,16 @@ class Controller:
 def act(obs):
     """Deterministic action(s) for τd-MDP observation(s) ẑ (OBS_DIM,) or (N, OBS_DIM)."""
     return _ACTOR(obs)
+
+
+def robustness(traces):
+    """ρ(x, Φ) of plant paths (batch, time, signal) or (time, signal), as stlc computes it."""
+    return _spec.robustness(traces)
+
+
+def satisfied(traces):
+    """x ⊨ Φ for plant paths (batch, time, signal) or (time, signal)."""
+    return _spec.satisfied(traces)
 '''
 
 
