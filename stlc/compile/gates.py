@@ -278,9 +278,8 @@ class StateFormulas:
 
 def _require_finite(v: np.ndarray, check: int) -> None:
     """Raise NonFinite (row, check) at the first NaN/inf of one value per row."""
-    with np.errstate(all="ignore"):
-        if math.isfinite(float(np.add.reduce(v))):
-            return
+    if math.isfinite(float(np.add.reduce(v))):    # no errstate: it alone costs ~1 µs per call
+        return
     bad = np.flatnonzero(~np.isfinite(v))
     if bad.size:
         raise NonFinite(check, int(bad[0]), 0, float(v[bad[0]]))

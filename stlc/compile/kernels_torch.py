@@ -233,7 +233,9 @@ class NonFinite(ArithmeticError):
 
 def finite(v: Tensor, check: int, start: int) -> None:
     """Raise :class:`NonFinite` at the first NaN/inf of the (batch, steps) side ``v`` (from ``start``)."""
-    if bool(torch.isfinite(v).all()):
+    if bool(torch.isfinite(v.detach().sum())):        # one reduction and one sync if all is well
+        return
+    if bool(torch.isfinite(v.detach()).all()):      # a finite sum that overflowed
         return
     row, col = (int(i) for i in torch.nonzero(~torch.isfinite(v.detach()))[0])
     raise NonFinite(check, row, start + col, float(v.detach()[row, col]))
