@@ -59,6 +59,10 @@ class TrainConfig:
     Both run the same update (tested equal) and write interchangeable checkpoints."""
     updates_per_step: int = 1
     """Gradient updates per environment step."""
+    n_step: int = 1
+    """n-step returns (Sutton 1988; Rainbow, Hessel et al. 2018): each replayed target is
+    R = Σ_{i<k} γ^i r_{t+i} + γ^k(1 − d)(min Q⁻ − α log π')(s_{t+k}), k = n or fewer where the
+    episode ends (a truncation still bootstraps); 1 is the paper's one-step target."""
     eval_every: int = 10_000
     """Evaluate the deterministic policy every this many steps (paper: 10,000)."""
     eval_episodes: int = 100
@@ -121,7 +125,8 @@ PRESETS: dict[str, dict[str, Any]] = {
     "paper": {"hidden": 256, "buffer_size": 100_000, "batch_size": 64, "lr": 3e-4, "tau_soft": 0.01,
               "gamma": 0.99, "target_entropy": None, "alpha_init": 1.0, "beta": 100.0,
               "learning_starts": 0, "updates_per_step": 1, "update_order": "joint",
-              "alpha_loss": "alpha", "env_options": {}, "delay_model": "fixed"},
+              "alpha_loss": "alpha", "env_options": {}, "delay_model": "fixed",
+              "n_step": 1},
     "authors": {"delay_model": "fixed", "learning_starts": 10_000, "update_order": "sequential",
                 "alpha_loss": "log_alpha", "env_options": {"wrap_angle": True}},
 }
@@ -133,7 +138,7 @@ _CHOICES = {"update_order": ("joint", "sequential"), "alpha_loss": ("alpha", "lo
             "learner": ("fast", "plain")}
 
 
-_POSITIVE_INT = ("steps", "hidden", "buffer_size", "batch_size", "updates_per_step",
+_POSITIVE_INT = ("steps", "hidden", "buffer_size", "batch_size", "updates_per_step", "n_step",
                  "eval_every", "eval_episodes", "checkpoint_every", "keep_checkpoints")
 _NONNEG_INT = ("learning_starts", "d_sc", "d_ca", "d_sc_max", "d_ca_max", "threads")
 
@@ -166,6 +171,8 @@ def validate(cfg: TrainConfig) -> TrainConfig:
         raise UsageError(f"config: env_options must be a table of name = value, got {cfg.env_options!r}")
     if cfg.d_ca > cfg.d_ca_max:
         raise UsageError(f"config: d_ca = {cfg.d_ca} exceeds its bound d_ca_max = {cfg.d_ca_max}")
+    if cfg.n_step > cfg.buffer_size:
+        raise UsageError(f"config: n_step = {cfg.n_step} exceeds buffer_size = {cfg.buffer_size}")
     return cfg
 
 

@@ -5,6 +5,7 @@ One update, for every seed, from a mini-batch (s, a, r, s', d) with d = *termina
 
     a', log π' = π(s'; ε')                         (no gradient)
     y    = r + γ(1 − d)(min_j Q⁻_j(s', a') − α log π')
+           (n-step rows: r = R^(n), s' = s_{t+k}, γ → γ^k, the batch's ``discount``)
     J_Q  = Σ_j mean (Q_j(s, a) − y)²                (one MSE per critic, as CleanRL)
     ã, log π = π(s; ε)                             (reparameterised)
     J_π  = mean (α log π − min_j Q_j(s, ã))         (gradient into θ_π only)
@@ -38,7 +39,7 @@ import numpy as np
 import torch
 from torch import Tensor
 
-from stlc.sac.buffer import Batch
+from stlc.sac.buffer import Batch, FullBatch
 from stlc.config import TrainConfig
 from stlc.sac.fused import LOG_STD_MAX, LOG_STD_MIN, FlatAdam
 from stlc.sac.networks import FlatParams, derived_seed, init_mlp_, mlp_forward, mlp_shapes
@@ -189,16 +190,21 @@ class SACAgent:
 
     # ------------------------------------------------------------------ learning
     @torch.inference_mode()
-    def update(self, batch: Batch, noise: Tensor | None = None) -> dict[str, Tensor]:
+    def update(self, batch: Batch | FullBatch, noise: Tensor | None = None) -> dict[str, Tensor]:
         """One SAC step for every seed; returns :data:`STATS` as ``(S,)`` tensors (no host sync).
 
         ``noise`` (tests): the standard-normal draws ``(S, 2B, A)`` for the rows [s ; s'],
         instead of drawing them from the seeds' generators; in sequential order
         ``(S, 3B, A)``, the last B rows for α's fresh sample of the updated actor.
         """
+        if getattr(batch, "priv", None) is not None:
+            raise ValueError("SACAgent: a privileged critic is built on the plain learner only "
+                             "(learner = \"plain\")")
         obs, act, rew, next_obs, done = (
             t if t.device == self.device and t.dtype == self.dtype else t.to(self.device, self.dtype)
-            for t in batch)
+            for t in batch[:5])
+        discount = getattr(batch, "discount", None)
+        discount = None if discount is None else discount.to(self.device, self.dtype)
         B = obs.shape[1]
         w = self._work.get(B)
         if w is None:
@@ -221,7 +227,10 @@ class SACAgent:
         w.target.forward()
         torch.minimum(w.q_next0, w.q_next1, out=w.v)
         w.v.addcmul_(alpha_col, w.logp_n, value=-1.0)
-        torch.mul(done, -self.gamma, out=w.y).add_(self.gamma)  # γ(1 − d): exactly 0 at a termination
+        if discount is None:
+            torch.mul(done, -self.gamma, out=w.y).add_(self.gamma)  # γ(1 − d): exactly 0 at a termination
+        else:  # n-step rows: γ^k(1 − d), as γ^k − γ^k·d
+            torch.sub(discount, torch.mul(done, discount, out=w.y), out=w.y)
         torch.addcmul(rew, w.y, w.v, out=w.y)
 
         # critic inputs [(s, a) ; (s, ã)]

@@ -39,7 +39,7 @@ from torch import Tensor, nn
 
 from stlc.config import TrainConfig
 from stlc.sac.agent import STATS
-from stlc.sac.buffer import Batch
+from stlc.sac.buffer import Batch, FullBatch
 from stlc.sac.fused import HALF_LOG_2PI, LOG_2, LOG_STD_MAX, LOG_STD_MIN
 from stlc.sac.networks import FlatParams, derived_seed, init_mlp_, mlp_shapes
 
@@ -105,14 +105,17 @@ class SeedLearner(nn.Module):
         return [net(x).squeeze(-1) for net in nets]
 
     def update(self, obs: Tensor, act: Tensor, rew: Tensor, next_obs: Tensor, done: Tensor,
-               eps: Tensor) -> list[Tensor]:
-        """One SAC step on this seed's batch (act normalised to [−1, 1]); the :data:`STATS` values."""
+               eps: Tensor, discount: Tensor | None = None) -> list[Tensor]:
+        """One SAC step on this seed's batch (act normalised to [−1, 1]); the :data:`STATS` values.
+
+        ``discount``: γ^k per row of n-step returns (None: one step, γ)."""
         cfg, B, sequential = self.cfg, obs.shape[0], self.cfg.update_order == "sequential"
         alpha = self.log_alpha.exp().detach()
         with torch.no_grad():
             a_next, logp_next = sample(self.actor, next_obs, eps[B:2 * B])
             v_next = torch.minimum(*self.q(self.targets, next_obs, a_next)) - alpha * logp_next
-            y = rew + cfg.gamma * (1.0 - done) * v_next
+            gamma = cfg.gamma if discount is None else discount
+            y = rew + gamma * (1.0 - done) * v_next
         q = self.q(self.critics, obs, act)
         critic_loss = F.mse_loss(q[0], y) + F.mse_loss(q[1], y)
         if sequential:
@@ -286,18 +289,21 @@ class PlainSAC:
         a = torch.stack(out).cpu().numpy()
         return a[:, 0] if obs.ndim == 2 else a
 
-    def update(self, batch: Batch, noise: Tensor | None = None) -> dict[str, Tensor]:
+    def update(self, batch: Batch | FullBatch, noise: Tensor | None = None) -> dict[str, Tensor]:
         """One SAC step for every seed; :data:`~stlc.sac.agent.STATS` as ``(S,)`` tensors.
 
         ``noise`` (tests): ``(S, 2B, A)``, or ``(S, 3B, A)`` in sequential order (module docstring).
         """
-        obs, act, rew, next_obs, done = (t.to(self.device, self.dtype) for t in batch)
+        obs, act, rew, next_obs, done = (t.to(self.device, self.dtype) for t in batch[:5])
+        discount = getattr(batch, "discount", None)
+        discount = None if discount is None else discount.to(self.device, self.dtype)
         B, blocks = obs.shape[1], ((2, 1) if self.config.update_order == "sequential" else (2,))
         act = (act - self.action_bias) / self.action_scale
         stats = []
         with torch.enable_grad():
             for s, (learner, gen) in enumerate(zip(self.learners, self.generators)):
                 eps = self._normal(gen, *(n * B for n in blocks)) if noise is None else noise[s].to(obs)
-                stats.append(learner.update(obs[s], act[s], rew[s], next_obs[s], done[s], eps))
+                stats.append(learner.update(obs[s], act[s], rew[s], next_obs[s], done[s], eps,
+                                            None if discount is None else discount[s]))
         self.updates.add_(1)
         return {k: torch.stack(v) for k, v in zip(STATS, zip(*stats))}

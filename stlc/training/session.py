@@ -125,8 +125,9 @@ class Session:
         make = self.make_buffer
         if make is None:
             from stlc.sac.buffer import ReplayBuffer as make
+        extra = {"n_step": self.cfg.n_step, "gamma": self.cfg.gamma} if self.cfg.n_step > 1 else {}
         return make(self.cfg.buffer_size, self.obs_dim, self.act_dim, n_seeds=self.S,
-                    seed=self.seeds)
+                    seed=self.seeds, **extra)
 
     def close(self) -> None:
         for envs in (self.envs, self.eval_envs):
@@ -174,7 +175,8 @@ class Session:
         assert self.envs is not None
         action = self._act(obs)
         res = self.envs.step(action)
-        self.buffer.add(obs, action, res.reward.astype(np.float32), res.obs, res.terminated)
+        extra = {"truncated": res.truncated} if self.cfg.n_step > 1 else {}
+        self.buffer.add(obs, action, res.reward.astype(np.float32), res.obs, res.terminated, **extra)
         self.ep_return += self.cfg.gamma ** self.ep_len * res.reward
         self.ep_len += 1
         self.state.step += 1
