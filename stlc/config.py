@@ -225,15 +225,20 @@ def _overlay(values: Mapping[str, Any], base: TrainConfig) -> TrainConfig:
     return validate(dataclasses.replace(base, **changes))
 
 
-def load_toml(path: str | Path, base: TrainConfig | None = None) -> TrainConfig:
-    """Read a TOML config (top-level keys or a ``[train]`` table)."""
+def read_toml(path: str | Path, kind: str = "config file") -> dict[str, Any]:
+    """A TOML file as a dict; a missing or malformed file is a message naming it."""
     path = Path(path)
     try:
-        data = tomllib.loads(path.read_text(encoding="utf-8"))
+        return tomllib.loads(path.read_text(encoding="utf-8"))
     except FileNotFoundError:
-        raise UsageError(f"config file {path} not found") from None
+        raise UsageError(f"{kind} {path} not found") from None
     except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
-        raise UsageError(f"config file {path} is not valid TOML: {exc}") from None
+        raise UsageError(f"{kind} {path} is not valid TOML: {exc}") from None
+
+
+def load_toml(path: str | Path, base: TrainConfig | None = None) -> TrainConfig:
+    """Read a TOML config (top-level keys or a ``[train]`` table)."""
+    data = read_toml(path)
     return from_mapping(data.get("train", data), base)
 
 

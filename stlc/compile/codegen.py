@@ -119,7 +119,9 @@ def _lines(source: str) -> Writer:
     return w
 
 
-def _loader(w: Writer) -> None:
+def write_module_maker(w: Writer) -> None:
+    """``_module(name, source)`` in an emitted file: a module from embedded *stlc* source (never
+    user text), so one file carries the numpy runtime it needs.  Shared with ``stlc export``."""
     w.writeline()
     w.writeline("def _module(name, source):")
     with w.indent():
@@ -128,6 +130,10 @@ def _loader(w: Writer) -> None:
         w.writeline("return module")
     w.writeline()
     w.writeline()
+
+
+def _loader(w: Writer) -> None:
+    write_module_maker(w)
     w.writeline("_k = _module('stlc_kernels_numpy', _KERNELS_SOURCE)")
     w.writeline("_rt = _module('stlc_runtime', _RUNTIME_SOURCE)")
     w.writeline("_kt = None")

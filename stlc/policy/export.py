@@ -16,7 +16,7 @@ from typing import Any
 
 import numpy as np
 
-from stlc.compile.codegen import embed_source, emit_module
+from stlc.compile.codegen import embed_source, emit_module, write_module_maker
 from stlc.compile.writer import Writer
 
 #: base64 characters per source line of an embedded weight array
@@ -160,14 +160,7 @@ def _weights(w: Writer, policy: Any) -> None:
 
 
 def _loader(w: Writer) -> None:
-    w.writeline()
-    w.writeline("def _module(name, source):")
-    with w.indent():
-        w.writeline("module = _types.ModuleType(name)")
-        w.writeline("exec(compile(source, name, 'exec'), module.__dict__)")
-        w.writeline("return module")
-    w.writeline()
-    w.writeline()
+    write_module_maker(w)
     w.writeline("def _array(shape, parts):")
     with w.indent():
         w.writeline("return _np.frombuffer(_b64.b64decode(''.join(parts)), dtype='<f4').reshape(shape)")

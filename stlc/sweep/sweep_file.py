@@ -21,18 +21,12 @@ Every mistake names the file and the key; nothing is started until the whole fil
 from __future__ import annotations
 
 import re
-import sys
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Mapping
 
-from stlc.config import TrainConfig, from_mapping
+from stlc.config import TrainConfig, from_mapping, read_toml
 from stlc.errors import UsageError
-
-if sys.version_info >= (3, 11):
-    import tomllib
-else:  # pragma: no cover - Python 3.10
-    import tomli as tomllib
 
 TOP_KEYS = ("spec", "env", "seeds", "steps", "preset", "base", "variants", "max_retries")
 VARIANT_KEYS = ("seeds", "spec", "env")
@@ -128,12 +122,7 @@ def _spec(value: Any, path: Path, where: str) -> tuple[Path, str]:
 def load(path: str | Path) -> Sweep:
     """Read and check a sweep file (every spec compiled, every config validated)."""
     path = Path(path)
-    try:
-        data = tomllib.loads(path.read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise UsageError(f"sweep file {path} not found") from None
-    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
-        raise UsageError(f"{path}: not valid TOML: {exc}") from None
+    data = read_toml(path, "sweep file")
     for key in data:
         if key not in TOP_KEYS:
             raise _fail(path, f"key {key!r}", f"unknown key; known keys: {', '.join(TOP_KEYS)}")
