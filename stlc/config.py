@@ -42,6 +42,10 @@ class TrainConfig:
     """Entropy target H_0; None means −dim(U) (paper: −2 for the robot)."""
     alpha_init: float = 1.0
     """Initial entropy temperature α_0."""
+    alpha_min: float = 0.0
+    """Floor on the entropy temperature: log α is clamped to ≥ log alpha_min after each step, so
+    exploration cannot collapse before the first success (a fixed lower bound, as the α floors of
+    Haarnoja et al.'s tuned-α follow-ups and DrQ-v2-style schedules); 0: no floor (the paper)."""
     beta: float = 100.0
     """STL reward parameter β."""
     learning_starts: int = 0
@@ -126,7 +130,7 @@ PRESETS: dict[str, dict[str, Any]] = {
               "gamma": 0.99, "target_entropy": None, "alpha_init": 1.0, "beta": 100.0,
               "learning_starts": 0, "updates_per_step": 1, "update_order": "joint",
               "alpha_loss": "alpha", "env_options": {}, "delay_model": "fixed",
-              "n_step": 1},
+              "n_step": 1, "alpha_min": 0.0},
     "authors": {"delay_model": "fixed", "learning_starts": 10_000, "update_order": "sequential",
                 "alpha_loss": "log_alpha", "env_options": {"wrap_angle": True}},
 }
@@ -171,6 +175,8 @@ def validate(cfg: TrainConfig) -> TrainConfig:
         raise UsageError(f"config: env_options must be a table of name = value, got {cfg.env_options!r}")
     if cfg.d_ca > cfg.d_ca_max:
         raise UsageError(f"config: d_ca = {cfg.d_ca} exceeds its bound d_ca_max = {cfg.d_ca_max}")
+    if not (math.isfinite(cfg.alpha_min) and 0 <= cfg.alpha_min <= cfg.alpha_init):
+        raise UsageError(f"config: alpha_min must be in [0, alpha_init = {cfg.alpha_init}], got {cfg.alpha_min}")
     if cfg.n_step > cfg.buffer_size:
         raise UsageError(f"config: n_step = {cfg.n_step} exceeds buffer_size = {cfg.buffer_size}")
     return cfg

@@ -14,7 +14,8 @@ One update, for every seed, from a mini-batch (s, a, r, s', d) with d = *termina
            SB3 and the authors' code); log π detached
 
 then (``update_order = "joint"``) one Adam step (lr for all) on θ_Q, θ_π, log_alpha
-together, and the soft update θ_Q⁻ ← ξθ_Q + (1 − ξ)θ_Q⁻ with the new θ_Q. All three
+together (then log α ← max(log α, log α_min) with ``alpha_min > 0``), and the soft update
+θ_Q⁻ ← ξθ_Q + (1 − ξ)θ_Q⁻ with the new θ_Q. All three
 losses are evaluated at step t's parameters (as rlkit does, and as Algorithm 2's single
 "update θ_Q, θ_π" line reads): this lets one actor pass serve s and s' and one critic
 pass serve (s, a) and (s, ã). ``"sequential"`` (the authors' code, CleanRL, SB3: the
@@ -81,6 +82,8 @@ class SACAgent:
         self.action_bias = torch.tensor((high + low) / 2, dtype=dtype, device=self.device)
         self.gamma, self.tau = config.gamma, config.tau_soft
         self.target_entropy = config.resolved_target_entropy(act_dim)
+        self.log_alpha_min = math.log(config.alpha_min) if config.alpha_min > 0 else None
+        """The α floor (``config.alpha_min``) as a clamp of log α after every step; None: none."""
 
         H = config.hidden
         shapes = {**mlp_shapes("actor", (obs_dim, H, H, 2 * act_dim), (S,)),
@@ -245,6 +248,8 @@ class SACAgent:
             update_sequential(self, w, stats)
         else:
             self._joint_step(w, stats)
+        if self.log_alpha_min is not None:  # the α floor (config.alpha_min)
+            self.params["log_alpha"].clamp_(min=self.log_alpha_min)
         self.target.flat.lerp_(self._critic_flat, self.tau)
         self.updates.add_(1)
 

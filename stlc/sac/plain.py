@@ -142,6 +142,8 @@ class SeedLearner(nn.Module):
                 opt.step()
 
         with torch.no_grad():
+            if cfg.alpha_min > 0:  # the α floor: log α ≥ log alpha_min after the step
+                self.log_alpha.clamp_(min=math.log(cfg.alpha_min))
             for target, critic in zip(self.targets, self.critics):
                 for tp, p in zip(target.parameters(), critic.parameters()):
                     tp.lerp_(p, cfg.tau_soft)

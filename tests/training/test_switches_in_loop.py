@@ -6,6 +6,7 @@ path, episodes of 10 steps) checks the switches that do not need a spec.
 """
 from __future__ import annotations
 
+import math
 from pathlib import Path
 from typing import Any
 
@@ -32,6 +33,7 @@ CFG = TrainConfig(steps=48, hidden=16, buffer_size=100, batch_size=8, learning_s
 SWITCHES: dict[str, dict[str, Any]] = {
     "n_step": {"n_step": 3},
     "n_step_plain_sequential": {"n_step": 2, "learner": "plain", "update_order": "sequential"},
+    "alpha_min": {"alpha_min": 0.9, "target_entropy": -20.0, "lr": 0.01},
 }
 BAND_SWITCHES = ("n_step", "n_step_plain_sequential")
 
@@ -65,3 +67,5 @@ def test_switch_trains_and_resumes_exactly(tmp_path: Path, name: str, env: str) 
         assert torch.equal(a.weights[key], b.weights[key]), key
         assert torch.isfinite(a.weights[key].double()).all(), key
     assert all(torch.equal(a.rng[k], b.rng[k]) for k in a.rng)
+    if "alpha_min" in changes:   # the floor binds: α would fall (entropy far above the target)
+        torch.testing.assert_close(a.weights["log_alpha"], torch.full((2,), math.log(0.9)))
