@@ -167,7 +167,10 @@ def figures(data: dict[tuple[str, str], Curves], out: Path) -> list[Path]:
                     mean, std = np.nanmean(values, axis=0), np.nanstd(values, axis=0)
                 ax.plot(c.steps / 1000, mean, styles[source], color=f"C{i}",
                         label=f"{names[source]}: {VARIANTS[variant][1]} ({len(c.seeds)} seeds)")
-                ax.fill_between(c.steps / 1000, mean - std, mean + std, color=f"C{i}", alpha=0.1)
+                lo, hi = mean - std, mean + std
+                if metric == "success":  # a rate: the band stays inside [0, 1]
+                    lo, hi = np.clip(lo, 0, 1), np.clip(hi, 0, 1)
+                ax.fill_between(c.steps / 1000, lo, hi, color=f"C{i}", alpha=0.1)
         ax.set_xlabel("environment steps (×1000)")
         ax.set_ylabel("success rate" if metric == "success" else "mean discounted return")
         ax.grid(alpha=0.3)

@@ -264,7 +264,10 @@ def figure(curves: Sequence[Curves], path: Path) -> None:
             style = "--" if c.reference else "-"
             name = c.name + (" (reference)" if c.reference else "") + f", {len(c.seeds)} seeds"
             ax.plot(x, mean, style, color=colour, label=name, lw=1.6)
-            ax.fill_between(x, mean - std, mean + std, color=colour, alpha=0.12 if c.reference else 0.2)
+            lo, hi = mean - std, mean + std
+            if values is c.success:  # a rate: the band stays inside [0, 1]
+                lo, hi = np.clip(lo, 0, 1), np.clip(hi, 0, 1)
+            ax.fill_between(x, lo, hi, color=colour, alpha=0.12 if c.reference else 0.2)
             ax.set_xlabel("environment steps (×1000)")
             ax.set_ylabel(label)
     axes[1].set_ylim(-0.02, 1.02)
