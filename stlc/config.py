@@ -48,6 +48,16 @@ class TrainConfig:
     Haarnoja et al.'s tuned-α follow-ups and DrQ-v2-style schedules); 0: no floor (the paper)."""
     beta: float = 100.0
     """STL reward parameter β."""
+    reward_shaping: str = "none"
+    """``none``: the STL reward R_z alone (the paper).  ``robustness``: potential-based shaping
+    (Ng, Harada & Russell 1999) r + γΦ(z') − Φ(z), Φ = shaping_scale·clip(ρ(x^τ, φ)/shaping_rho_scale,
+    −1, 1) on the τ-window (``stlc.env.shaping``); training envs only: evaluation, success rates
+    and the reported returns stay the spec's own."""
+    shaping_scale: float = 1.0
+    """Size of the shaping potential Φ (``reward_shaping = "robustness"``)."""
+    shaping_rho_scale: float = 1.0
+    """Robustness that saturates Φ, in the spec's units.  The robot starts up to ~3.75 m from
+    region 1 (ρ in metres): with 1.0 Φ sits at its floor −1 until it is within 1 m; use ≈ 4–5."""
     learning_starts: int = 0
     """Random-action steps before updates begin (paper text: 0; authors' code: 10,000)."""
     update_order: str = "joint"
@@ -130,7 +140,7 @@ PRESETS: dict[str, dict[str, Any]] = {
               "gamma": 0.99, "target_entropy": None, "alpha_init": 1.0, "beta": 100.0,
               "learning_starts": 0, "updates_per_step": 1, "update_order": "joint",
               "alpha_loss": "alpha", "env_options": {}, "delay_model": "fixed",
-              "n_step": 1, "alpha_min": 0.0},
+              "n_step": 1, "alpha_min": 0.0, "reward_shaping": "none"},
     "authors": {"delay_model": "fixed", "learning_starts": 10_000, "update_order": "sequential",
                 "alpha_loss": "log_alpha", "env_options": {"wrap_angle": True}},
 }
@@ -138,7 +148,7 @@ PRESETS: dict[str, dict[str, Any]] = {
 ``authors``: what their published code runs (pondbooks/STL_SAC_NCSs_Ver2): a 10,000-step random
 warm-up, the heading wrapped to [−π, π), the sequential SB3-style update with the loss on log α."""
 _CHOICES = {"update_order": ("joint", "sequential"), "alpha_loss": ("alpha", "log_alpha"),
-            "delay_model": ("fixed", "episode", "step"),
+            "delay_model": ("fixed", "episode", "step"), "reward_shaping": ("none", "robustness"),
             "learner": ("fast", "plain")}
 
 
@@ -155,7 +165,7 @@ def validate(cfg: TrainConfig) -> TrainConfig:
     for name in _NONNEG_INT:
         if getattr(cfg, name) < 0:
             raise UsageError(f"config: {name} must be >= 0, got {getattr(cfg, name)}")
-    for name in ("lr", "beta", "alpha_init"):
+    for name in ("lr", "beta", "alpha_init", "shaping_scale", "shaping_rho_scale"):
         value = getattr(cfg, name)
         if not (math.isfinite(value) and value > 0):
             raise UsageError(f"config: {name} must be a positive finite number, got {value}")

@@ -44,16 +44,19 @@ class TauDMDP(gymnasium.Wrapper, gymnasium.utils.RecordConstructorArgs):
     latest-packet rule of :mod:`stlc.env.delays`.  ``obs_scale=(shift, scale)`` normalises the
     observed state as (x − shift)/scale.  The plant's own reward is ignored; its own
     terminated/truncated end the episode early (then ``info["robustness"]`` is nan).
+    ``shaping`` (a :class:`~stlc.env.shaping.RobustnessShaping`, for training only) adds
+    γΦ(z') − Φ(z) to the reward; ``info["spec_reward"]`` then holds R_z itself.
     """
 
     def __init__(self, env: gymnasium.Env, spec: Any, d_sc: Any, d_ca: Any, d_sc_max: int,
                  d_ca_max: int, preprocess: bool = True, past_actions: bool = True,
                  beta: float = 100.0, obs_scale: ObsScale = None, idle_action: Any = None,
-                 delay_model: Any = None) -> None:
+                 delay_model: Any = None, shaping: Any = None) -> None:
         gymnasium.utils.RecordConstructorArgs.__init__(
             self, spec=spec, d_sc=d_sc, d_ca=d_ca, d_sc_max=d_sc_max, d_ca_max=d_ca_max,
             preprocess=preprocess, past_actions=past_actions, beta=beta, obs_scale=obs_scale,
-            idle_action=idle_action, delay_model=delay_model)   # so gymnasium can re-make it from env.spec
+            idle_action=idle_action, delay_model=delay_model,
+            shaping=shaping)   # so gymnasium can re-make it from env.spec
         gymnasium.Wrapper.__init__(self, env)
         obs_space, act_space = require_boxes(env.observation_space, env.action_space)
         self.engine = TauDEngine(spec, 1, obs_space.shape[0], act_space, d_sc, d_ca, d_sc_max, d_ca_max,
@@ -62,6 +65,8 @@ class TauDMDP(gymnasium.Wrapper, gymnasium.utils.RecordConstructorArgs):
         self.compiled_spec = self.engine.spec
         self.observation_space = self.engine.observation_space
         self._per_step_delays = self.engine.delays.model is not None
+        self.shaping = shaping
+        self._potential = None if shaping is None else shaping.bind(self.engine)
         self._over = True
 
     @property
@@ -83,6 +88,8 @@ class TauDMDP(gymnasium.Wrapper, gymnasium.utils.RecordConstructorArgs):
         x0, inner_info = self.env.reset(seed=seed, options=options)
         self.engine.seed([seed])        # None keeps the delay stream going (fresh on first reset)
         self.engine.begin(np.asarray(x0)[None])
+        if self._potential is not None:
+            self._potential.begin()
         self._over = False
         info = dict(inner_info)
         if not self._per_step_delays:
@@ -94,9 +101,13 @@ class TauDMDP(gymnasium.Wrapper, gymnasium.utils.RecordConstructorArgs):
             raise error.ResetNeeded("the τd-MDP episode is over (or never started); call reset()")
         u = self.engine.act(action)[0].astype(self.env.action_space.dtype)
         x, _, terminated, truncated, inner_info = self.env.step(u)
-        reward = float(self.engine.observe(np.asarray(x)[None])[0])
+        spec_reward = self.engine.observe(np.asarray(x)[None])
         truncated = bool(truncated) or self.engine.done
         info = dict(inner_info)
+        reward = float(spec_reward[0])
+        if self._potential is not None:
+            info["spec_reward"] = reward
+            reward = float(self._potential.shape(spec_reward, np.array([bool(terminated)]))[0])
         if self._per_step_delays:
             info.update(self._delays())
         if terminated or truncated:

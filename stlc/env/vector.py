@@ -13,6 +13,7 @@ sub-envs end on the same step; autoreset follows gymnasium 1.x (``metadata["auto
 
 Infos use the vector convention (an array per key plus a ``_key`` mask), so env i matches
 ``TauDMDP`` on a single plant seeded with ``seed + i`` inside ``gymnasium.vector.SyncVectorEnv``.
+``shaping`` (training only) adds γΦ(z') − Φ(z) as in ``TauDMDP``; ``info["spec_reward"]`` holds R_z.
 """
 from __future__ import annotations
 
@@ -64,7 +65,7 @@ class TauDMDPVectorEnv(VectorEnv):
                  d_ca_max: int, preprocess: bool = True, past_actions: bool = True,
                  beta: float = 100.0, obs_scale: ObsScale = None, idle_action: Any = None,
                  delay_model: Any = None, autoreset_mode: str | AutoresetMode = AutoresetMode.NEXT_STEP,
-                 copy: bool = True) -> None:
+                 copy: bool = True, shaping: Any = None) -> None:
         obs_space, act_space = require_boxes(plant.observation_space, plant.action_space)
         self.plant, self.num_envs, self.copy = plant, int(plant.num_envs), bool(copy)
         self.engine = TauDEngine(spec, self.num_envs, obs_space.shape[0], act_space,
@@ -79,6 +80,8 @@ class TauDMDPVectorEnv(VectorEnv):
         self.observation_space = batch_space(self.single_observation_space, self.num_envs)
         self.action_space = batch_space(act_space, self.num_envs)
         self._per_step_delays = self.engine.delays.model is not None
+        self.shaping = shaping
+        self._potential = None if shaping is None else shaping.bind(self.engine)
         self._obs = np.zeros((self.num_envs, self.engine.state.dim), dtype=np.float32)
         self._needs_reset = True
         self._started = False
@@ -113,6 +116,8 @@ class TauDMDPVectorEnv(VectorEnv):
         x0 = self.plant.reset(seed=seeds, **({"options": options} if options else {}))
         self.engine.seed(seeds)
         self.engine.begin(x0)
+        if self._potential is not None:
+            self._potential.begin()
         self.engine.write(self._obs)
         self._needs_reset, self._started = False, True
         return {} if self._per_step_delays else _masked(self.engine.delay_info())
@@ -129,9 +134,13 @@ class TauDMDPVectorEnv(VectorEnv):
             if self.autoreset_mode is not AutoresetMode.NEXT_STEP or not self._started:
                 raise error.ResetNeeded("the episodes are over (or never started); call reset()")
             info = self._begin(None)
+            if self._potential is not None:
+                info.update(_masked({"spec_reward": np.zeros(n)}))
             return self._out(), np.zeros(n), np.zeros(n, dtype=bool), np.zeros(n, dtype=bool), info
         u = self.engine.act(actions)
-        reward = self.engine.observe(self.plant.step(u))
+        reward = spec_reward = self.engine.observe(self.plant.step(u))
+        if self._potential is not None:
+            reward = self._potential.shape(spec_reward)
         self.engine.write(self._obs)
         info = _masked(self.engine.delay_info()) if self._per_step_delays else {}
         done = self.engine.done
@@ -146,4 +155,6 @@ class TauDMDPVectorEnv(VectorEnv):
                 info = {"final_obs": final_obs, "_final_obs": np.ones(n, dtype=bool),
                         "final_info": info, "_final_info": np.ones(n, dtype=bool)}
                 info.update(self._begin(None))
+        if self._potential is not None:
+            info.update(_masked({"spec_reward": spec_reward}))
         return (self._out(), reward, np.zeros(n, dtype=bool), np.full(n, done), info)

@@ -26,6 +26,8 @@ class StepResult:
     truncated: np.ndarray      # (N,) bool
     success: np.ndarray        # (N,) bool, meaningful where done
     robustness: np.ndarray     # (N,) float, NaN where not reported
+    spec_reward: np.ndarray | None = None
+    """(N,) R_z itself where the envs shape ``reward`` (``info["spec_reward"]``); None: unshaped."""
 
     @property
     def done(self) -> np.ndarray:
@@ -90,10 +92,14 @@ class SerialEnvs:
         res = StepResult(np.zeros((n, self._obs_dim), np.float32), np.zeros(n, np.float64),
                          np.zeros(n, bool), np.zeros(n, bool), np.zeros(n, bool),
                          np.full(n, np.nan))
+        spec_reward = np.zeros(n)
         for i in range(n) if active is None else np.flatnonzero(active):
             obs, rew, term, trunc, info = self.envs[i].step(actions[i])
             res.obs[i] = np.asarray(obs, dtype=np.float32).reshape(-1)
             res.reward[i], res.terminated[i], res.truncated[i] = rew, term, trunc
+            spec_reward[i] = info.get("spec_reward", rew)
+            if "spec_reward" in info:
+                res.spec_reward = spec_reward
             if term or trunc:
                 res.success[i] = bool(info.get("is_success", False))
                 res.robustness[i] = float(info.get("robustness", np.nan))
@@ -128,7 +134,7 @@ class VectorEnvs:
 
     @classmethod
     def robot(cls, n: int, spec: Any, config: Any, obs_scale: Any,
-              options: dict[str, Any] | None = None) -> "VectorEnvs":
+              options: dict[str, Any] | None = None, shaping: Any = None) -> "VectorEnvs":
         from stlc.env.robot import TwoWheeledRobotBatch
         from stlc.env.vector import TauDMDPVectorEnv
 
@@ -137,7 +143,7 @@ class VectorEnvs:
                                delays["d_ca"], config.d_sc_max, config.d_ca_max,
                                delay_model=delays["delay_model"], preprocess=config.preprocess,
                                past_actions=config.past_actions, beta=config.beta,
-                               obs_scale=obs_scale, autoreset_mode="Disabled")
+                               obs_scale=obs_scale, autoreset_mode="Disabled", shaping=shaping)
         return cls(vec)
 
     def reset(self, seeds: Sequence[int], mask: np.ndarray | None = None) -> np.ndarray:
@@ -151,8 +157,10 @@ class VectorEnvs:
         n = self.num_envs
         success = np.asarray(info.get("is_success", np.zeros(n, bool)), dtype=bool)
         rho = np.asarray(info.get("robustness", np.full(n, np.nan)), dtype=np.float64)
+        spec_reward = info.get("spec_reward")
         return StepResult(np.asarray(obs, dtype=np.float32), np.asarray(rew, dtype=np.float64),
-                          np.asarray(term, dtype=bool), np.asarray(trunc, dtype=bool), success, rho)
+                          np.asarray(term, dtype=bool), np.asarray(trunc, dtype=bool), success, rho,
+                          None if spec_reward is None else np.asarray(spec_reward, dtype=np.float64))
 
     def trajectories(self) -> list[np.ndarray] | None:
         traj = _recorded_trajectory(self.vec)

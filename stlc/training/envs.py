@@ -64,15 +64,29 @@ def check_box_spaces(env: Any, env_id: str) -> None:
                              f"got {type(space).__name__}")
 
 
+def shaping_of(config: TrainConfig) -> Any:
+    """The τd-MDP's ``shaping`` argument for ``config.reward_shaping`` (None: the bare R_z)."""
+    if config.reward_shaping == "none":
+        return None
+    from stlc.env.shaping import RobustnessShaping
+
+    return RobustnessShaping(config.gamma, config.shaping_scale, config.shaping_rho_scale)
+
+
+def unshaped(config: TrainConfig) -> TrainConfig:
+    """The config of the evaluation envs: the spec's own reward, whatever training shapes."""
+    return config if config.reward_shaping == "none" else config.replace(reward_shaping="none")
+
+
 def wrap(plant: Any, spec: Any, config: TrainConfig, obs_scale: Any) -> Any:
-    """The τd-MDP of Definition 1 around one plant, with the config's delays and β."""
+    """The τd-MDP of Definition 1 around one plant, with the config's delays, β and shaping."""
     from stlc.env.taud_mdp import TauDMDP
 
     delays = config.delays()
     return TauDMDP(plant, spec, delays["d_sc"], delays["d_ca"], config.d_sc_max, config.d_ca_max,
                    delay_model=delays["delay_model"],
                    preprocess=config.preprocess, past_actions=config.past_actions,
-                   beta=config.beta, obs_scale=obs_scale)
+                   beta=config.beta, obs_scale=obs_scale, shaping=shaping_of(config))
 
 
 def batch_factory(env_factory: Any, spec: Any, config: TrainConfig) -> BatchFactory:
@@ -88,6 +102,9 @@ def batch_factory(env_factory: Any, spec: Any, config: TrainConfig) -> BatchFact
 
     def build(n: int) -> EnvBatch:
         envs = [make() for _ in range(n)]
+        if config.reward_shaping != "none" and (spec is None or any(_is_taud(e) for e in envs)):
+            raise UsageError(f"reward_shaping = {config.reward_shaping!r} needs a plant and a spec, so that "
+                             "stlc builds the τd-MDP; the env factory gave a ready-made env")
         if spec is not None:
             envs = [e if _is_taud(e) else wrap(e, spec, config, None) for e in envs]
         return SerialEnvs(envs)
@@ -122,7 +139,7 @@ def _robot_vector(n: int, spec: Any, config: TrainConfig, scale: Any,
     from stlc.training.env_batch import VectorEnvs
 
     try:
-        return VectorEnvs.robot(n, spec, config, scale, options)
+        return VectorEnvs.robot(n, spec, config, scale, options, shaping=shaping_of(config))
     except TypeError as exc:
         raise UsageError(f"--env {ROBOT_ID}: bad env_options {options}: {exc}") from None
 

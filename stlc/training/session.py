@@ -16,7 +16,7 @@ from stlc.errors import UsageError
 from stlc.training import checkpoint
 from stlc.config import TrainConfig
 from stlc.training.env_batch import TRAIN_STREAM, EnvBatch, episode_seed
-from stlc.training.envs import batch_factory, describe_space
+from stlc.training.envs import batch_factory, describe_space, unshaped
 from stlc.training.evaluate import evaluate
 from stlc.training.control import CHECK_EVERY, NonFiniteError, StopFlag, TrainResult, now
 from stlc.training.loop_state import LoopState, UpdateStats
@@ -38,6 +38,7 @@ class Session:
         self.cfg, self.out, self.seeds, self.spec = config, out, seed_list(seeds), spec
         self.S = len(self.seeds)
         self.make_batch = batch_factory(env_factory, spec, config)
+        self.make_eval_batch = batch_factory(env_factory, spec, unshaped(config))  # the spec's own reward
         self.run_info = dict(run_info)
         self.make_agent, self.make_buffer = make_agent, make_buffer
         self.spec_text, self.stop_when = spec_text, stop_when
@@ -177,7 +178,8 @@ class Session:
         res = self.envs.step(action)
         extra = {"truncated": res.truncated} if self.cfg.n_step > 1 else {}
         self.buffer.add(obs, action, res.reward.astype(np.float32), res.obs, res.terminated, **extra)
-        self.ep_return += self.cfg.gamma ** self.ep_len * res.reward
+        spec_reward = res.reward if res.spec_reward is None else res.spec_reward  # unshaped
+        self.ep_return += self.cfg.gamma ** self.ep_len * spec_reward
         self.ep_len += 1
         self.state.step += 1
         next_obs = res.obs
@@ -249,7 +251,7 @@ class Session:
         self._check_finite()
         cfg, st = self.cfg, self.state
         if self.eval_envs is None:
-            self.eval_envs = self.make_batch(self.S * cfg.eval_episodes)
+            self.eval_envs = self.make_eval_batch(self.S * cfg.eval_episodes)
         result = evaluate(self.agent, self.eval_envs, n_seeds=self.S, episodes=cfg.eval_episodes,
                           gamma=cfg.gamma, eval_seed=cfg.eval_seed)
         rate = (st.step - self.last_eval_step) / max(self.train_time, 1e-9)

@@ -34,6 +34,7 @@ SWITCHES: dict[str, dict[str, Any]] = {
     "n_step": {"n_step": 3},
     "n_step_plain_sequential": {"n_step": 2, "learner": "plain", "update_order": "sequential"},
     "alpha_min": {"alpha_min": 0.9, "target_entropy": -20.0, "lr": 0.01},
+    "reward_shaping": {"reward_shaping": "robustness", "shaping_rho_scale": 5.0, "n_step": 2},
 }
 BAND_SWITCHES = ("n_step", "n_step_plain_sequential")
 
