@@ -73,6 +73,10 @@ class TrainConfig:
     Both run the same update (tested equal) and write interchangeable checkpoints."""
     updates_per_step: int = 1
     """Gradient updates per environment step."""
+    critic_privileged: bool = False
+    """Asymmetric actor-critic (Pinto et al. 2018): the critics also read the simulator's privileged
+    vector (plant state, its window's flags, the true delays; ``stlc.env.privileged``) of s and s',
+    the actor keeps ẑ.  Built on ``learner = "plain"`` only (the fast path refuses it)."""
     n_step: int = 1
     """n-step returns (Sutton 1988; Rainbow, Hessel et al. 2018): each replayed target is
     R = Σ_{i<k} γ^i r_{t+i} + γ^k(1 − d)(min Q⁻ − α log π')(s_{t+k}), k = n or fewer where the
@@ -140,7 +144,7 @@ PRESETS: dict[str, dict[str, Any]] = {
               "gamma": 0.99, "target_entropy": None, "alpha_init": 1.0, "beta": 100.0,
               "learning_starts": 0, "updates_per_step": 1, "update_order": "joint",
               "alpha_loss": "alpha", "env_options": {}, "delay_model": "fixed",
-              "n_step": 1, "alpha_min": 0.0, "reward_shaping": "none"},
+              "n_step": 1, "alpha_min": 0.0, "reward_shaping": "none", "critic_privileged": False},
     "authors": {"delay_model": "fixed", "learning_starts": 10_000, "update_order": "sequential",
                 "alpha_loss": "log_alpha", "env_options": {"wrap_angle": True}},
 }

@@ -19,6 +19,7 @@ from gymnasium import error, spaces
 
 from stlc.env.engine import TauDEngine
 from stlc.env.extended import ObsScale
+from stlc.env.privileged import privileged as privileged_vector, privileged_dim
 
 
 def require_boxes(observation_space: Any, action_space: Any) -> tuple[spaces.Box, spaces.Box]:
@@ -45,18 +46,19 @@ class TauDMDP(gymnasium.Wrapper, gymnasium.utils.RecordConstructorArgs):
     observed state as (x − shift)/scale.  The plant's own reward is ignored; its own
     terminated/truncated end the episode early (then ``info["robustness"]`` is nan).
     ``shaping`` (a :class:`~stlc.env.shaping.RobustnessShaping`, for training only) adds
-    γΦ(z') − Φ(z) to the reward; ``info["spec_reward"]`` then holds R_z itself.
+    γΦ(z') − Φ(z) to the reward; ``info["spec_reward"]`` then holds R_z itself.  ``privileged``
+    adds ``info["privileged"]`` (reset and step), the critic-only vector of :mod:`stlc.env.privileged`.
     """
 
     def __init__(self, env: gymnasium.Env, spec: Any, d_sc: Any, d_ca: Any, d_sc_max: int,
                  d_ca_max: int, preprocess: bool = True, past_actions: bool = True,
                  beta: float = 100.0, obs_scale: ObsScale = None, idle_action: Any = None,
-                 delay_model: Any = None, shaping: Any = None) -> None:
+                 delay_model: Any = None, shaping: Any = None, privileged: bool = False) -> None:
         gymnasium.utils.RecordConstructorArgs.__init__(
             self, spec=spec, d_sc=d_sc, d_ca=d_ca, d_sc_max=d_sc_max, d_ca_max=d_ca_max,
             preprocess=preprocess, past_actions=past_actions, beta=beta, obs_scale=obs_scale,
             idle_action=idle_action, delay_model=delay_model,
-            shaping=shaping)   # so gymnasium can re-make it from env.spec
+            shaping=shaping, privileged=privileged)   # so gymnasium can re-make it from env.spec
         gymnasium.Wrapper.__init__(self, env)
         obs_space, act_space = require_boxes(env.observation_space, env.action_space)
         self.engine = TauDEngine(spec, 1, obs_space.shape[0], act_space, d_sc, d_ca, d_sc_max, d_ca_max,
@@ -67,6 +69,7 @@ class TauDMDP(gymnasium.Wrapper, gymnasium.utils.RecordConstructorArgs):
         self._per_step_delays = self.engine.delays.model is not None
         self.shaping = shaping
         self._potential = None if shaping is None else shaping.bind(self.engine)
+        self.privileged_dim = privileged_dim(self.engine) if privileged else 0
         self._over = True
 
     @property
@@ -94,6 +97,8 @@ class TauDMDP(gymnasium.Wrapper, gymnasium.utils.RecordConstructorArgs):
         info = dict(inner_info)
         if not self._per_step_delays:
             info.update(self._delays())
+        if self.privileged_dim:
+            info["privileged"] = privileged_vector(self.engine)[0]
         return self._obs(), info
 
     def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
@@ -110,6 +115,8 @@ class TauDMDP(gymnasium.Wrapper, gymnasium.utils.RecordConstructorArgs):
             reward = float(self._potential.shape(spec_reward, np.array([bool(terminated)]))[0])
         if self._per_step_delays:
             info.update(self._delays())
+        if self.privileged_dim:
+            info["privileged"] = privileged_vector(self.engine)[0]
         if terminated or truncated:
             rho, success = self.engine.outcome()
             info["robustness"], info["is_success"] = float(rho[0]), bool(success[0])

@@ -14,6 +14,7 @@ sub-envs end on the same step; autoreset follows gymnasium 1.x (``metadata["auto
 Infos use the vector convention (an array per key plus a ``_key`` mask), so env i matches
 ``TauDMDP`` on a single plant seeded with ``seed + i`` inside ``gymnasium.vector.SyncVectorEnv``.
 ``shaping`` (training only) adds γΦ(z') − Φ(z) as in ``TauDMDP``; ``info["spec_reward"]`` holds R_z.
+``privileged``: ``info["privileged"]`` (N, p) of the returned observations (:mod:`stlc.env.privileged`).
 """
 from __future__ import annotations
 
@@ -26,6 +27,7 @@ from gymnasium.vector.utils import batch_space
 
 from stlc.env.engine import TauDEngine
 from stlc.env.extended import ObsScale
+from stlc.env.privileged import privileged as privileged_vector, privileged_dim
 from stlc.env.taud_mdp import require_boxes
 
 
@@ -65,7 +67,7 @@ class TauDMDPVectorEnv(VectorEnv):
                  d_ca_max: int, preprocess: bool = True, past_actions: bool = True,
                  beta: float = 100.0, obs_scale: ObsScale = None, idle_action: Any = None,
                  delay_model: Any = None, autoreset_mode: str | AutoresetMode = AutoresetMode.NEXT_STEP,
-                 copy: bool = True, shaping: Any = None) -> None:
+                 copy: bool = True, shaping: Any = None, privileged: bool = False) -> None:
         obs_space, act_space = require_boxes(plant.observation_space, plant.action_space)
         self.plant, self.num_envs, self.copy = plant, int(plant.num_envs), bool(copy)
         self.engine = TauDEngine(spec, self.num_envs, obs_space.shape[0], act_space,
@@ -82,6 +84,7 @@ class TauDMDPVectorEnv(VectorEnv):
         self._per_step_delays = self.engine.delays.model is not None
         self.shaping = shaping
         self._potential = None if shaping is None else shaping.bind(self.engine)
+        self.privileged_dim = privileged_dim(self.engine) if privileged else 0
         self._obs = np.zeros((self.num_envs, self.engine.state.dim), dtype=np.float32)
         self._needs_reset = True
         self._started = False
@@ -120,7 +123,10 @@ class TauDMDPVectorEnv(VectorEnv):
             self._potential.begin()
         self.engine.write(self._obs)
         self._needs_reset, self._started = False, True
-        return {} if self._per_step_delays else _masked(self.engine.delay_info())
+        info = {} if self._per_step_delays else _masked(self.engine.delay_info())
+        if self.privileged_dim:
+            info.update(_masked({"privileged": privileged_vector(self.engine)}))
+        return info
 
     def reset(self, *, seed: int | Sequence[int | None] | None = None,
               options: dict[str, Any] | None = None) -> tuple[np.ndarray, dict[str, Any]]:
@@ -143,6 +149,8 @@ class TauDMDPVectorEnv(VectorEnv):
             reward = self._potential.shape(spec_reward)
         self.engine.write(self._obs)
         info = _masked(self.engine.delay_info()) if self._per_step_delays else {}
+        if self.privileged_dim:
+            info.update(_masked({"privileged": privileged_vector(self.engine)}))
         done = self.engine.done
         if done:
             rho, success = self.engine.outcome()

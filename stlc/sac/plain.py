@@ -23,6 +23,10 @@ to try new ideas first. ``update_order`` and ``alpha_loss`` select between:
 * ``alpha_loss``: ``alpha`` J_α = α·mean(−log π − H_0) (gradient on log α, the paper and
   CleanRL); ``log_alpha`` J_α = log α·mean(−log π − H_0) (the authors, SB3).
 
+Candidates that exist here only (config switches, tried on this learner first):
+``critic_privileged`` (``priv_dim > 0``: critic input [obs, priv, act], the actor keeps obs).
+Both learners take ``n_step`` discounts and the ``alpha_min`` floor.
+
 Noise for ``update``: ``(S, 2B, A)`` standard normals for the rows [s ; s'] (joint), or
 ``(S, 3B, A)`` for [s ; s' ; s again] (sequential: the last block is α's fresh sample).
 """
@@ -83,9 +87,9 @@ class SeedLearner(nn.Module):
     """One seed's actor, twin critics, target critics and log α, with one Adam per group."""
 
     def __init__(self, obs_dim: int, act_dim: int, config: TrainConfig,
-                 dtype: torch.dtype, device: torch.device) -> None:
+                 dtype: torch.dtype, device: torch.device, priv_dim: int = 0) -> None:
         super().__init__()
-        H, q_sizes = config.hidden, (obs_dim + act_dim, config.hidden, config.hidden, 1)
+        H, q_sizes = config.hidden, (obs_dim + priv_dim + act_dim, config.hidden, config.hidden, 1)
         self.actor = mlp((obs_dim, H, H, 2 * act_dim), dtype, device)
         self.critics = nn.ModuleList(mlp(q_sizes, dtype, device) for _ in range(2))
         self.targets = nn.ModuleList(mlp(q_sizes, dtype, device) for _ in range(2)).requires_grad_(False)
@@ -100,30 +104,33 @@ class SeedLearner(nn.Module):
         self.cfg = config
         self.target_entropy = config.resolved_target_entropy(act_dim)
 
-    def q(self, nets: nn.ModuleList, obs: Tensor, act: Tensor) -> list[Tensor]:
-        x = torch.cat([obs, act], dim=-1)
+    def q(self, nets: nn.ModuleList, obs: Tensor, act: Tensor, priv: Tensor | None = None) -> list[Tensor]:
+        """Q_j(s, a) of each net; the critic input is [obs, act], or [obs, priv, act]."""
+        x = torch.cat([obs, act] if priv is None else [obs, priv, act], dim=-1)
         return [net(x).squeeze(-1) for net in nets]
 
     def update(self, obs: Tensor, act: Tensor, rew: Tensor, next_obs: Tensor, done: Tensor,
-               eps: Tensor, discount: Tensor | None = None) -> list[Tensor]:
+               eps: Tensor, discount: Tensor | None = None, priv: Tensor | None = None,
+               next_priv: Tensor | None = None) -> list[Tensor]:
         """One SAC step on this seed's batch (act normalised to [−1, 1]); the :data:`STATS` values.
 
-        ``discount``: γ^k per row of n-step returns (None: one step, γ)."""
+        ``discount``: γ^k per row of n-step returns (None: one step, γ).  ``priv``/``next_priv``:
+        the privileged critic's extra inputs at s and s' (the actor never sees them)."""
         cfg, B, sequential = self.cfg, obs.shape[0], self.cfg.update_order == "sequential"
         alpha = self.log_alpha.exp().detach()
         with torch.no_grad():
             a_next, logp_next = sample(self.actor, next_obs, eps[B:2 * B])
-            v_next = torch.minimum(*self.q(self.targets, next_obs, a_next)) - alpha * logp_next
+            v_next = torch.minimum(*self.q(self.targets, next_obs, a_next, next_priv)) - alpha * logp_next
             gamma = cfg.gamma if discount is None else discount
             y = rew + gamma * (1.0 - done) * v_next
-        q = self.q(self.critics, obs, act)
+        q = self.q(self.critics, obs, act, priv)
         critic_loss = F.mse_loss(q[0], y) + F.mse_loss(q[1], y)
         if sequential:
             adam_step(self.opts["critic"], critic_loss)
 
         a_pi, logp = sample(self.actor, obs, eps[:B])
         with frozen(self.critics):
-            actor_loss = (alpha * logp - torch.minimum(*self.q(self.critics, obs, a_pi))).mean()
+            actor_loss = (alpha * logp - torch.minimum(*self.q(self.critics, obs, a_pi, priv))).mean()
         if sequential:
             adam_step(self.opts["actor"], actor_loss)
             with torch.no_grad():
@@ -165,8 +172,8 @@ class PlainSAC:
     def __init__(self, obs_dim: int, act_dim: int, action_low: float | np.ndarray,
                  action_high: float | np.ndarray, config: TrainConfig,
                  seeds: Sequence[int] = (0,), device: str | torch.device | None = None,
-                 dtype: torch.dtype = torch.float32) -> None:
-        self.config, self.seeds = config, [int(s) for s in seeds]
+                 dtype: torch.dtype = torch.float32, priv_dim: int = 0) -> None:
+        self.config, self.seeds, self.priv_dim = config, [int(s) for s in seeds], int(priv_dim)
         self.n_seeds, self.obs_dim, self.act_dim, self.dtype = len(self.seeds), obs_dim, act_dim, dtype
         if self.n_seeds == 0:
             raise ValueError("PlainSAC: need at least one seed")
@@ -179,7 +186,8 @@ class PlainSAC:
             raise ValueError(f"PlainSAC: action bounds must be finite with high > low, got {low}, {high}")
         self.action_scale = torch.tensor((high - low) / 2, dtype=dtype, device=self.device)
         self.action_bias = torch.tensor((high + low) / 2, dtype=dtype, device=self.device)
-        self.learners = [SeedLearner(obs_dim, act_dim, config, dtype, self.device) for _ in self.seeds]
+        self.learners = [SeedLearner(obs_dim, act_dim, config, dtype, self.device, self.priv_dim)
+                         for _ in self.seeds]
         self.generators = [torch.Generator(self.device).manual_seed(derived_seed(s, 1)) for s in self.seeds]
         self.updates = torch.zeros((), dtype=torch.int64, device=self.device)
         self._init_weights()
@@ -188,7 +196,8 @@ class PlainSAC:
         """SACAgent's initialisation (``init_mlp_`` on each seed's own generator), copied in."""
         H, D, A, S = self.config.hidden, self.obs_dim, self.act_dim, self.n_seeds
         init = FlatParams({**mlp_shapes("actor", (D, H, H, 2 * A), (S,)),
-                           **mlp_shapes("critic", (D + A, H, H, 1), (S, 2))}, torch.device("cpu"), self.dtype)
+                           **mlp_shapes("critic", (D + self.priv_dim + A, H, H, 1), (S, 2))},
+                          torch.device("cpu"), self.dtype)
         gens = [torch.Generator().manual_seed(derived_seed(s, 0)) for s in self.seeds]
         init_mlp_(init, "actor", gens)
         init_mlp_(init, "critic", gens)
@@ -297,15 +306,18 @@ class PlainSAC:
         ``noise`` (tests): ``(S, 2B, A)``, or ``(S, 3B, A)`` in sequential order (module docstring).
         """
         obs, act, rew, next_obs, done = (t.to(self.device, self.dtype) for t in batch[:5])
-        discount = getattr(batch, "discount", None)
-        discount = None if discount is None else discount.to(self.device, self.dtype)
+        discount, priv, next_priv = (None if t is None else t.to(self.device, self.dtype)
+                                     for t in (getattr(batch, k, None) for k in ("discount", "priv", "next_priv")))
+        if (priv is None) != (self.priv_dim == 0):
+            raise ValueError(f"PlainSAC.update: this agent's critic takes {self.priv_dim} privileged inputs; "
+                             f"the batch {'has none' if priv is None else 'has some'}")
         B, blocks = obs.shape[1], ((2, 1) if self.config.update_order == "sequential" else (2,))
         act = (act - self.action_bias) / self.action_scale
         stats = []
         with torch.enable_grad():
             for s, (learner, gen) in enumerate(zip(self.learners, self.generators)):
                 eps = self._normal(gen, *(n * B for n in blocks)) if noise is None else noise[s].to(obs)
-                stats.append(learner.update(obs[s], act[s], rew[s], next_obs[s], done[s], eps,
-                                            None if discount is None else discount[s]))
+                rows = [None if t is None else t[s] for t in (discount, priv, next_priv)]
+                stats.append(learner.update(obs[s], act[s], rew[s], next_obs[s], done[s], eps, *rows))
         self.updates.add_(1)
         return {k: torch.stack(v) for k, v in zip(STATS, zip(*stats))}

@@ -28,6 +28,8 @@ class StepResult:
     robustness: np.ndarray     # (N,) float, NaN where not reported
     spec_reward: np.ndarray | None = None
     """(N,) R_z itself where the envs shape ``reward`` (``info["spec_reward"]``); None: unshaped."""
+    privileged: np.ndarray | None = None
+    """(N, p) critic-only vectors of ``obs`` (``info["privileged"]``); None where not asked for."""
 
     @property
     def done(self) -> np.ndarray:
@@ -53,6 +55,11 @@ class EnvBatch(Protocol):
         """Each env's true plant states of its last episode, (k+1, n_x); None if unknown."""
         ...
 
+    def privileged(self) -> np.ndarray | None:
+        """(N, p) privileged vectors of the latest observations (after ``reset``/``step``), a copy;
+        None unless the envs were built with ``privileged`` (``privileged_dim`` > 0)."""
+        ...
+
     def close(self) -> None:
         ...
 
@@ -76,6 +83,8 @@ class SerialEnvs:
         self.single_observation_space = first.observation_space
         self.single_action_space = first.action_space
         self._obs_dim = int(np.prod(first.observation_space.shape))
+        self.privileged_dim = int(getattr(first, "privileged_dim", 0))
+        self._priv = np.zeros((self.num_envs, self.privileged_dim), np.float32)
 
     def reset(self, seeds: Sequence[int], mask: np.ndarray | None = None) -> np.ndarray:
         index = np.arange(self.num_envs) if mask is None else np.flatnonzero(mask)
@@ -83,8 +92,10 @@ class SerialEnvs:
             raise ValueError(f"reset: {len(index)} envs to reset but {len(seeds)} seeds")
         out = np.zeros((len(index), self._obs_dim), dtype=np.float32)
         for row, (i, seed) in enumerate(zip(index, seeds)):
-            obs, _ = self.envs[i].reset(seed=int(seed))
+            obs, info = self.envs[i].reset(seed=int(seed))
             out[row] = np.asarray(obs, dtype=np.float32).reshape(-1)
+            if self.privileged_dim:
+                self._priv[i] = info["privileged"]
         return out
 
     def step(self, actions: np.ndarray, active: np.ndarray | None = None) -> StepResult:
@@ -100,10 +111,17 @@ class SerialEnvs:
             spec_reward[i] = info.get("spec_reward", rew)
             if "spec_reward" in info:
                 res.spec_reward = spec_reward
+            if self.privileged_dim:
+                self._priv[i] = info["privileged"]
             if term or trunc:
                 res.success[i] = bool(info.get("is_success", False))
                 res.robustness[i] = float(info.get("robustness", np.nan))
+        if self.privileged_dim:
+            res.privileged = self._priv.copy()
         return res
+
+    def privileged(self) -> np.ndarray | None:
+        return self._priv.copy() if self.privileged_dim else None
 
     def trajectories(self) -> list[np.ndarray] | None:
         out = []
@@ -131,10 +149,13 @@ class VectorEnvs:
         self.num_envs = int(vec.num_envs)
         self.single_observation_space = vec.single_observation_space
         self.single_action_space = vec.single_action_space
+        self.privileged_dim = int(getattr(vec, "privileged_dim", 0))
+        self._priv: np.ndarray | None = None
 
     @classmethod
     def robot(cls, n: int, spec: Any, config: Any, obs_scale: Any,
-              options: dict[str, Any] | None = None, shaping: Any = None) -> "VectorEnvs":
+              options: dict[str, Any] | None = None, shaping: Any = None,
+              privileged: bool = False) -> "VectorEnvs":
         from stlc.env.robot import TwoWheeledRobotBatch
         from stlc.env.vector import TauDMDPVectorEnv
 
@@ -143,13 +164,15 @@ class VectorEnvs:
                                delays["d_ca"], config.d_sc_max, config.d_ca_max,
                                delay_model=delays["delay_model"], preprocess=config.preprocess,
                                past_actions=config.past_actions, beta=config.beta,
-                               obs_scale=obs_scale, autoreset_mode="Disabled", shaping=shaping)
+                               obs_scale=obs_scale, autoreset_mode="Disabled", shaping=shaping,
+                               privileged=privileged)
         return cls(vec)
 
     def reset(self, seeds: Sequence[int], mask: np.ndarray | None = None) -> np.ndarray:
         if mask is not None and not np.all(mask):
             raise ValueError("a lock-step vector env resets all its envs at once")
-        obs, _ = self.vec.reset(seed=[int(s) for s in seeds])
+        obs, info = self.vec.reset(seed=[int(s) for s in seeds])
+        self._priv = info.get("privileged")
         return np.asarray(obs, dtype=np.float32)
 
     def step(self, actions: np.ndarray, active: np.ndarray | None = None) -> StepResult:
@@ -158,9 +181,14 @@ class VectorEnvs:
         success = np.asarray(info.get("is_success", np.zeros(n, bool)), dtype=bool)
         rho = np.asarray(info.get("robustness", np.full(n, np.nan)), dtype=np.float64)
         spec_reward = info.get("spec_reward")
+        self._priv = info.get("privileged")
         return StepResult(np.asarray(obs, dtype=np.float32), np.asarray(rew, dtype=np.float64),
                           np.asarray(term, dtype=bool), np.asarray(trunc, dtype=bool), success, rho,
-                          None if spec_reward is None else np.asarray(spec_reward, dtype=np.float64))
+                          None if spec_reward is None else np.asarray(spec_reward, dtype=np.float64),
+                          self.privileged())
+
+    def privileged(self) -> np.ndarray | None:
+        return None if self._priv is None else np.array(self._priv, dtype=np.float32)
 
     def trajectories(self) -> list[np.ndarray] | None:
         traj = _recorded_trajectory(self.vec)

@@ -73,9 +73,12 @@ def shaping_of(config: TrainConfig) -> Any:
     return RobustnessShaping(config.gamma, config.shaping_scale, config.shaping_rho_scale)
 
 
-def unshaped(config: TrainConfig) -> TrainConfig:
-    """The config of the evaluation envs: the spec's own reward, whatever training shapes."""
-    return config if config.reward_shaping == "none" else config.replace(reward_shaping="none")
+def for_evaluation(config: TrainConfig) -> TrainConfig:
+    """The config of the evaluation envs: the spec's own reward whatever training shapes, and no
+    privileged vectors (the actor alone is evaluated)."""
+    if config.reward_shaping == "none" and not config.critic_privileged:
+        return config
+    return config.replace(reward_shaping="none", critic_privileged=False)
 
 
 def wrap(plant: Any, spec: Any, config: TrainConfig, obs_scale: Any) -> Any:
@@ -86,7 +89,8 @@ def wrap(plant: Any, spec: Any, config: TrainConfig, obs_scale: Any) -> Any:
     return TauDMDP(plant, spec, delays["d_sc"], delays["d_ca"], config.d_sc_max, config.d_ca_max,
                    delay_model=delays["delay_model"],
                    preprocess=config.preprocess, past_actions=config.past_actions,
-                   beta=config.beta, obs_scale=obs_scale, shaping=shaping_of(config))
+                   beta=config.beta, obs_scale=obs_scale, shaping=shaping_of(config),
+                   privileged=config.critic_privileged)
 
 
 def batch_factory(env_factory: Any, spec: Any, config: TrainConfig) -> BatchFactory:
@@ -139,7 +143,8 @@ def _robot_vector(n: int, spec: Any, config: TrainConfig, scale: Any,
     from stlc.training.env_batch import VectorEnvs
 
     try:
-        return VectorEnvs.robot(n, spec, config, scale, options, shaping=shaping_of(config))
+        return VectorEnvs.robot(n, spec, config, scale, options, shaping=shaping_of(config),
+                                privileged=config.critic_privileged)
     except TypeError as exc:
         raise UsageError(f"--env {ROBOT_ID}: bad env_options {options}: {exc}") from None
 

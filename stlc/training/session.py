@@ -16,7 +16,7 @@ from stlc.errors import UsageError
 from stlc.training import checkpoint
 from stlc.config import TrainConfig
 from stlc.training.env_batch import TRAIN_STREAM, EnvBatch, episode_seed
-from stlc.training.envs import batch_factory, describe_space, unshaped
+from stlc.training.envs import batch_factory, describe_space, for_evaluation
 from stlc.training.evaluate import evaluate
 from stlc.training.control import CHECK_EVERY, NonFiniteError, StopFlag, TrainResult, now
 from stlc.training.loop_state import LoopState, UpdateStats
@@ -38,7 +38,7 @@ class Session:
         self.cfg, self.out, self.seeds, self.spec = config, out, seed_list(seeds), spec
         self.S = len(self.seeds)
         self.make_batch = batch_factory(env_factory, spec, config)
-        self.make_eval_batch = batch_factory(env_factory, spec, unshaped(config))  # the spec's own reward
+        self.make_eval_batch = batch_factory(env_factory, spec, for_evaluation(config))  # R_z, actor only
         self.run_info = dict(run_info)
         self.make_agent, self.make_buffer = make_agent, make_buffer
         self.spec_text, self.stop_when = spec_text, stop_when
@@ -56,6 +56,7 @@ class Session:
         self.finite_at = 0  # the last step at which every update output was checked finite
         self.wall_base, self.t_open = 0.0, now()
         self.stop_requested = False
+        self.priv_dim, self.priv = 0, None   # critic_privileged: the width and the lanes' vectors
 
     # ------------------------------------------------------------------ setup
     def open(self, resume: bool) -> None:
@@ -66,6 +67,7 @@ class Session:
         if not (np.all(np.isfinite(act_space.low)) and np.all(np.isfinite(act_space.high))):
             raise UsageError("the action space must be bounded (finite low/high) for SAC")
         self.obs_dim, self.act_dim = int(np.prod(obs_space.shape)), int(np.prod(act_space.shape))
+        self.priv_dim = self._privileged_dim(envs)
         self.low, self.high = act_space.low.astype(np.float32), act_space.high.astype(np.float32)
         spec_text = getattr(getattr(getattr(self.spec, "checked", None), "module", None), "source", "")
         self.run_info.setdefault("spec_sha256", sha256_text(spec_text or ""))
@@ -88,6 +90,19 @@ class Session:
             info["resumed_by"] = [*first.get("resumed_by", []), self.run_info.get("command")]
         write_run_files(self.out, self.cfg, info, self.spec_text)
 
+    def _privileged_dim(self, envs: EnvBatch) -> int:
+        """The critic's extra input width (``critic_privileged``), checked against the learner."""
+        if not self.cfg.critic_privileged:
+            return 0
+        if self.cfg.learner != "plain" and self.make_agent is None:
+            raise UsageError("critic_privileged is built on the plain learner only: "
+                             "set learner = \"plain\" (the fast SACAgent has no privileged critic)")
+        dim = int(getattr(envs, "privileged_dim", 0))
+        if dim == 0:
+            raise UsageError("critic_privileged needs the τd-MDP built by stlc (a plant and a spec); "
+                             "these envs report no privileged vector")
+        return dim
+
     def _choose_threads(self) -> dict[str, Any]:
         """``threads = 0``: time a throwaway agent at 1 thread and at all cores (threads.py)."""
         if self.cfg.threads:
@@ -104,13 +119,15 @@ class Session:
         from stlc.sac.buffer import ReplayBuffer
 
         gen = np.random.default_rng(0)
-        buf = ReplayBuffer(self.cfg.batch_size, self.obs_dim, self.act_dim, n_seeds=self.S, seed=0)
+        p = self.priv_dim
+        buf = ReplayBuffer(self.cfg.batch_size, self.obs_dim, self.act_dim, n_seeds=self.S, seed=0, priv_dim=p)
         for _ in range(self.cfg.batch_size):
+            priv = {"priv": gen.standard_normal((self.S, p)), "next_priv": gen.standard_normal((self.S, p))}
             buf.add(gen.standard_normal((self.S, self.obs_dim)).astype(np.float32),
                     gen.uniform(self.low, self.high, (self.S, self.act_dim)).astype(np.float32),
                     gen.standard_normal(self.S).astype(np.float32),
                     gen.standard_normal((self.S, self.obs_dim)).astype(np.float32),
-                    np.zeros(self.S, dtype=bool))
+                    np.zeros(self.S, dtype=bool), **(priv if p else {}))
         return buf.sample(self.cfg.batch_size)
 
     def _agent(self) -> Any:
@@ -119,14 +136,17 @@ class Session:
             from stlc.sac.plain import PlainSAC as make
         elif make is None:
             from stlc.sac.agent import SACAgent as make
+        extra = {"priv_dim": self.priv_dim} if self.priv_dim else {}
         return make(self.obs_dim, self.act_dim, self.low, self.high, self.cfg,
-                    seeds=self.seeds, device=self.cfg.device)
+                    seeds=self.seeds, device=self.cfg.device, **extra)
 
     def _buffer(self) -> Any:
         make = self.make_buffer
         if make is None:
             from stlc.sac.buffer import ReplayBuffer as make
-        extra = {"n_step": self.cfg.n_step, "gamma": self.cfg.gamma} if self.cfg.n_step > 1 else {}
+        extra: dict[str, Any] = {"n_step": self.cfg.n_step, "gamma": self.cfg.gamma} if self.cfg.n_step > 1 else {}
+        if self.priv_dim:
+            extra["priv_dim"] = self.priv_dim
         return make(self.cfg.buffer_size, self.obs_dim, self.act_dim, n_seeds=self.S,
                     seed=self.seeds, **extra)
 
@@ -163,7 +183,10 @@ class Session:
         assert self.envs is not None
         seeds = [episode_seed(self.seeds[i], TRAIN_STREAM, self.state.episode[i])
                  for i in np.flatnonzero(mask)]
-        return self.envs.reset(seeds, mask=None if mask.all() else mask)
+        obs = self.envs.reset(seeds, mask=None if mask.all() else mask)
+        if self.priv_dim:  # the privileged vectors of the lanes' current observations
+            self.priv = self.envs.privileged()
+        return obs
 
     def _act(self, obs: np.ndarray) -> np.ndarray:
         if self.state.step < self.cfg.learning_starts:
@@ -176,7 +199,10 @@ class Session:
         assert self.envs is not None
         action = self._act(obs)
         res = self.envs.step(action)
-        extra = {"truncated": res.truncated} if self.cfg.n_step > 1 else {}
+        extra: dict[str, Any] = {"truncated": res.truncated} if self.cfg.n_step > 1 else {}
+        if self.priv_dim:
+            extra.update(priv=self.priv, next_priv=res.privileged)
+            self.priv = res.privileged          # rows of finished lanes are replaced at their reset
         self.buffer.add(obs, action, res.reward.astype(np.float32), res.obs, res.terminated, **extra)
         spec_reward = res.reward if res.spec_reward is None else res.spec_reward  # unshaped
         self.ep_return += self.cfg.gamma ** self.ep_len * spec_reward

@@ -10,7 +10,7 @@ import stlc
 from stlc.config import TrainConfig
 from stlc.errors import UsageError
 from stlc.training import checkpoint
-from stlc.training.envs import EnvFactory, batch_factory, unshaped
+from stlc.training.envs import EnvFactory, batch_factory, for_evaluation
 from stlc.training.loop import train
 from stlc.training.session import Session
 from test_loop_fakes import BandEnv
@@ -46,7 +46,7 @@ def test_the_serial_path_shapes_too() -> None:
     batch.reset([0, 1])
     res = batch.step(np.zeros((2, 1)))
     assert res.spec_reward is not None and res.spec_reward.shape == (2,)
-    assert unshaped(SHAPED).reward_shaping == "none" and unshaped(TrainConfig()) == TrainConfig()
+    assert for_evaluation(SHAPED).reward_shaping == "none" and for_evaluation(TrainConfig()) == TrainConfig()
 
 
 def test_shaping_without_a_spec_is_refused(tmp_path: Path) -> None:

@@ -35,6 +35,9 @@ SWITCHES: dict[str, dict[str, Any]] = {
     "n_step_plain_sequential": {"n_step": 2, "learner": "plain", "update_order": "sequential"},
     "alpha_min": {"alpha_min": 0.9, "target_entropy": -20.0, "lr": 0.01},
     "reward_shaping": {"reward_shaping": "robustness", "shaping_rho_scale": 5.0, "n_step": 2},
+    "critic_privileged": {"critic_privileged": True, "learner": "plain", "delay_model": "episode"},
+    "critic_privileged_sequential": {"critic_privileged": True, "learner": "plain", "n_step": 3,
+                                     "update_order": "sequential", "delay_model": "step"},
 }
 BAND_SWITCHES = ("n_step", "n_step_plain_sequential")
 
@@ -70,3 +73,37 @@ def test_switch_trains_and_resumes_exactly(tmp_path: Path, name: str, env: str) 
     assert all(torch.equal(a.rng[k], b.rng[k]) for k in a.rng)
     if "alpha_min" in changes:   # the floor binds: α would fall (entropy far above the target)
         torch.testing.assert_close(a.weights["log_alpha"], torch.full((2,), math.log(0.9)))
+
+
+def test_a_privileged_critic_is_refused_on_the_fast_learner(tmp_path: Path) -> None:
+    from stlc.errors import UsageError
+
+    with pytest.raises(UsageError, match="critic_privileged is built on the plain learner only"):
+        _run(tmp_path / "fast", True, "robot", {"critic_privileged": True})
+    with pytest.raises(UsageError, match="critic_privileged needs the τd-MDP built by stlc"):
+        _run(tmp_path / "band", True, "band", {"critic_privileged": True, "learner": "plain"})
+
+
+def test_a_privileged_run_widens_the_critic_only(tmp_path: Path) -> None:
+    _run(tmp_path / "run", True, "robot", SWITCHES["critic_privileged"])
+    w = _last(tmp_path / "run").weights
+    obs_dim = 3 + 2 + 4 * 2                      # ẑ: x, 2 flags, d = 4 past actions
+    assert w["actor.w0"].shape[-1] == obs_dim and w["critic.w0"].shape[-1] == obs_dim + 7 + 2
+
+
+def test_serial_envs_carry_the_privileged_vectors() -> None:
+    import numpy as np
+
+    from stlc.training.envs import batch_factory
+
+    spec = stlc.loads("signal c, s, w\nspec F[0,5] G[0,2] c >= 0.9\n")
+    cfg = TrainConfig(critic_privileged=True, learner="plain", d_sc=1, d_ca=1, d_sc_max=2, d_ca_max=2)
+    batch = batch_factory(EnvFactory("Pendulum-v1", obs_scale=None), spec, cfg)(2)
+    assert batch.privileged_dim == 3 + 1 + 2
+    batch.reset([0, 1])
+    first = batch.privileged()
+    res = batch.step(np.zeros((2, 1)))
+    assert first.shape == res.privileged.shape == (2, 6)
+    plant = [e.unwrapped.state for e in batch.envs]           # Pendulum's (θ, θ̇) → c, s, w
+    np.testing.assert_allclose(res.privileged[:, :3], [[np.cos(th), np.sin(th), w] for th, w in plant], rtol=1e-5)
+    np.testing.assert_allclose(res.privileged[:, -2:], 0.5)
