@@ -77,6 +77,9 @@ class TrainConfig:
     """Asymmetric actor-critic (Pinto et al. 2018): the critics also read the simulator's privileged
     vector (plant state, its window's flags, the true delays; ``stlc.env.privileged``) of s and s',
     the actor keeps ẑ.  Built on ``learner = "plain"`` only (the fast path refuses it)."""
+    critic_layernorm: bool = False
+    """LayerNorm after each hidden layer of the critics (Ball et al. 2023; DroQ, Hiraoka et al.
+    2022): bounded critic features that tolerate ``updates_per_step`` > 1.  Plain learner only."""
     n_step: int = 1
     """n-step returns (Sutton 1988; Rainbow, Hessel et al. 2018): each replayed target is
     R = Σ_{i<k} γ^i r_{t+i} + γ^k(1 − d)(min Q⁻ − α log π')(s_{t+k}), k = n or fewer where the
@@ -144,7 +147,8 @@ PRESETS: dict[str, dict[str, Any]] = {
               "gamma": 0.99, "target_entropy": None, "alpha_init": 1.0, "beta": 100.0,
               "learning_starts": 0, "updates_per_step": 1, "update_order": "joint",
               "alpha_loss": "alpha", "env_options": {}, "delay_model": "fixed",
-              "n_step": 1, "alpha_min": 0.0, "reward_shaping": "none", "critic_privileged": False},
+              "n_step": 1, "alpha_min": 0.0, "reward_shaping": "none", "critic_privileged": False,
+              "critic_layernorm": False},
     "authors": {"delay_model": "fixed", "learning_starts": 10_000, "update_order": "sequential",
                 "alpha_loss": "log_alpha", "env_options": {"wrap_angle": True}},
 }

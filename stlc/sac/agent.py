@@ -68,6 +68,9 @@ class SACAgent:
         self.n_seeds = S = len(self.seeds)
         if S == 0:
             raise ValueError("SACAgent: need at least one seed")
+        if config.critic_layernorm or config.critic_privileged:
+            raise ValueError("SACAgent: critic_layernorm and critic_privileged are built on PlainSAC only "
+                             "(learner = \"plain\")")
         self.obs_dim, self.act_dim = obs_dim, act_dim
         self.device = torch.device(device if device is not None else config.device)
         self.dtype = dtype

@@ -24,7 +24,9 @@ to try new ideas first. ``update_order`` and ``alpha_loss`` select between:
   CleanRL); ``log_alpha`` J_α = log α·mean(−log π − H_0) (the authors, SB3).
 
 Candidates that exist here only (config switches, tried on this learner first):
-``critic_privileged`` (``priv_dim > 0``: critic input [obs, priv, act], the actor keeps obs).
+``critic_privileged`` (``priv_dim > 0``: critic input [obs, priv, act], the actor keeps obs);
+``critic_layernorm`` (Linear–LayerNorm–ReLU hidden layers in the critics and their targets,
+state names ``critic.ln_w{k}``/``ln_b{k}``; Ball et al. 2023, DroQ, CrossQ).
 Both learners take ``n_step`` discounts and the ``alpha_min`` floor.
 
 Noise for ``update``: ``(S, 2B, A)`` standard normals for the rows [s ; s'] (joint), or
@@ -48,11 +50,20 @@ from stlc.sac.fused import HALF_LOG_2PI, LOG_2, LOG_STD_MAX, LOG_STD_MIN
 from stlc.sac.networks import FlatParams, derived_seed, init_mlp_, mlp_shapes
 
 
-def mlp(sizes: Sequence[int], dtype: torch.dtype, device: torch.device) -> nn.Sequential:
+def mlp(sizes: Sequence[int], dtype: torch.dtype, device: torch.device,
+        layernorm: bool = False) -> nn.Sequential:
+    """Linear–ReLU layers; ``layernorm``: Linear–LayerNorm–ReLU in the hidden layers."""
     layers: list[nn.Module] = []
     for fan_in, fan_out in zip(sizes[:-1], sizes[1:]):
-        layers += [nn.Linear(fan_in, fan_out, dtype=dtype, device=device), nn.ReLU()]
-    return nn.Sequential(*layers[:-1])
+        layers.append(nn.Linear(fan_in, fan_out, dtype=dtype, device=device))
+        if layernorm:
+            layers.append(nn.LayerNorm(fan_out, dtype=dtype, device=device))
+        layers.append(nn.ReLU())
+    return nn.Sequential(*layers[:-2 if layernorm else -1])
+
+
+def _of_type(net: nn.Module, kind: type) -> list[nn.Module]:
+    return [m for m in net if isinstance(m, kind)]  # type: ignore[attr-defined]
 
 
 def sample(actor: nn.Module, obs: Tensor, eps: Tensor) -> tuple[Tensor, Tensor]:
@@ -91,8 +102,9 @@ class SeedLearner(nn.Module):
         super().__init__()
         H, q_sizes = config.hidden, (obs_dim + priv_dim + act_dim, config.hidden, config.hidden, 1)
         self.actor = mlp((obs_dim, H, H, 2 * act_dim), dtype, device)
-        self.critics = nn.ModuleList(mlp(q_sizes, dtype, device) for _ in range(2))
-        self.targets = nn.ModuleList(mlp(q_sizes, dtype, device) for _ in range(2)).requires_grad_(False)
+        ln = config.critic_layernorm
+        self.critics = nn.ModuleList(mlp(q_sizes, dtype, device, ln) for _ in range(2))
+        self.targets = nn.ModuleList(mlp(q_sizes, dtype, device, ln) for _ in range(2)).requires_grad_(False)
         self.log_alpha = nn.Parameter(torch.tensor(math.log(config.alpha_init), dtype=dtype, device=device))
         self.opts = {"actor": torch.optim.Adam(self.actor.parameters(), lr=config.lr),
                      "critic": torch.optim.Adam(self.critics.parameters(), lr=config.lr),
@@ -214,10 +226,11 @@ class PlainSAC:
         nets = {"actor": lambda l: [l.actor], "critic": lambda l: list(l.critics),
                 "critic_target": lambda l: list(l.targets)}
         for name, members in nets.items():
-            for k, layer in enumerate(members(self.learners[0])[0][::2]):
-                for kind, attr in (("w", "weight"), ("b", "bias")):
-                    slots[f"{name}.{kind}{k}"] = [getattr(m[2 * k], attr) for ln in self.learners
-                                                   for m in members(ln)]
+            for module, prefix in ((nn.Linear, ""), (nn.LayerNorm, "ln_")):   # ln_: critic_layernorm
+                for k in range(len(_of_type(members(self.learners[0])[0], module))):
+                    for kind, attr in (("w", "weight"), ("b", "bias")):
+                        slots[f"{name}.{prefix}{kind}{k}"] = [getattr(_of_type(m, module)[k], attr)
+                                                              for ln in self.learners for m in members(ln)]
         slots["log_alpha"] = [ln.log_alpha for ln in self.learners]
         for name in [n for n in slots if not n.startswith("critic_target")]:
             for moment in ("exp_avg", "exp_avg_sq"):

@@ -91,12 +91,13 @@ class Session:
         write_run_files(self.out, self.cfg, info, self.spec_text)
 
     def _privileged_dim(self, envs: EnvBatch) -> int:
-        """The critic's extra input width (``critic_privileged``), checked against the learner."""
+        """The critic's extra input width (``critic_privileged``); the plain-only switches checked."""
+        for switch in ("critic_privileged", "critic_layernorm"):
+            if getattr(self.cfg, switch) and self.cfg.learner != "plain" and self.make_agent is None:
+                raise UsageError(f"{switch} is built on the plain learner only: set learner = \"plain\" "
+                                 "(the fast SACAgent has no such critic)")
         if not self.cfg.critic_privileged:
             return 0
-        if self.cfg.learner != "plain" and self.make_agent is None:
-            raise UsageError("critic_privileged is built on the plain learner only: "
-                             "set learner = \"plain\" (the fast SACAgent has no privileged critic)")
         dim = int(getattr(envs, "privileged_dim", 0))
         if dim == 0:
             raise UsageError("critic_privileged needs the τd-MDP built by stlc (a plant and a spec); "

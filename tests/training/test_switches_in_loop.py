@@ -38,8 +38,9 @@ SWITCHES: dict[str, dict[str, Any]] = {
     "critic_privileged": {"critic_privileged": True, "learner": "plain", "delay_model": "episode"},
     "critic_privileged_sequential": {"critic_privileged": True, "learner": "plain", "n_step": 3,
                                      "update_order": "sequential", "delay_model": "step"},
+    "critic_layernorm": {"critic_layernorm": True, "learner": "plain", "updates_per_step": 2},
 }
-BAND_SWITCHES = ("n_step", "n_step_plain_sequential")
+BAND_SWITCHES = ("n_step", "n_step_plain_sequential", "alpha_min", "critic_layernorm")
 
 
 def _run(out: Path, half: bool, env: str, changes: dict[str, Any], **kw: Any) -> Any:
@@ -80,6 +81,8 @@ def test_a_privileged_critic_is_refused_on_the_fast_learner(tmp_path: Path) -> N
 
     with pytest.raises(UsageError, match="critic_privileged is built on the plain learner only"):
         _run(tmp_path / "fast", True, "robot", {"critic_privileged": True})
+    with pytest.raises(UsageError, match="critic_layernorm is built on the plain learner only"):
+        _run(tmp_path / "fast_ln", True, "band", {"critic_layernorm": True})
     with pytest.raises(UsageError, match="critic_privileged needs the τd-MDP built by stlc"):
         _run(tmp_path / "band", True, "band", {"critic_privileged": True, "learner": "plain"})
 
