@@ -183,6 +183,13 @@ def validate(cfg: TrainConfig) -> TrainConfig:
         raise UsageError(f"config: gamma must be in [0, 1), got {cfg.gamma}")
     if cfg.d_sc > cfg.d_sc_max:
         raise UsageError(f"config: d_sc = {cfg.d_sc} exceeds its bound d_sc_max = {cfg.d_sc_max}")
+    te = cfg.target_entropy
+    if te is not None and (isinstance(te, bool) or not isinstance(te, (int, float)) or not math.isfinite(te)):
+        raise UsageError(f"config: target_entropy must be a finite number (or absent: −dim U), got {te!r}")
+    for switch in ("critic_privileged", "critic_layernorm"):
+        if getattr(cfg, switch, False) and cfg.learner != "plain":
+            raise UsageError(f"config: {switch} is built on the plain learner only: "
+                             "set learner = \"plain\" (the fast SACAgent has no such critic)")
     for name, choices in _CHOICES.items():
         if getattr(cfg, name) not in choices:
             raise UsageError(f"config: {name} must be one of {', '.join(choices)}; "
@@ -221,11 +228,22 @@ def from_mapping(values: Mapping[str, Any], base: TrainConfig | None = None) -> 
     return _overlay(values, base or TrainConfig())
 
 
+def _plain_scalar(value: Any) -> Any:
+    """numpy scalars (``np.float64(1e-3)`` from a user's script) as the Python numbers they are,
+    so the saved config.toml is TOML and not ``np.float64(0.001)``."""
+    if type(value).__module__ == "numpy" and hasattr(value, "item"):
+        return value.item()
+    if isinstance(value, Mapping):
+        return {k: _plain_scalar(v) for k, v in value.items()}
+    return value
+
+
 def _overlay(values: Mapping[str, Any], base: TrainConfig) -> TrainConfig:
     known = {f.name: f for f in fields(TrainConfig)}
     changes: dict[str, Any] = {}
     for key, value in values.items():
         name = key.replace("-", "_")
+        value = _plain_scalar(value)
         if name not in known:
             close = ", ".join(sorted(known))
             raise UsageError(f"config: unknown key {key!r}; known keys: {close}")
@@ -291,7 +309,7 @@ def toml_text(value: Any) -> str:
 
 
 def _toml_key(key: str) -> str:
-    bare = key and all(c.isalnum() or c in "_-" for c in key)
+    bare = key and all(c.isascii() and (c.isalnum() or c in "_-") for c in key)
     return key if bare else toml_text(key)
 
 

@@ -107,6 +107,8 @@ def say(text: str) -> None:
 
 def _prepare(out: Path, sweep_path: Path, resume: bool) -> None:
     copy = out / "sweep.toml"
+    if out.exists() and not out.is_dir():
+        raise UsageError(f"--out {out} is a file, not a folder; choose another --out")
     if out.exists() and any(out.iterdir()) and not resume:
         what = "a sweep" if copy.exists() else "files"
         raise UsageError(f"{out} already holds {what}; pass --resume to carry on there, "
@@ -130,6 +132,14 @@ def launch(sweep: object, out: Path, args: argparse.Namespace) -> int:
             state = "to run" if t in todo else "finished"
             print(f"{t.name:<28} {t.config.steps:>9,} steps  preset={t.config.preset or '-'}  {state}")
         return 0
+    from stlc.sweep.trial import config_mismatches
+
+    changed = config_mismatches(trials, out) if out.is_dir() else []
+    if changed:
+        raise UsageError(f"{out}: these trials were trained with other settings than "
+                         f"{sweep.path.name} now asks for:\n" + "\n".join(changed) +  # type: ignore[attr-defined]
+                         "\nhint: give the changed variant a new name (a new folder), or delete its "
+                         "folders to train them again")
     use_ray = not args.serial and ray_available()
     if args.address and not use_ray:
         raise UsageError("--address needs Ray: pip install 'stlc[ray]'"

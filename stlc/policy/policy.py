@@ -97,7 +97,9 @@ def load_policy(run_dir: str | Path, checkpoint: str | int = "best", seed: int |
     """The deterministic policy of ``seed`` (default: the run's first) at ``checkpoint``.
 
     ``checkpoint`` is "best", "latest" or a step number; errors are :class:`UsageError` s naming
-    what is available.
+    what is available.  "best" is the evaluation with the best *mean* success over the run's
+    seeds (one ``best/`` per run), so for one seed of a several-seed run a step number or a
+    one-seed run (a sweep trial) may be the better choice.
     """
     from stlc.training import checkpoint as ckpt
     from stlc.training.run_dir import read_config, read_run_json

@@ -33,18 +33,34 @@ def ray_available() -> bool:
 
 
 class Interrupt:
-    """First Ctrl-C: write the stop file (trials checkpoint and return); second: quit."""
+    """First Ctrl-C: write the stop file (trials checkpoint and return); second: quit.
+
+    The handler only sets a flag and writes the file: printing from a signal handler could
+    wait on a lock the interrupted code holds.  :meth:`check` says it, from the loop.  A stop
+    file written by someone else (another shell, a cluster job script) counts the same.
+    """
 
     def __init__(self, out: Path, say: Say) -> None:
-        self.out, self.say, self.requested = out, say, False
+        self.out, self.say, self.requested, self._said = out, say, False, False
 
     def handle(self, signum: int, frame: Any) -> None:
         if self.requested:
             raise KeyboardInterrupt
         self.requested = True
-        (self.out / STOP_FILE).touch()
-        self.say("interrupt: every running trial stops at its next checkpoint "
-                 "(Ctrl-C again quits at once; the checkpoints written stay intact)")
+        try:
+            (self.out / STOP_FILE).touch()
+        except OSError:
+            pass
+
+    def check(self) -> bool:
+        """True once a stop was asked for (Ctrl-C or the stop file); says so once."""
+        if not self.requested and (self.out / STOP_FILE).exists():
+            self.requested = True
+        if self.requested and not self._said:
+            self._said = True
+            self.say("stop requested: every running trial stops at its next checkpoint "
+                     "(Ctrl-C again quits at once; the checkpoints written stay intact)")
+        return self.requested
 
     def __enter__(self) -> "Interrupt":
         self.previous = None
@@ -135,12 +151,13 @@ def run_ray(trials: Sequence[Any], out: Path, *, command: str, say: Say, address
     try:
         with Interrupt(out, say) as interrupt:
             while pending or running:
-                while pending and len(running) < capacity and not interrupt.requested:
+                while pending and len(running) < capacity and not interrupt.check():
                     trial = pending.pop(0)
                     running[task.remote(trial, str(out), command)] = trial
                 if not running:
                     break
                 done, _ = ray.wait(list(running), num_returns=1, timeout=1.0)
+                interrupt.check()
                 for ref in done:
                     results.append(_ended(_result_of(ray, ref, running.pop(ref), out, max_retries),
                                           say))
@@ -159,7 +176,8 @@ def _result_of(ray: Any, ref: Any, trial: Any, out: Path, retries: int) -> Trial
     except Exception as exc:  # retries exhausted: the worker kept dying or crashing
         cause = getattr(exc, "cause", None) or exc
         return TrialResult(trial.name, "failed", finished_step(trial.folder(out)) or 0,
-                           f"{type(cause).__name__}: {cause} (after {retries} retries)")
+                           f"{type(cause).__name__}: {cause} (Ray retries a dying worker or a "
+                           f"crash up to {retries} times; see the Ray logs for each attempt)")
 
 
 def iter_unfinished(trials: Sequence[Any], out: Path) -> Iterator[Any]:

@@ -72,8 +72,10 @@ def read_sweep(folder: Path) -> list[Curves]:
             continue
         match = re.fullmatch(r"seed(\d+)", trial.name)
         variant = trial.parent.relative_to(folder).as_posix() if match else trial.relative_to(folder).as_posix()
-        seed = int(match.group(1)) if match else int(json.loads(run_json.read_text())["seeds"][0])
-        groups.setdefault(variant, {})[seed] = trial
+        # a sweep trial holds one seed (its folder's); a plain run folder may hold several
+        seeds = [int(match.group(1))] if match else [int(s) for s in json.loads(run_json.read_text())["seeds"]]
+        for seed in seeds:
+            groups.setdefault(variant, {})[seed] = trial
     if not groups:
         raise UsageError(f"{folder}: no trials found (no */seed<k>/run.json)")
     out = []
@@ -82,7 +84,8 @@ def read_sweep(folder: Path) -> list[Curves]:
         rate, wall, target = [], [], None
         for seed, trial in sorted(trials.items()):
             path = trial / "progress.csv"
-            rows = read_progress(path) if path.exists() else []
+            rows = [r for r in (read_progress(path) if path.exists() else [])
+                    if len(set(trials.values())) == len(trials) or r["seed"] == seed]
             per_seed[seed] = {r["step"]: (r["success_rate"], r["return_mean"]) for r in rows}
             rates = [r["steps_per_s"] for r in rows if r["steps_per_s"] == r["steps_per_s"]]
             rate.append(float(np.median(rates)) if rates else math.nan)
@@ -179,7 +182,10 @@ def summarise(c: Curves, columns: Sequence[int]) -> Row:
     means = np.nanmean(np.where(np.isnan(c.success).all(axis=0, keepdims=True), 0, c.success), axis=0) \
         if c.success.size else np.zeros(0)
     if means.size:
-        full = ~np.isnan(c.success).any(axis=0)  # best mean over steps every seed has reached
+        # best and final over the steps every seed *with an evaluation* has reached (a seed that
+        # has not evaluated yet is counted in "seeds", not as a hole in every column)
+        started = ~np.isnan(c.success).all(axis=1)
+        full = ~np.isnan(c.success[started]).any(axis=0)
         pool = np.where(full, means, -np.inf) if full.any() else means
         best = int(np.argmax(pool))
         nums["best_mean"], nums["best_step"] = float(means[best]), float(c.steps[best])
@@ -188,7 +194,10 @@ def summarise(c: Curves, columns: Sequence[int]) -> Row:
         final = c.success[:, last]
         nums["final_mean"], nums["final_std"] = float(np.nanmean(final)), float(np.nanstd(final))
         nums["final_step"] = float(c.steps[last])
-        cells["final (mean ± std)"] = f"{np.nanmean(final):.2f} ± {np.nanstd(final):.2f} @ {_k(c.steps[last])}"
+        few = "" if started.all() else f" (n={int(started.sum())})"
+        cells["best mean"] += few
+        cells["final (mean ± std)"] = (f"{np.nanmean(final):.2f} ± {np.nanstd(final):.2f} "
+                                       f"@ {_k(c.steps[last])}{few}")
         worst = int(np.nanargmin(final))
         nums["worst_seed"], nums["worst_success"] = float(c.seeds[worst]), float(final[worst])
         cells["worst seed (final)"] = f"{final[worst]:.2f} (seed {c.seeds[worst]})"

@@ -15,7 +15,8 @@
 
 A variant's name may hold ``/`` (``"authors/proposed"``): its trials then live in nested
 folders, ``DIR/authors/proposed/seed0``.  Precedence, lowest first: stlc's defaults, the
-preset (top level, or the variant's own), ``[base]``, the variant's table, ``steps``.
+preset (top level, or the variant's own), ``[base]``, the top-level ``steps``, the variant's
+table (``env_options`` tables merge key by key).
 Every mistake names the file and the key; nothing is started until the whole file is good.
 """
 from __future__ import annotations
@@ -102,7 +103,10 @@ def _config(values: Mapping[str, Any], path: Path, where: str) -> TrainConfig:
     try:
         return from_mapping(values)
     except UsageError as exc:  # "config: unknown key 'x'; known keys: …" → with file and table
-        raise _fail(path, where, str(exc).removeprefix("config: ")) from None
+        text = str(exc).removeprefix("config: ")
+        if where.startswith("[variants") and text.startswith("unknown key"):
+            text += "; and in a variant also: " + ", ".join(VARIANT_KEYS)
+        raise _fail(path, where, text) from None
 
 
 def _spec(value: Any, path: Path, where: str) -> tuple[Path, str]:
@@ -150,6 +154,8 @@ def load(path: str | Path) -> Sweep:
         table = _table(table, path, where)
         fields = {k: v for k, v in table.items() if k not in VARIANT_KEYS}
         merged = {**base, **fields}
+        if isinstance(base.get("env_options"), Mapping) and isinstance(fields.get("env_options"), Mapping):
+            merged["env_options"] = {**base["env_options"], **fields["env_options"]}
         if "preset" in fields:  # the variant's own preset replaces the base preset
             merged = {"preset": fields["preset"], **{k: v for k, v in base.items() if k != "preset"},
                       **fields}
@@ -163,7 +169,29 @@ def load(path: str | Path) -> Sweep:
         own_seeds = parse_seeds(table["seeds"], path, f"{where} seeds") if "seeds" in table else seeds
         trials += [Trial(name, s, config, spec_path, text, env) for s in own_seeds]
     _check_specs(path, trials)
+    _check_envs(path, trials)
     return Sweep(path, tuple(trials), tuple(variants), retries)
+
+
+def _check_envs(path: Path, trials: list[Trial]) -> None:
+    """Build each distinct (spec, env, env options) once and check the device, so that a trial
+    cannot fail for a reason the file already shows (an unknown env, a plant that does not fit
+    the spec, a bad env option, CUDA asked for where there is none)."""
+    from stlc.training.envs import ROBOT_ID, EnvFactory
+    from stlc.training.run_setup import check_device, check_env, load_spec
+
+    seen: set[tuple[Any, ...]] = set()
+    for t in trials:
+        key = (t.spec_path, t.env_id, tuple(sorted(t.config.env_options.items())), t.config.device,
+               t.config.preprocess, t.config.past_actions)
+        if key in seen:
+            continue
+        seen.add(key)
+        try:
+            check_device(t.config)
+            check_env(EnvFactory(t.env_id or ROBOT_ID), load_spec(t.spec_path)[0], t.config)
+        except UsageError as exc:
+            raise _fail(path, f"[variants.{t.variant}]", str(exc)) from None
 
 
 def _check_specs(path: Path, trials: list[Trial]) -> None:

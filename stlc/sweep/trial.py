@@ -46,13 +46,54 @@ def is_finished(folder: Path, steps: int) -> bool:
     return done is not None and done >= steps
 
 
+_START_FILES = ("spec.stl", "config.toml")
+"""What a starting run writes before its run.json (see run_dir.write_run_files)."""
+
+
 def _clear_stale_start(folder: Path) -> None:
-    """A trial killed between creating its folder and writing run.json leaves only an empty
-    ``checkpoints/``; remove exactly that, never anything with content."""
-    if folder.is_dir() and not (folder / "run.json").exists():
-        entries = list(folder.iterdir())
-        if all(e.name == "checkpoints" and e.is_dir() and not any(e.iterdir()) for e in entries):
-            shutil.rmtree(folder)
+    """A trial killed between creating its folder and writing run.json leaves an empty
+    ``checkpoints/``, maybe ``spec.stl``/``config.toml`` and temp files; remove exactly that,
+    never a folder with anything else in it (a checkpoint, a progress.csv, a user's file)."""
+    if not folder.is_dir() or (folder / "run.json").exists():
+        return
+
+    def stale(entry: Path) -> bool:
+        if entry.name == "checkpoints":
+            return entry.is_dir() and not any(entry.iterdir())
+        return entry.is_file() and (entry.name in _START_FILES or
+                                    (entry.name.startswith(".") and ".tmp" in entry.name))
+
+    if all(stale(e) for e in folder.iterdir()):
+        shutil.rmtree(folder)
+
+
+def config_mismatches(trials: Any, out: Path) -> list[str]:
+    """Trials whose existing folder was trained with another algorithm or spec than the sweep
+    file now asks for (the run-length and bookkeeping fields may differ).  A finished trial
+    would otherwise be skipped and its old results reported as the new variant's."""
+    from stlc.config import TrainConfig
+    from stlc.training.run_dir import read_config, read_run_json, sha256_text
+    from stlc.training.session_io import RESUMABLE
+
+    problems = []
+    for trial in trials:
+        folder = trial.folder(out)
+        if not (folder / "run.json").is_file():
+            continue
+        try:
+            saved = {**TrainConfig().to_dict(), **read_config(folder).to_dict()}
+            info = read_run_json(folder)
+        except UsageError as exc:
+            problems.append(f"  {trial.name}: {exc}")
+            continue
+        now = trial.config.to_dict()
+        diffs = [f"{k} {saved.get(k)!r} → {now.get(k)!r}" for k in sorted(set(saved) | set(now))
+                 if k not in RESUMABLE and saved.get(k) != now.get(k)]
+        if info.get("spec_sha256") not in (None, sha256_text(trial.spec_text)):
+            diffs.append("the spec's text changed")
+        if diffs:
+            problems.append(f"  {trial.name}: " + ", ".join(diffs))
+    return problems
 
 
 def run_trial(trial: Any, out: str | Path, *, command: str, progress: str = "none",

@@ -199,6 +199,7 @@ def _is_good(path: Path) -> bool:
 def resolve(run: Path, which: str) -> Path:
     """``latest``, ``best`` or a step number → the checkpoint folder (for ``stlc eval``)."""
     if which == "best":
+        recover_replaced(checkpoints_dir(run))
         path = checkpoints_dir(run) / "best"
         if not (path / MANIFEST).is_file():
             raise UsageError(f"{run}: no best checkpoint yet (one is written at each "
@@ -221,11 +222,21 @@ def resolve(run: Path, which: str) -> Path:
 def prune(run: Path, keep: int) -> None:
     """Keep the newest ``keep`` checkpoints; remove older ones and stale temp folders."""
     root = checkpoints_dir(run)
+    recover_replaced(root)
     for p in list_steps(run)[:-keep] if keep > 0 else []:
         shutil.rmtree(p, ignore_errors=True)
     for p in [*root.glob(".tmp-*"), *root.glob(".old-*")]:  # left by a kill mid-save
         if not p.name.endswith(f"-{os.getpid()}"):
             shutil.rmtree(p, ignore_errors=True)
+
+
+def recover_replaced(root: Path) -> None:
+    """A kill between the two renames of :func:`_move_into_place` leaves ``<name>`` missing and
+    its previous version in ``.old-<name>-<pid>``: put it back (it was complete)."""
+    for old in root.glob(".old-*"):
+        name = old.name[len(".old-"):].rsplit("-", 1)[0]
+        if name and not (root / name).exists() and not old.name.endswith(f"-{os.getpid()}"):
+            os.replace(old, root / name)
 
 
 def check_compatible(meta: Mapping[str, Any], expected: Mapping[str, Any], name: str) -> None:

@@ -21,6 +21,8 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any, Callable, Sequence
 
+import torch
+
 from stlc.config import TrainConfig
 from stlc.training.control import StopFlag, TrainResult, sigint_to
 from stlc.training.run_dir import prepare
@@ -48,9 +50,11 @@ def train(env_factory: Any, spec: Any, config: TrainConfig, out_dir: str | Path,
     session = Session(env_factory, spec, config, out, list(seeds), run_info or {},
                       make_agent, make_buffer, spec_text, stop_when)
     flag = StopFlag()
+    threads = torch.get_num_threads()  # the run may change it; the caller's process keeps its own
     try:
         session.open(resume)
         with sigint_to(flag):
             return session.run(flag, progress)
     finally:
         session.close()
+        torch.set_num_threads(threads)

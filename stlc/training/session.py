@@ -76,7 +76,7 @@ class Session:
                                     describe_space(act_space), self.seeds)
         self.agent = self._agent()
         self.buffer = self._buffer()
-        threads = self._choose_threads()
+        threads = self._choose_threads(resume)
         if resume:
             restore(self)
             self.last_eval_step = self.finite_at = self.state.step
@@ -104,10 +104,16 @@ class Session:
                              "these envs report no privileged vector")
         return dim
 
-    def _choose_threads(self) -> dict[str, Any]:
-        """``threads = 0``: time a throwaway agent at 1 thread and at all cores (threads.py)."""
+    def _choose_threads(self, resume: bool = False) -> dict[str, Any]:
+        """``threads = 0``: time a throwaway agent at 1 thread and at all cores (threads.py); a
+        resumed run keeps the choice its start made (the same reduction order throughout)."""
         if self.cfg.threads:
             return {"threads": self.cfg.threads, "how": "config"}
+        kept = read_run_json(self.out).get("threads") if resume else None
+        if isinstance(kept, dict) and isinstance(kept.get("threads"), int) and kept["threads"] > 0:
+            torch.set_num_threads(kept["threads"])
+            return {**kept, "how": f"{kept.get('how', 'measured')}, kept on resume"
+                    if "kept on resume" not in str(kept.get("how")) else kept["how"]}
         if self.make_agent is not None:  # injected fakes (tests) have nothing to time
             return {"threads": torch.get_num_threads(), "how": "not measured (custom agent)"}
         from stlc.training.threads import choose_threads

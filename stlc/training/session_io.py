@@ -82,6 +82,7 @@ def note(text: str) -> None:
 def restore(s: Any) -> None:
     """Load the newest good checkpoint into ``s``: agent, buffer, RNGs, counters, stats."""
     checkpoint.check_compatible(read_run_json(s.out), s.identity, "run.json")
+    checkpoint.recover_replaced(checkpoint.checkpoints_dir(s.out))
     ck = checkpoint.load_latest(s.out)
     if ck is None:
         note(f"{s.out}: no complete checkpoint yet; starting again from step 0")

@@ -110,3 +110,29 @@ def test_bootstrap_interval_brackets_the_mean_and_matches_the_textbook(values: l
     ref_lo, ref_hi = _plain_bootstrap(values, 4000, 2)
     spread = max(values) - min(values)
     assert abs(lo - ref_lo) <= 0.08 * spread + 1e-9 and abs(hi - ref_hi) <= 0.08 * spread + 1e-9
+
+
+def test_a_seed_without_evaluations_does_not_shrink_best_and_final(tmp_path: Path) -> None:
+    """Seeds [[.2, .9], [.2, –], [–, –]]: best and final over the two seeds that evaluated."""
+    make_sweep(tmp_path)
+    extra = tmp_path / "group" / "fast" / "seed9"
+    extra.mkdir()
+    (extra / "run.json").write_text(json.dumps({"seeds": [9]}))
+    lines = write_report(tmp_path).splitlines()
+    fast = lines[2]
+    assert "| 2/3 |" in fast and "| 0.700 @ 200k (n=2) |" in fast
+    assert "| 0.70 ± 0.20 @ 200k (n=2) |" in fast and "| 0.50 (seed 1) |" in fast
+
+
+def test_a_plain_run_folder_with_several_seeds_keeps_them_apart(tmp_path: Path) -> None:
+    run = tmp_path / "batched"
+    run.mkdir()
+    (run / "run.json").write_text(json.dumps({"seeds": [0, 1]}))
+    (run / "config.toml").write_text("[train]\nsteps = 100\n")
+    with open(run / "progress.csv", "w", newline="") as fh:
+        w = csv.DictWriter(fh, PROGRESS_COLUMNS)
+        w.writeheader()
+        w.writerow({"step": 100, "seed": 0, "success_rate": 0.2, "return_mean": -1})
+        w.writerow({"step": 100, "seed": 1, "success_rate": 0.6, "return_mean": -1})
+    (c,) = read_sweep(tmp_path)
+    assert c.seeds == [0, 1] and c.success[:, 0].tolist() == [0.2, 0.6]

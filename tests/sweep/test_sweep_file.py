@@ -106,3 +106,52 @@ def test_only_selects_trials_and_says_when_nothing_matches(two_by_two: Path, tmp
     assert [line.split()[0] for line in listed] == ["tau_mdp/seed0", "tau_mdp/seed1"]
     assert main(["sweep", str(two_by_two), "--out", str(tmp_path / "o"), "--only", "nope"]) == 2
     assert "matches no trial; variants: proposed, tau_mdp" in capsys.readouterr().err
+
+
+def test_env_problems_are_found_before_anything_starts(tmp_path: Path) -> None:
+    path = write_sweep(tmp_path, '[variants.a]\nenv_options = {colour = "red"}\n')
+    with pytest.raises(UsageError, match=r"\[variants\.a\]: .*bad env_options"):
+        sweep_file.load(path)
+    path = write_sweep(tmp_path, '[variants.b]\nenv = "NoSuchEnv-v9"\n')
+    with pytest.raises(UsageError, match=r"\[variants\.b\]: --env NoSuchEnv-v9"):
+        sweep_file.load(path)
+
+
+def test_env_options_merge_between_base_and_variant(tmp_path: Path) -> None:
+    path = write_sweep(tmp_path, "[variants.a]\nenv_options = {wrap_angle = true}\n",
+                       base=BASE + "env_options = {noise_std = 0.02}\n")
+    (trial,) = sweep_file.load(path).trials[:1]
+    assert trial.config.env_options == {"noise_std": 0.02, "wrap_angle": True}
+
+
+def test_a_changed_variant_is_not_mistaken_for_its_finished_trials(
+        two_by_two: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    out = tmp_path / "out"
+    small = two_by_two.read_text().replace("steps = 96", "steps = 24")
+    two_by_two.write_text(small)
+    assert main(["sweep", str(two_by_two), "--out", str(out), "--serial", "--only", "tau_mdp"]) == 0
+    two_by_two.write_text(small.replace("past_actions = false", "past_actions = false\nlr = 0.001"))
+    capsys.readouterr()
+    assert main(["sweep", str(two_by_two), "--out", str(out), "--resume"]) == 2
+    err = capsys.readouterr().err
+    assert "tau_mdp/seed0: lr 0.0003 → 0.001" in err and "give the changed variant a new name" in err
+
+
+def test_a_stale_start_is_cleared_but_nothing_with_content(tmp_path: Path) -> None:
+    from stlc.sweep.trial import _clear_stale_start
+
+    stale = tmp_path / "stale"
+    (stale / "checkpoints").mkdir(parents=True)
+    (stale / "spec.stl").write_text("x")
+    (stale / ".config.toml.tmp123").write_text("x")
+    _clear_stale_start(stale)
+    assert not stale.exists()
+    kept = tmp_path / "kept"
+    (kept / "checkpoints" / "ckpt_10").mkdir(parents=True)
+    _clear_stale_start(kept)
+    assert kept.exists()
+    mine = tmp_path / "mine"
+    mine.mkdir()
+    (mine / "notes.txt").write_text("x")
+    _clear_stale_start(mine)
+    assert (mine / "notes.txt").exists()

@@ -111,3 +111,22 @@ def test_a_full_disk_leaves_the_previous_checkpoint(tmp_path: Path, monkeypatch:
         _save(tmp_path, 20)
     assert [p.name for p in (tmp_path / "checkpoints").iterdir()] == ["ckpt_10"]
     assert checkpoint.load_latest(tmp_path).step == 10  # type: ignore[union-attr]
+
+
+def test_a_kill_between_the_two_renames_keeps_the_previous_best(tmp_path: Path) -> None:
+    """``best`` is replaced by renaming it aside, then the new one in: a kill in between leaves
+    only ``.old-best-<pid>``, which is complete and must come back, not be pruned."""
+    import os
+    import shutil
+
+    run = tmp_path / "run"
+    (run / "checkpoints").mkdir(parents=True)
+    meta = {"step": 5, "format": checkpoint.FORMAT}
+    checkpoint.save(run, "best", meta=meta, weights={"w": torch.ones(2)}, rng={}, buffer=None)
+    root = run / "checkpoints"
+    os.replace(root / "best", root / ".old-best-999999")   # the kill: the new best never arrived
+    assert checkpoint.load(checkpoint.resolve(run, "best")).meta["step"] == 5
+    os.replace(root / "best", root / ".old-best-999999")
+    checkpoint.prune(run, keep=3)
+    assert (root / "best").is_dir() and not list(root.glob(".old-*"))
+    shutil.rmtree(root / "best")

@@ -60,3 +60,35 @@ def test_a_run_trains_and_resumes_under_per_step_delays(tmp_path) -> None:
     assert full.status == half.status == resumed.status == "done"
     cut = lambda p: [line.split(",")[:9] for line in (p / "progress.csv").read_text().splitlines()]  # noqa: E731
     assert cut(tmp_path / "full") == cut(tmp_path / "half")
+
+
+def test_numpy_scalars_become_plain_numbers_in_the_saved_config() -> None:
+    import tomllib
+
+    from stlc.config import dump_toml
+
+    cfg = from_mapping({"lr": np.float64(1e-3), "hidden": np.int64(32),
+                        "env_options": {"noise_std": np.float32(0.5)}})
+    text = dump_toml(cfg)
+    assert "np." not in text and from_mapping(tomllib.loads(text)["train"]) == cfg
+
+
+@pytest.mark.parametrize("value", ["auto", True, float("nan")])
+def test_target_entropy_must_be_a_number(value) -> None:
+    with pytest.raises(UsageError, match="target_entropy must be a finite number"):
+        from_mapping({"target_entropy": value})
+
+
+def test_plain_only_critics_are_refused_with_the_fast_learner_at_config_time() -> None:
+    with pytest.raises(UsageError, match="critic_layernorm is built on the plain learner only"):
+        from_mapping({"critic_layernorm": True})
+    assert from_mapping({"critic_layernorm": True, "learner": "plain"}).critic_layernorm
+
+
+def test_non_ascii_env_option_names_are_quoted() -> None:
+    import tomllib
+
+    from stlc.config import dump_toml
+
+    cfg = from_mapping({"env_options": {"é": 1}})
+    assert from_mapping(tomllib.loads(dump_toml(cfg))["train"]) == cfg

@@ -145,3 +145,15 @@ def test_a_field_added_after_the_run_started_resumes_at_its_default() -> None:
     changed = {**now, "update_order": "sequential"}
     with pytest.raises(UsageError, match=r"update_order: ckpt_10 has 'joint', now 'sequential'"):
         _check_config(older, changed, "ckpt_10")
+
+
+def test_a_resumed_run_keeps_the_thread_choice_of_its_start_and_train_restores_the_caller_s(
+        tmp_path: Path) -> None:
+    cfg = CFG.replace(threads=0)
+    before = torch.get_num_threads()
+    run(tmp_path / "r", cfg.replace(steps=30))
+    assert torch.get_num_threads() == before
+    first = json.loads((tmp_path / "r" / "run.json").read_text())["threads"]
+    run(tmp_path / "r", cfg, resume=True)
+    kept = json.loads((tmp_path / "r" / "run.json").read_text())["threads"]
+    assert kept["threads"] == first["threads"] and "kept on resume" in kept["how"]
