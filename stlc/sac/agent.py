@@ -43,7 +43,8 @@ from torch import Tensor
 from stlc.sac.buffer import Batch, FullBatch
 from stlc.config import TrainConfig
 from stlc.sac.fused import LOG_STD_MAX, LOG_STD_MIN, FlatAdam
-from stlc.sac.networks import FlatParams, derived_seed, init_mlp_, mlp_forward, mlp_shapes
+from stlc.sac.networks import (FlatParams, SeedGenerators, derived_seed, init_mlp_, mlp_forward,
+                               mlp_shapes)
 from stlc.sac.sequential import SequentialWorkspace, update_sequential
 from stlc.sac.workspace import Workspace
 
@@ -51,7 +52,7 @@ STATS = ("critic_loss", "actor_loss", "alpha_loss", "alpha", "entropy", "q")
 """Keys of the dict returned by :meth:`SACAgent.update`, each a ``(S,)`` tensor."""
 
 
-class SACAgent:
+class SACAgent(SeedGenerators):
     """S independent SAC learners with batched networks (see the module docstring).
 
     >>> agent = SACAgent(3, 1, -2.0, 2.0, TrainConfig(hidden=8), seeds=(0, 1))
@@ -150,17 +151,6 @@ class SACAgent:
         with torch.no_grad():
             for k, v in own.items():
                 v.copy_(d[k])
-
-    def rng_state(self) -> dict[str, Tensor]:
-        """The per-seed noise generators' states, ``(S, n)`` uint8, for an exact resume."""
-        return {"generators": torch.stack([g.get_state() for g in self.generators])}
-
-    def set_rng_state(self, d: dict[str, Tensor]) -> None:
-        states = d["generators"]
-        if states.shape[0] != self.n_seeds:
-            raise ValueError(f"RNG state holds {states.shape[0]} seeds, this agent has {self.n_seeds}")
-        for g, st in zip(self.generators, states):
-            g.set_state(st.clone())
 
     # ------------------------------------------------------------------ acting
     @torch.inference_mode()

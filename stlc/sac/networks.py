@@ -203,3 +203,23 @@ class MLPPass:
             if i > 0:
                 torch.bmm(g, self.layers[i].w, out=self.g[i - 1])
         return self.g[0]
+
+
+class SeedGenerators:
+    """``rng_state``/``set_rng_state`` of a learner holding one torch generator per seed
+    (``self.generators``, ``self.n_seeds``): the fast and the plain learner share them so their
+    checkpoints stay interchangeable."""
+
+    generators: list[torch.Generator]
+    n_seeds: int
+
+    def rng_state(self) -> dict[str, Tensor]:
+        """The per-seed noise generators' states, ``(S, n)`` uint8, for an exact resume."""
+        return {"generators": torch.stack([g.get_state() for g in self.generators])}
+
+    def set_rng_state(self, d: dict[str, Tensor]) -> None:
+        states = d["generators"]
+        if states.shape[0] != self.n_seeds:
+            raise ValueError(f"RNG state holds {states.shape[0]} seeds, this agent has {self.n_seeds}")
+        for g, st in zip(self.generators, states):
+            g.set_state(st.clone())

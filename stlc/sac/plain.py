@@ -47,7 +47,7 @@ from stlc.config import TrainConfig
 from stlc.sac.agent import STATS
 from stlc.sac.buffer import Batch, FullBatch
 from stlc.sac.fused import HALF_LOG_2PI, LOG_2, LOG_STD_MAX, LOG_STD_MIN
-from stlc.sac.networks import FlatParams, derived_seed, init_mlp_, mlp_shapes
+from stlc.sac.networks import FlatParams, SeedGenerators, derived_seed, init_mlp_, mlp_shapes
 
 
 def mlp(sizes: Sequence[int], dtype: torch.dtype, device: torch.device,
@@ -170,7 +170,7 @@ class SeedLearner(nn.Module):
         return [t.detach() for t in (critic_loss, actor_loss, alpha_loss, alpha, -logp.mean(), q_mean)]
 
 
-class PlainSAC:
+class PlainSAC(SeedGenerators):
     """S seeds of :class:`SeedLearner`, with :class:`~stlc.sac.agent.SACAgent`'s interface.
 
     Same seeds give the same initial weights and noise streams as ``SACAgent``, and the
@@ -277,17 +277,6 @@ class PlainSAC:
                 rows = d[name].reshape(-1, *ts[0].shape) if self._lead(name) else d[name].expand(len(ts))
                 for t, row in zip(ts, rows):
                     t.copy_(row)
-
-    def rng_state(self) -> dict[str, Tensor]:
-        """The per-seed noise generators' states, ``(S, n)`` uint8, for an exact resume."""
-        return {"generators": torch.stack([g.get_state() for g in self.generators])}
-
-    def set_rng_state(self, d: dict[str, Tensor]) -> None:
-        states = d["generators"]
-        if states.shape[0] != self.n_seeds:
-            raise ValueError(f"RNG state holds {states.shape[0]} seeds, this agent has {self.n_seeds}")
-        for g, st in zip(self.generators, states):
-            g.set_state(st.clone())
 
     # ------------------------------------------------------------------ acting and learning
     def _normal(self, gen: torch.Generator, *rows: int) -> Tensor:
