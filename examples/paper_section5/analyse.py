@@ -62,6 +62,7 @@ def cell(v: np.ndarray) -> str:
 
 
 def overlap(a: np.ndarray, b: np.ndarray) -> str:
+    """Whether the two 95% intervals overlap ("agree"), else which side is higher."""
     if a.size < 2 or b.size < 2:
         return "–"
     (alo, ahi), (blo, bhi) = bootstrap_ci(a), bootstrap_ci(b)
@@ -70,8 +71,8 @@ def overlap(a: np.ndarray, b: np.ndarray) -> str:
 
 def interval_table(data: dict[tuple[str, str], Curves]) -> str:
     lines = ["| variant | steps | " + " | ".join(PRESETS[p] for p in PRESETS) +
-             " | authors' published 15 seeds | preset authors vs published |",
-             "|---|---|" + "---|" * (len(PRESETS) + 2)]
+             " | authors' published 15 seeds | " + " | ".join(f"{p} vs published" for p in PRESETS) + " |",
+             "|---|---|" + "---|" * (2 * len(PRESETS) + 1)]
     for variant, (_, label) in VARIANTS.items():
         for step in CHECKPOINTS:
             ours = [at(data[(p, variant)], step) if (p, variant) in data else np.zeros(0) for p in PRESETS]
@@ -79,7 +80,7 @@ def interval_table(data: dict[tuple[str, str], Curves]) -> str:
             if all(o.size == 0 for o in ours):
                 continue
             lines.append(f"| {label} | {step // 1000}k | " + " | ".join(cell(o) for o in ours) +
-                         f" | {cell(theirs)} | {overlap(ours[0], theirs)} |")
+                         f" | {cell(theirs)} | " + " | ".join(overlap(o, theirs) for o in ours) + " |")
     return "\n".join(lines)
 
 
