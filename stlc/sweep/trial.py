@@ -42,8 +42,18 @@ def finished_step(folder: Path) -> int | None:
 
 
 def is_finished(folder: Path, steps: int) -> bool:
+    """Its newest checkpoint is at ``steps``; or, for a folder of small files only (results
+    collected with ``stlc sweep --collect`` and copied back), its progress.csv reaches ``steps``."""
+    from stlc.training.run_dir import read_progress
+
     done = finished_step(folder)
-    return done is not None and done >= steps
+    if done is not None:
+        return done >= steps
+    progress = folder / "progress.csv"
+    if not (folder / "run.json").is_file() or not progress.is_file() or (folder / "checkpoints").exists():
+        return False
+    rows = read_progress(progress)
+    return bool(rows) and rows[-1]["step"] >= steps
 
 
 _START_FILES = ("spec.stl", "config.toml")

@@ -179,3 +179,13 @@ def test_without_ray_the_trials_run_in_process_and_it_says_how_to_parallelise(
     assert main(["sweep", str(path), "--out", str(tmp_path / "o2"), "--address", "auto"]) == 2
     assert "--address needs Ray" in capsys.readouterr().err
     assert not (tmp_path / "o2").exists()  # nothing started
+
+
+def test_collected_results_copied_back_count_as_finished(reference: tuple[Path, dict],
+                                                         tmp_path: Path,
+                                                         capsys: pytest.CaptureFixture[str]) -> None:
+    """On a new machine: copy the committed small files into the sweep folder; --resume skips them."""
+    path, _ = reference
+    assert main(["sweep", "--collect", str(path.parent / "out"), str(tmp_path / "again")]) == 0
+    assert main(["sweep", str(path), "--out", str(tmp_path / "again"), "--resume"]) == 0
+    assert "all 4 trials are finished; nothing to do" in capsys.readouterr().err
