@@ -36,6 +36,10 @@ def run(args: argparse.Namespace) -> int:
     if out.is_dir():
         raise UsageError(f"-o {args.output} is a directory; name the module file")
     policy = load_policy(args.run, args.checkpoint, args.seed)
+    try:
+        out.parent.mkdir(parents=True, exist_ok=True)  # -o nodes/robot/controller.py just works
+    except OSError as exc:
+        raise UsageError(f"-o {args.output}: cannot create {out.parent}: {exc.strerror or exc}") from None
     write_atomic(out, export_source(policy).encode("utf-8"))
     print(f"{args.run}: wrote {out} ({policy.checkpoint}, step {policy.step}, seed {policy.seed})",
           file=sys.stdout)

@@ -159,3 +159,9 @@ def test_not_a_run_folder(tmp_path, capsys):
     assert main(["export", str(tmp_path), "-o", str(tmp_path / "c.py")]) == 2
     assert "not an stlc run folder" in capsys.readouterr().err
     assert not (tmp_path / "c.py").exists()
+
+
+def test_the_output_folder_is_created(run, tmp_path, capsys):
+    out = tmp_path / "nodes" / "robot" / "controller.py"
+    assert main(["export", str(run.folder), "-o", str(out)]) == 0
+    assert out.is_file() and "wrote" in capsys.readouterr().out
