@@ -43,7 +43,7 @@ from torch import Tensor
 from stlc.sac.buffer import Batch, FullBatch
 from stlc.config import TrainConfig
 from stlc.sac.fused import LOG_STD_MAX, LOG_STD_MIN, FlatAdam
-from stlc.sac.networks import (FlatParams, SeedGenerators, derived_seed, init_mlp_, mlp_forward,
+from stlc.sac.networks import (FlatParams, SeedGenerators, action_box, derived_seed, init_mlp_, mlp_forward,
                                mlp_shapes)
 from stlc.sac.sequential import SequentialWorkspace, update_sequential
 from stlc.sac.workspace import Workspace
@@ -77,13 +77,8 @@ class SACAgent(SeedGenerators):
         self.dtype = dtype
         if config.threads > 0:
             torch.set_num_threads(config.threads)
-        low = np.broadcast_to(np.asarray(action_low, np.float64), (act_dim,))
-        high = np.broadcast_to(np.asarray(action_high, np.float64), (act_dim,))
-        if not (np.all(np.isfinite(low)) and np.all(np.isfinite(high)) and np.all(high > low)):
-            raise ValueError(f"SACAgent: action bounds must be finite with high > low, got {low}, {high}")
-        self._unit_box = bool(np.all(low == -1.0) and np.all(high == 1.0))
-        self.action_scale = torch.tensor((high - low) / 2, dtype=dtype, device=self.device)
-        self.action_bias = torch.tensor((high + low) / 2, dtype=dtype, device=self.device)
+        self.action_scale, self.action_bias, self._unit_box = action_box(
+            action_low, action_high, act_dim, dtype, self.device, "SACAgent")
         self.gamma, self.tau = config.gamma, config.tau_soft
         self.target_entropy = config.resolved_target_entropy(act_dim)
         self.log_alpha_min = math.log(config.alpha_min) if config.alpha_min > 0 else None

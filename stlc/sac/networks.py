@@ -21,7 +21,7 @@ is then a contiguous row.
 from __future__ import annotations
 
 import math
-from typing import NamedTuple, Sequence
+from typing import Any, NamedTuple, Sequence
 
 import numpy as np
 import torch
@@ -223,3 +223,16 @@ class SeedGenerators:
             raise ValueError(f"RNG state holds {states.shape[0]} seeds, this agent has {self.n_seeds}")
         for g, st in zip(self.generators, states):
             g.set_state(st.clone())
+
+
+def action_box(action_low: Any, action_high: Any, act_dim: int, dtype: torch.dtype,
+               device: torch.device, who: str) -> tuple[Tensor, Tensor, bool]:
+    """The env's action bounds as (scale, bias, is the unit box): the learners work in [−1, 1]^A
+    and rescale; bounds must be finite with high > low (``who`` names the learner in the error)."""
+    low = np.broadcast_to(np.asarray(action_low, np.float64), (act_dim,))
+    high = np.broadcast_to(np.asarray(action_high, np.float64), (act_dim,))
+    if not (np.all(np.isfinite(low)) and np.all(np.isfinite(high)) and np.all(high > low)):
+        raise ValueError(f"{who}: action bounds must be finite with high > low, got {low}, {high}")
+    scale = torch.tensor((high - low) / 2, dtype=dtype, device=device)
+    bias = torch.tensor((high + low) / 2, dtype=dtype, device=device)
+    return scale, bias, bool(np.all(low == -1.0) and np.all(high == 1.0))

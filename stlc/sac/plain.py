@@ -47,7 +47,7 @@ from stlc.config import TrainConfig
 from stlc.sac.agent import STATS
 from stlc.sac.buffer import Batch, FullBatch
 from stlc.sac.fused import HALF_LOG_2PI, LOG_2, LOG_STD_MAX, LOG_STD_MIN
-from stlc.sac.networks import FlatParams, SeedGenerators, derived_seed, init_mlp_, mlp_shapes
+from stlc.sac.networks import FlatParams, SeedGenerators, action_box, derived_seed, init_mlp_, mlp_shapes
 
 
 def mlp(sizes: Sequence[int], dtype: torch.dtype, device: torch.device,
@@ -192,12 +192,8 @@ class PlainSAC(SeedGenerators):
         self.device = torch.device(device if device is not None else config.device)
         if config.threads > 0:
             torch.set_num_threads(config.threads)
-        low = np.broadcast_to(np.asarray(action_low, np.float64), (act_dim,))
-        high = np.broadcast_to(np.asarray(action_high, np.float64), (act_dim,))
-        if not (np.all(np.isfinite(low)) and np.all(np.isfinite(high)) and np.all(high > low)):
-            raise ValueError(f"PlainSAC: action bounds must be finite with high > low, got {low}, {high}")
-        self.action_scale = torch.tensor((high - low) / 2, dtype=dtype, device=self.device)
-        self.action_bias = torch.tensor((high + low) / 2, dtype=dtype, device=self.device)
+        self.action_scale, self.action_bias, _ = action_box(
+            action_low, action_high, act_dim, dtype, self.device, "PlainSAC")
         self.learners = [SeedLearner(obs_dim, act_dim, config, dtype, self.device, self.priv_dim)
                          for _ in self.seeds]
         self.generators = [torch.Generator(self.device).manual_seed(derived_seed(s, 1)) for s in self.seeds]

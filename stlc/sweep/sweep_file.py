@@ -168,17 +168,17 @@ def load(path: str | Path) -> Sweep:
             raise _fail(path, f"{where} env", f"expected a gymnasium env id, got {env!r}")
         own_seeds = parse_seeds(table["seeds"], path, f"{where} seeds") if "seeds" in table else seeds
         trials += [Trial(name, s, config, spec_path, text, env) for s in own_seeds]
-    _check_specs(path, trials)
-    _check_envs(path, trials)
+    specs = _check_specs(path, trials)
+    _check_envs(path, trials, specs)
     return Sweep(path, tuple(trials), tuple(variants), retries)
 
 
-def _check_envs(path: Path, trials: list[Trial]) -> None:
+def _check_envs(path: Path, trials: list[Trial], specs: dict[Path, Any]) -> None:
     """Build each distinct (spec, env, env options) once and check the device, so that a trial
     cannot fail for a reason the file already shows (an unknown env, a plant that does not fit
     the spec, a bad env option, CUDA asked for where there is none)."""
     from stlc.training.envs import ROBOT_ID, EnvFactory
-    from stlc.training.run_setup import check_device, check_env, load_spec
+    from stlc.training.run_setup import check_device, check_env
 
     seen: set[tuple[Any, ...]] = set()
     for t in trials:
@@ -189,18 +189,20 @@ def _check_envs(path: Path, trials: list[Trial]) -> None:
         seen.add(key)
         try:
             check_device(t.config)
-            check_env(EnvFactory(t.env_id or ROBOT_ID), load_spec(t.spec_path)[0], t.config)
+            check_env(EnvFactory(t.env_id or ROBOT_ID), specs[t.spec_path], t.config)
         except UsageError as exc:
             raise _fail(path, f"[variants.{t.variant}]", str(exc)) from None
 
 
-def _check_specs(path: Path, trials: list[Trial]) -> None:
+def _check_specs(path: Path, trials: list[Trial]) -> dict[Path, Any]:
     """Compile each distinct spec once and require the τd-MDP fragment (errors name the spec)."""
     from stlc.errors import SpecError
     from stlc.training.run_setup import load_spec
 
+    specs = {}
     for spec_path in dict.fromkeys(t.spec_path for t in trials):
         try:
-            load_spec(spec_path)
+            specs[spec_path] = load_spec(spec_path)[0]  # compiled once, for the env checks too
         except SpecError as exc:  # its message already points at line:col of the spec
             raise UsageError(f"{path}: spec {spec_path}:\n{exc}") from None
+    return specs
