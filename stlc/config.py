@@ -80,6 +80,13 @@ class TrainConfig:
     critic_layernorm: bool = False
     """LayerNorm after each hidden layer of the critics (Ball et al. 2023; DroQ, Hiraoka et al.
     2022): bounded critic features that tolerate ``updates_per_step`` > 1.  Plain learner only."""
+    critic_input: str = "observation"
+    """What the critics read beside the action.  ``observation``: the agent's state ẑ (the paper).
+    ``plant``: BPQL's β-critic (Kim et al., NeurIPS 2023) — the plant's own state and its window's
+    flags at the step the actuator *applies* the action (x_{k+D}, f̂_{k+D}, D = d_sc + d_ca), so the
+    critic learns on the small, Markov τ-MDP state instead of the augmented one; the actor keeps ẑ and
+    is trained against Q(x_{k+D}, f̂_{k+D}, ·), known in simulation only.  Needs constant delays
+    (``delay_model = "fixed"``); rows are relabelled by :mod:`stlc.training.applied_state`."""
     n_step: int = 1
     """n-step returns (Sutton 1988; Rainbow, Hessel et al. 2018): each replayed target is
     R = Σ_{i<k} γ^i r_{t+i} + γ^k(1 − d)(min Q⁻ − α log π')(s_{t+k}), k = n or fewer where the
@@ -130,6 +137,10 @@ class TrainConfig:
         ranges = {"d_sc": (0, self.d_sc_max), "d_ca": (0, self.d_ca_max)}
         return {**ranges, "delay_model": "step" if self.delay_model == "step" else None}
 
+    def wants_privileged(self) -> bool:
+        """Whether training needs the τd-MDP's privileged vectors (``info["privileged"]``)."""
+        return self.critic_privileged or self.critic_input == "plant"
+
     def resolved_target_entropy(self, act_dim: int) -> float:
         return float(-act_dim) if self.target_entropy is None else float(self.target_entropy)
 
@@ -148,7 +159,7 @@ PRESETS: dict[str, dict[str, Any]] = {
               "learning_starts": 0, "updates_per_step": 1, "update_order": "joint",
               "alpha_loss": "alpha", "env_options": {}, "delay_model": "fixed",
               "n_step": 1, "alpha_min": 0.0, "reward_shaping": "none", "critic_privileged": False,
-              "critic_layernorm": False},
+              "critic_layernorm": False, "critic_input": "observation"},
     "authors": {"delay_model": "fixed", "learning_starts": 10_000, "update_order": "sequential",
                 "alpha_loss": "log_alpha", "env_options": {"wrap_angle": True}},
 }
@@ -157,7 +168,7 @@ PRESETS: dict[str, dict[str, Any]] = {
 warm-up, the heading wrapped to [−π, π), the sequential SB3-style update with the loss on log α."""
 _CHOICES = {"update_order": ("joint", "sequential"), "alpha_loss": ("alpha", "log_alpha"),
             "delay_model": ("fixed", "episode", "step"), "reward_shaping": ("none", "robustness"),
-            "learner": ("fast", "plain")}
+            "learner": ("fast", "plain"), "critic_input": ("observation", "plant")}
 
 
 _POSITIVE_INT = ("steps", "hidden", "buffer_size", "batch_size", "updates_per_step", "n_step",
@@ -202,6 +213,12 @@ def validate(cfg: TrainConfig) -> TrainConfig:
         raise UsageError(f"config: d_ca = {cfg.d_ca} exceeds its bound d_ca_max = {cfg.d_ca_max}")
     if not (math.isfinite(cfg.alpha_min) and 0 <= cfg.alpha_min <= cfg.alpha_init):
         raise UsageError(f"config: alpha_min must be in [0, alpha_init = {cfg.alpha_init}], got {cfg.alpha_min}")
+    if cfg.critic_input == "plant" and cfg.delay_model != "fixed":
+        raise UsageError(f"config: critic_input = \"plant\" needs constant delays (BPQL's setting: the "
+                         f"step an action is applied must be known), got delay_model = {cfg.delay_model!r}")
+    if cfg.critic_input == "plant" and cfg.critic_privileged:
+        raise UsageError("config: critic_input = \"plant\" and critic_privileged are two different critics; "
+                         "choose one")
     if cfg.n_step > cfg.buffer_size:
         raise UsageError(f"config: n_step = {cfg.n_step} exceeds buffer_size = {cfg.buffer_size}")
     return cfg

@@ -63,7 +63,7 @@ class SACAgent(SeedGenerators):
     def __init__(self, obs_dim: int, act_dim: int, action_low: float | np.ndarray,
                  action_high: float | np.ndarray, config: TrainConfig,
                  seeds: Sequence[int] = (0,), device: str | torch.device | None = None,
-                 dtype: torch.dtype = torch.float32) -> None:
+                 dtype: torch.dtype = torch.float32, priv_dim: int = 0) -> None:
         self.config = config
         self.seeds = [int(s) for s in seeds]
         self.n_seeds = S = len(self.seeds)
@@ -73,6 +73,12 @@ class SACAgent(SeedGenerators):
             raise ValueError("SACAgent: critic_layernorm and critic_privileged are built on PlainSAC only "
                              "(learner = \"plain\")")
         self.obs_dim, self.act_dim = obs_dim, act_dim
+        self.reads_plant = config.critic_input == "plant"
+        if self.reads_plant != (priv_dim > 0):
+            raise ValueError("SACAgent: critic_input = \"plant\" needs priv_dim > 0 (the plant state's width), "
+                             f"and priv_dim is for that critic only; got priv_dim = {priv_dim}")
+        self.critic_obs_dim = priv_dim if self.reads_plant else obs_dim
+        """Width of the critics' state input: ẑ, or the plant's state where the action is applied."""
         self.device = torch.device(device if device is not None else config.device)
         self.dtype = dtype
         if config.threads > 0:
@@ -86,11 +92,11 @@ class SACAgent(SeedGenerators):
 
         H = config.hidden
         shapes = {**mlp_shapes("actor", (obs_dim, H, H, 2 * act_dim), (S,)),
-                  **mlp_shapes("critic", (obs_dim + act_dim, H, H, 1), (S, 2)),
+                  **mlp_shapes("critic", (self.critic_obs_dim + act_dim, H, H, 1), (S, 2)),
                   "log_alpha": (S,)}
         self.params = FlatParams(shapes, self.device, dtype)
         self.grads = FlatParams(shapes, self.device, dtype)
-        self.target = FlatParams(mlp_shapes("critic_target", (obs_dim + act_dim, H, H, 1), (S, 2)),
+        self.target = FlatParams(mlp_shapes("critic_target", (self.critic_obs_dim + act_dim, H, H, 1), (S, 2)),
                                  self.device, dtype)
         init_gens = [torch.Generator().manual_seed(derived_seed(s, 0)) for s in self.seeds]
         init_mlp_(self.params, "actor", init_gens)
@@ -188,9 +194,11 @@ class SACAgent(SeedGenerators):
         instead of drawing them from the seeds' generators; in sequential order
         ``(S, 3B, A)``, the last B rows for α's fresh sample of the updated actor.
         """
-        if getattr(batch, "priv", None) is not None:
+        priv, next_priv = getattr(batch, "priv", None), getattr(batch, "next_priv", None)
+        if (priv is not None) != self.reads_plant:
             raise ValueError("SACAgent: a privileged critic is built on the plain learner only "
-                             "(learner = \"plain\")")
+                             "(learner = \"plain\")" if priv is not None else
+                             "SACAgent: critic_input = \"plant\" needs batches with priv/next_priv")
         obs, act, rew, next_obs, done = (
             t if t.device == self.device and t.dtype == self.dtype else t.to(self.device, self.dtype)
             for t in batch[:5])
@@ -213,7 +221,10 @@ class SACAgent(SeedGenerators):
         w.pi.run()
 
         # target: clipped double Q of the target critics at (s', a')
-        w.zt_obs.copy_(w.x_n_b)
+        if self.reads_plant:
+            w.zt_obs.copy_(next_priv.to(self.device, self.dtype)[:, None])
+        else:
+            w.zt_obs.copy_(w.x_n_b)
         w.zt_act.copy_(w.a_n_t_b)
         w.target.forward()
         torch.minimum(w.q_next0, w.q_next1, out=w.v)
@@ -225,7 +236,7 @@ class SACAgent(SeedGenerators):
         torch.addcmul(rew, w.y, w.v, out=w.y)
 
         # critic inputs [(s, a) ; (s, ã)]
-        w.zc_obs.copy_(w.x_s_b)
+        w.zc_obs.copy_(priv.to(self.device, self.dtype)[:, None, None] if self.reads_plant else w.x_s_b)
         if self._unit_box:
             w.zc_act.copy_(act[:, None])
         else:

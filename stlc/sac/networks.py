@@ -39,6 +39,13 @@ def mlp_shapes(net: str, sizes: Sequence[int], lead: tuple[int, ...]) -> Shapes:
     return shapes
 
 
+def critic_width(obs_dim: int, act_dim: int, priv_dim: int, config: Any) -> int:
+    """Input width of the critics: [obs, act], [obs, priv, act] (``critic_privileged``) or
+    [priv, act] (``critic_input = "plant"``, priv the plant's state where the action is applied)."""
+    reads_obs = getattr(config, "critic_input", "observation") == "observation"
+    return (obs_dim if reads_obs else 0) + priv_dim + act_dim
+
+
 class Layer(NamedTuple):
     """Views of one layer for G = seeds·members batched copies."""
 

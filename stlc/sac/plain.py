@@ -25,6 +25,8 @@ to try new ideas first. ``update_order`` and ``alpha_loss`` select between:
 
 Candidates that exist here only (config switches, tried on this learner first):
 ``critic_privileged`` (``priv_dim > 0``: critic input [obs, priv, act], the actor keeps obs);
+``critic_input = "plant"`` (critic input [priv, act], priv the plant's state where the action is
+applied; also on the fast path);
 ``critic_layernorm`` (Linear–LayerNorm–ReLU hidden layers in the critics and their targets,
 state names ``critic.ln_w{k}``/``ln_b{k}``; Ball et al. 2023, DroQ, CrossQ).
 Both learners take ``n_step`` discounts and the ``alpha_min`` floor.
@@ -47,7 +49,8 @@ from stlc.config import TrainConfig
 from stlc.sac.agent import STATS
 from stlc.sac.buffer import Batch, FullBatch
 from stlc.sac.fused import HALF_LOG_2PI, LOG_2, LOG_STD_MAX, LOG_STD_MIN
-from stlc.sac.networks import FlatParams, SeedGenerators, action_box, derived_seed, init_mlp_, mlp_shapes
+from stlc.sac.networks import (FlatParams, SeedGenerators, action_box, critic_width, derived_seed, init_mlp_,
+                               mlp_shapes)
 
 
 def mlp(sizes: Sequence[int], dtype: torch.dtype, device: torch.device,
@@ -100,7 +103,8 @@ class SeedLearner(nn.Module):
     def __init__(self, obs_dim: int, act_dim: int, config: TrainConfig,
                  dtype: torch.dtype, device: torch.device, priv_dim: int = 0) -> None:
         super().__init__()
-        H, q_sizes = config.hidden, (obs_dim + priv_dim + act_dim, config.hidden, config.hidden, 1)
+        self.reads_obs = config.critic_input == "observation"
+        H, q_sizes = config.hidden, (critic_width(obs_dim, act_dim, priv_dim, config), config.hidden, config.hidden, 1)
         self.actor = mlp((obs_dim, H, H, 2 * act_dim), dtype, device)
         ln = config.critic_layernorm
         self.critics = nn.ModuleList(mlp(q_sizes, dtype, device, ln) for _ in range(2))
@@ -117,8 +121,10 @@ class SeedLearner(nn.Module):
         self.target_entropy = config.resolved_target_entropy(act_dim)
 
     def q(self, nets: nn.ModuleList, obs: Tensor, act: Tensor, priv: Tensor | None = None) -> list[Tensor]:
-        """Q_j(s, a) of each net; the critic input is [obs, act], or [obs, priv, act]."""
-        x = torch.cat([obs, act] if priv is None else [obs, priv, act], dim=-1)
+        """Q_j(s, a) of each net; the critic input is [obs, act], [obs, priv, act], or [priv, act]
+        (``critic_input = "plant"``: priv is the plant's state where the action is applied)."""
+        parts = ([obs] if self.reads_obs else []) + ([] if priv is None else [priv]) + [act]
+        x = torch.cat(parts, dim=-1)
         return [net(x).squeeze(-1) for net in nets]
 
     def update(self, obs: Tensor, act: Tensor, rew: Tensor, next_obs: Tensor, done: Tensor,
@@ -204,7 +210,8 @@ class PlainSAC(SeedGenerators):
         """SACAgent's initialisation (``init_mlp_`` on each seed's own generator), copied in."""
         H, D, A, S = self.config.hidden, self.obs_dim, self.act_dim, self.n_seeds
         init = FlatParams({**mlp_shapes("actor", (D, H, H, 2 * A), (S,)),
-                           **mlp_shapes("critic", (D + self.priv_dim + A, H, H, 1), (S, 2))},
+                           **mlp_shapes("critic", (critic_width(D, A, self.priv_dim, self.config), H, H, 1),
+                                        (S, 2))},
                           torch.device("cpu"), self.dtype)
         gens = [torch.Generator().manual_seed(derived_seed(s, 0)) for s in self.seeds]
         init_mlp_(init, "actor", gens)

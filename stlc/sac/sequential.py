@@ -25,7 +25,7 @@ class SequentialWorkspace(Workspace):
 
     def __init__(self, agent: Any, B: int) -> None:
         super().__init__(agent, B)
-        S, A, E = agent.n_seeds, agent.act_dim, agent.obs_dim + agent.act_dim
+        S, A, E = agent.n_seeds, agent.act_dim, agent.critic_obs_dim + agent.act_dim
         G = 2 * S
         new = lambda *shape: torch.empty(shape, dtype=agent.dtype, device=agent.device)  # noqa: E731
         self.critic_data = MLPPass(agent.critic_layers, self.zc[:, :, 0].view(G, B, E), agent.critic_grads)

@@ -51,6 +51,7 @@ class Workspace:
 
     def __init__(self, agent: Any, B: int) -> None:
         S, D, A, dt, dev = agent.n_seeds, agent.obs_dim, agent.act_dim, agent.dtype, agent.device
+        C = agent.critic_obs_dim   # the critics' state input: D, or the plant state's width
         G = 2 * S
         new = lambda *shape, dtype=dt: torch.empty(shape, dtype=dtype, device=dev)  # noqa: E731
         self.neg_inv_b = torch.tensor(-1.0 / B, dtype=dt, device=dev)
@@ -72,18 +73,18 @@ class Workspace:
         self.a_s, self.std_s, self.eps_s = self.a[..., :B], self.std[..., :B], self.eps[..., :B]
         self.log_std_s, self.raw_s = self.log_std[..., :B], self.raw[..., :B]
         # target critics at (s', a')
-        zt = new(S, 2, B, D + A)
-        self.zt_obs, self.zt_act = zt[..., :D], zt[..., D:]
-        self.target = MLPPass(agent.target_layers, zt.view(G, B, D + A))
+        zt = new(S, 2, B, C + A)
+        self.zt_obs, self.zt_act = zt[..., :C], zt[..., C:]
+        self.target = MLPPass(agent.target_layers, zt.view(G, B, C + A))
         q_next = self.target.out_t.view(S, 2, B)
         self.q_next0, self.q_next1 = q_next[:, 0], q_next[:, 1]
         self.v, self.y = new(S, B), new(S, B)
         self.y_b = self.y[:, None]
         # critics at [(s, a) ; (s, ã)]
-        self.zc = zc = new(S, 2, 2, B, D + A)
-        self.zc_obs, self.zc_act, self.zc_pi = zc[..., :D], zc[:, :, 0, :, D:], zc[:, :, 1, :, D:]
+        self.zc = zc = new(S, 2, 2, B, C + A)
+        self.zc_obs, self.zc_act, self.zc_pi = zc[..., :C], zc[:, :, 0, :, C:], zc[:, :, 1, :, C:]
         self.act_n = new(S, B, A)
-        self.critic = MLPPass(agent.critic_layers, zc.view(G, 2 * B, D + A), agent.critic_grads, grad_rows=B)
+        self.critic = MLPPass(agent.critic_layers, zc.view(G, 2 * B, C + A), agent.critic_grads, grad_rows=B)
         q = self.critic.out_t.view(S, 2, 2 * B)
         self.q_data, self.q_pi0, self.q_pi1 = q[..., :B], q[:, 0, B:], q[:, 1, B:]
         self.diff = new(S, 2, B)
@@ -91,7 +92,7 @@ class Workspace:
         self.dq_t = dq.view(G, 1, 2 * B)
         self.dq_data, self.dq_pi0, self.dq_pi1 = dq[..., :B], dq[:, 0, B:], dq[:, 1, B:]
         self.first = new(S, B, dtype=torch.bool)
-        self.w0_act_t = agent.critic_layers[0].w[:, :, D:].transpose(1, 2)
+        self.w0_act_t = agent.critic_layers[0].w[:, :, C:].transpose(1, 2)
         self.g0_pi_t = self.critic.g[0][:, B:].transpose(1, 2)
         self.da2 = new(G, A, B)
         self.da2_v = self.da2.view(S, 2, A, B)

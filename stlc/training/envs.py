@@ -76,9 +76,9 @@ def shaping_of(config: TrainConfig) -> Any:
 def for_evaluation(config: TrainConfig) -> TrainConfig:
     """The config of the evaluation envs: the spec's own reward whatever training shapes, and no
     privileged vectors (the actor alone is evaluated)."""
-    if config.reward_shaping == "none" and not config.critic_privileged:
+    if config.reward_shaping == "none" and not config.wants_privileged():
         return config
-    return config.replace(reward_shaping="none", critic_privileged=False)
+    return config.replace(reward_shaping="none", critic_privileged=False, critic_input="observation")
 
 
 def wrap(plant: Any, spec: Any, config: TrainConfig, obs_scale: Any) -> Any:
@@ -90,7 +90,7 @@ def wrap(plant: Any, spec: Any, config: TrainConfig, obs_scale: Any) -> Any:
                    delay_model=delays["delay_model"],
                    preprocess=config.preprocess, past_actions=config.past_actions,
                    beta=config.beta, obs_scale=obs_scale, shaping=shaping_of(config),
-                   privileged=config.critic_privileged)
+                   privileged=config.wants_privileged())
 
 
 def batch_factory(env_factory: Any, spec: Any, config: TrainConfig) -> BatchFactory:
@@ -144,7 +144,7 @@ def _robot_vector(n: int, spec: Any, config: TrainConfig, scale: Any,
 
     try:
         return VectorEnvs.robot(n, spec, config, scale, options, shaping=shaping_of(config),
-                                privileged=config.critic_privileged)
+                                privileged=config.wants_privileged())
     except TypeError as exc:
         raise UsageError(f"--env {ROBOT_ID}: bad env_options {options}: {exc}") from None
 

@@ -56,7 +56,8 @@ class Session:
         self.finite_at = 0  # the last step at which every update output was checked finite
         self.wall_base, self.t_open = 0.0, now()
         self.stop_requested = False
-        self.priv_dim, self.priv = 0, None   # critic_privileged: the width and the lanes' vectors
+        self.priv_dim, self.priv = 0, None   # the critic's extra width; the lanes' privileged vectors
+        self.applied: Any = None             # critic_input = "plant": the relabelled rows (applied_state)
 
     # ------------------------------------------------------------------ setup
     def open(self, resume: bool) -> None:
@@ -68,6 +69,12 @@ class Session:
             raise UsageError("the action space must be bounded (finite low/high) for SAC")
         self.obs_dim, self.act_dim = int(np.prod(obs_space.shape)), int(np.prod(act_space.shape))
         self.priv_dim = self._privileged_dim(envs)
+        if self.cfg.critic_input == "plant":
+            from stlc.training.applied_state import AppliedStateRows
+
+            self.priv_dim -= 2   # the critic reads the plant's state and flags, not the (constant) delays
+            self.applied = AppliedStateRows(self.S, self.cfg.d_sc + self.cfg.d_ca, self.obs_dim,
+                                            self.act_dim, self.priv_dim)
         self.low, self.high = act_space.low.astype(np.float32), act_space.high.astype(np.float32)
         spec_text = getattr(getattr(getattr(self.spec, "checked", None), "module", None), "source", "")
         self.run_info.setdefault("spec_sha256", sha256_text(spec_text or ""))
@@ -91,16 +98,18 @@ class Session:
         write_run_files(self.out, self.cfg, info, self.spec_text)
 
     def _privileged_dim(self, envs: EnvBatch) -> int:
-        """The critic's extra input width (``critic_privileged``); the plain-only switches checked."""
+        """The privileged vectors' width (``critic_privileged``, ``critic_input = "plant"``); 0 when
+        the critic needs none; the plain-only switches checked."""
         for switch in ("critic_privileged", "critic_layernorm"):
             if getattr(self.cfg, switch) and self.cfg.learner != "plain" and self.make_agent is None:
                 raise UsageError(f"{switch} is built on the plain learner only: set learner = \"plain\" "
                                  "(the fast SACAgent has no such critic)")
-        if not self.cfg.critic_privileged:
+        if not self.cfg.wants_privileged():
             return 0
         dim = int(getattr(envs, "privileged_dim", 0))
         if dim == 0:
-            raise UsageError("critic_privileged needs the τd-MDP built by stlc (a plant and a spec); "
+            switch = "critic_privileged" if self.cfg.critic_privileged else "critic_input = \"plant\""
+            raise UsageError(f"{switch} needs the τd-MDP built by stlc (a plant and a spec); "
                              "these envs report no privileged vector")
         return dim
 
@@ -193,6 +202,8 @@ class Session:
         obs = self.envs.reset(seeds, mask=None if mask.all() else mask)
         if self.priv_dim:  # the privileged vectors of the lanes' current observations
             self.priv = self.envs.privileged()
+        if self.applied is not None and mask.all():   # a fresh start (or a resume) of every lane
+            self.applied.clear()
         return obs
 
     def _act(self, obs: np.ndarray) -> np.ndarray:
@@ -206,11 +217,7 @@ class Session:
         assert self.envs is not None
         action = self._act(obs)
         res = self.envs.step(action)
-        extra: dict[str, Any] = {"truncated": res.truncated} if self.cfg.n_step > 1 else {}
-        if self.priv_dim:
-            extra.update(priv=self.priv, next_priv=res.privileged)
-            self.priv = res.privileged          # rows of finished lanes are replaced at their reset
-        self.buffer.add(obs, action, res.reward.astype(np.float32), res.obs, res.terminated, **extra)
+        self._store(obs, action, res)
         spec_reward = res.reward if res.spec_reward is None else res.spec_reward  # unshaped
         self.ep_return += self.cfg.gamma ** self.ep_len * spec_reward
         self.ep_len += 1
@@ -228,6 +235,25 @@ class Session:
             for _ in range(self.cfg.updates_per_step):
                 self.stats.add(self.agent.update(self.buffer.sample(self.cfg.batch_size)))
         return next_obs
+
+    def _store(self, obs: np.ndarray, action: np.ndarray, res: Any) -> None:
+        """Put step k's transition in the replay buffer (``critic_input = "plant"``: the row of
+        decision k − D, relabelled to the state at which its action was applied)."""
+        reward = res.reward.astype(np.float32)
+        if self.applied is not None:
+            row = self.applied.push(obs, action, reward, res.obs, res.terminated, res.truncated,
+                                    self.priv, res.privileged)
+            self.priv = res.privileged
+            if row is not None:
+                extra = {"truncated": row.truncated} if self.cfg.n_step > 1 else {}
+                self.buffer.add(row.obs, row.act, row.rew, row.next_obs, row.terminated,
+                                priv=row.priv, next_priv=row.next_priv, **extra)
+            return
+        extra: dict[str, Any] = {"truncated": res.truncated} if self.cfg.n_step > 1 else {}
+        if self.priv_dim:
+            extra.update(priv=self.priv, next_priv=res.privileged)
+            self.priv = res.privileged          # rows of finished lanes are replaced at their reset
+        self.buffer.add(obs, action, reward, res.obs, res.terminated, **extra)
 
     def _after_step(self, rep: Reporter) -> None:
         step, cfg = self.state.step, self.cfg

@@ -24,7 +24,7 @@ import torch
 import torch.nn.functional as F
 from torch import nn
 
-from stlc.sac.buffer import Batch, ReplayBuffer
+from stlc.sac.buffer import Batch, FullBatch, ReplayBuffer
 from stlc.config import TrainConfig
 from stlc.sac.agent import SACAgent
 
@@ -224,5 +224,27 @@ def test_e_update_learner_order(benchmark, learner: str, order: str, n_seeds: in
         batch = fixed_batch(n_seeds)
         rounds = 20 if learner == "fast" else 8
         benchmark.pedantic(agent.update, args=(batch,), rounds=rounds, iterations=5, warmup_rounds=2)
+    finally:
+        torch.set_num_threads(old)
+
+
+# ------------------------------------------------------------------ critic inputs
+@pytest.mark.parametrize("critic_input", ["observation", "plant"])
+@pytest.mark.parametrize("order", ["joint", "sequential"])
+def test_f_update_critic_input(benchmark, critic_input: str, order: str) -> None:
+    """One fast update with the critic on ẑ (25 inputs) or on the robot's plant state and flags
+    (critic_input = "plant": 3 + 2 inputs, BPQL), 1 thread, paper sizes."""
+    old = torch.get_num_threads()
+    torch.set_num_threads(1)
+    try:
+        plant = critic_input == "plant"
+        P = 5 if plant else 0
+        cfg = TrainConfig(update_order=order, critic_input=critic_input)
+        agent = SACAgent(OBS, ACT, -1.0, 1.0, cfg, seeds=(0,), priv_dim=P)
+        b = fixed_batch(1)
+        if plant:
+            g = torch.Generator().manual_seed(1)
+            b = FullBatch(*b, None, torch.randn(1, BATCH, P, generator=g), torch.randn(1, BATCH, P, generator=g))
+        benchmark.pedantic(agent.update, args=(b,), rounds=20, iterations=5, warmup_rounds=2)
     finally:
         torch.set_num_threads(old)

@@ -1,5 +1,5 @@
 """Each candidate switch of the config (n_step, alpha_min, reward_shaping, critic_privileged,
-critic_layernorm) end to end in the real loop: it trains, and train(n) + resume(n) == train(2n).
+critic_layernorm, critic_input) end to end in the real loop: it trains, and train(n) + resume(n) == train(2n).
 
 The robot runs a shrunk paper spec (T = 12 steps, lock-step vector env); BandEnv (the serial
 path, episodes of 10 steps) checks the switches that do not need a spec.
@@ -39,6 +39,9 @@ SWITCHES: dict[str, dict[str, Any]] = {
     "critic_privileged_sequential": {"critic_privileged": True, "learner": "plain", "n_step": 3,
                                      "update_order": "sequential", "delay_model": "step"},
     "critic_layernorm": {"critic_layernorm": True, "learner": "plain", "updates_per_step": 2},
+    "critic_input_plant": {"critic_input": "plant"},
+    "critic_input_plant_plain": {"critic_input": "plant", "learner": "plain", "n_step": 3,
+                                 "update_order": "sequential"},
 }
 BAND_SWITCHES = ("n_step", "n_step_plain_sequential", "alpha_min", "critic_layernorm")
 
