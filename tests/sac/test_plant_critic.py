@@ -21,6 +21,7 @@ from stlc.sac.agent import STATS, SACAgent
 from stlc.sac.buffer import FullBatch
 from stlc.sac.plain import PlainSAC, sample
 from stlc.training.applied_state import AppliedStateRows
+from test_plain_vs_fast import assert_same
 
 
 # ---------------------------------------------------------------------- the relabelled rows
@@ -176,9 +177,7 @@ def test_fast_equals_plain_with_a_plant_critic(D: int, P: int, A: int, B: int, S
         got, want = fast.update(b, noise=noise), plain.update(b, noise=noise)
         for k in STATS:
             torch.testing.assert_close(got[k], want[k], rtol=1e-9, atol=1e-11, msg=k)
-    a, p = fast.state_dict(), plain.state_dict()
-    for k in a:
-        torch.testing.assert_close(a[k], p[k], rtol=1e-9, atol=1e-11, msg=k)
+    assert_same(fast, plain, rtol=1e-9, atol=1e-11)
 
 
 def test_the_critic_ignores_the_agents_observation() -> None:
