@@ -11,12 +11,11 @@ evaluation every 10,000 steps, row i at i·10,000 steps) are read from ``authors
 from __future__ import annotations
 
 import argparse
-import re
 from pathlib import Path
 
 import numpy as np
 
-from stlc.sweep.report import Curves, bootstrap_ci, read_reference, read_sweep
+from stlc.sweep.report import Curves, bootstrap_ci, read_reference, read_sweep, write_results_block
 
 HERE = Path(__file__).resolve().parent
 AUTHORS = HERE / "authors_results"
@@ -191,14 +190,6 @@ def report(folder: Path) -> str:
             f"{claims(data)}\n")
 
 
-def update_readme(text: str) -> None:
-    readme = HERE / "README.md"
-    body = readme.read_text(encoding="utf-8")
-    new = re.sub(r"(<!-- results:start -->\n).*?(<!-- results:end -->)",
-                 lambda m: m.group(1) + text + m.group(2), body, flags=re.S)
-    readme.write_text(new, encoding="utf-8")
-
-
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("folder", type=Path)
@@ -210,7 +201,7 @@ def main() -> None:
         print(path)
     print(text)
     if args.readme:
-        update_readme(text)
+        write_results_block(HERE / "README.md", text)
 
 
 if __name__ == "__main__":

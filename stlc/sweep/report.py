@@ -289,6 +289,16 @@ def figure(curves: Sequence[Curves], path: Path) -> None:
     plt.close(fig)
 
 
+def write_results_block(readme: Path, text: str, name: str = "results") -> None:
+    """Replace what lies between ``<!-- NAME:start -->`` and ``<!-- NAME:end -->`` in a README by
+    ``text`` (an example's analysis keeps its tables there, regenerated from committed results)."""
+    body = readme.read_text(encoding="utf-8")
+    pattern = re.compile(rf"(<!-- {re.escape(name)}:start -->\n).*?(<!-- {re.escape(name)}:end -->)", re.S)
+    if not pattern.search(body):
+        raise UsageError(f"{readme}: no <!-- {name}:start --> … <!-- {name}:end --> markers to write between")
+    readme.write_text(pattern.sub(lambda m: m.group(1) + text + m.group(2), body), encoding="utf-8")
+
+
 def write_report(folder: Path, references: Sequence[tuple[str, Path]] = (),
                  every: int = EVERY) -> str:
     """Write ``report.md``, ``report.csv`` and ``report.png`` into ``folder``; return the table."""

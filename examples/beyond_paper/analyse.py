@@ -1,0 +1,142 @@
+"""The ablation table and figure of the beyond-the-paper screen, from a sweep folder.
+
+    python examples/beyond_paper/analyse.py ~/sweeps/screen                 # a live sweep folder
+    python examples/beyond_paper/analyse.py examples/beyond_paper/results --readme
+
+DIR holds ``<candidate>/seed<k>/progress.csv`` (what ``stlc sweep`` writes for ``screen.toml``, or
+the committed ``results/``).  Per candidate: mean and worst-seed success at 50k … 300k, the first
+evaluation at which every seed is ≥ 0.8 (and whether all stay there), env-steps/s and wall time
+per trial, the cost of a step relative to the baseline arm, and the issue's target — mean ≥ 0.95
+with every seed ≥ 0.8 at an evaluation ≤ 150k, every seed ≥ 0.8 at every later one up to 300k.
+``--readme`` rewrites the part of this folder's README between the ``results`` markers.
+"""
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+import numpy as np
+
+from stlc.sweep.report import Curves, read_sweep, write_results_block
+
+HERE = Path(__file__).resolve().parent
+BASELINE = "authors"
+COLUMNS = (50_000, 100_000, 150_000, 200_000, 300_000)
+FLOOR, MEAN, BY, UNTIL = 0.8, 0.95, 150_000, 300_000
+"""The target: every seed ≥ FLOOR and the mean ≥ MEAN at an evaluation ≤ BY, then every seed ≥ FLOOR to UNTIL."""
+
+
+def complete(c: Curves) -> np.ndarray:
+    """Indices of the steps every seed has reached."""
+    return np.flatnonzero(~np.isnan(c.success).any(axis=0))
+
+
+def first_all_above(c: Curves, floor: float = FLOOR) -> tuple[int | None, bool]:
+    """The first step at which every seed is ≥ ``floor``, and whether every seed stays ≥ it at
+    every later step all seeds have reached (None, False if it never happens)."""
+    idx = complete(c)
+    ok = (c.success[:, idx] >= floor).all(axis=0)
+    if not ok.any():
+        return None, False
+    first = int(np.argmax(ok))
+    return int(c.steps[idx[first]]), bool(ok[first:].all())
+
+
+def target(c: Curves) -> str:
+    """Whether the issue's target is met, and where; "open" while the seeds have not reached 300k."""
+    idx = complete(c)
+    steps, succ = c.steps[idx], c.success[:, idx]
+    early = np.flatnonzero((steps <= BY) & (succ.min(axis=0) >= FLOOR) & (succ.mean(axis=0) >= MEAN))
+    if early.size == 0:
+        return "no" if steps.size and steps.max() >= BY else "open"
+    at = int(early[0])
+    later = (steps > steps[at]) & (steps <= UNTIL)
+    if not (succ[:, later] >= FLOOR).all():
+        return f"no (met at {steps[at] // 1000}k, a seed fell below {FLOOR} later)"
+    return f"yes, at {steps[at] // 1000}k" if steps.max() >= UNTIL else f"so far (met at {steps[at] // 1000}k)"
+
+
+def cell(c: Curves, step: int) -> str:
+    hit = np.flatnonzero(c.steps == step)
+    v = c.success[:, hit[0]] if hit.size else np.zeros(0)
+    v = v[~np.isnan(v)]
+    if v.size == 0:
+        return "–"
+    few = "" if v.size == len(c.seeds) else f", n={v.size}"
+    return f"{v.mean():.2f} [{v.min():.2f}{few}]"
+
+
+def ablation_table(curves: list[Curves]) -> str:
+    base = next((c for c in curves if c.name == BASELINE), None)
+    base_rate = float(np.nanmean(base.rate)) if base is not None and base.rate.size else float("nan")
+    head = ["candidate", "seeds"] + [f"{s // 1000}k" for s in COLUMNS] + [
+        f"every seed ≥ {FLOOR} from", "env-steps/s", "wall / trial", "cost per step", "target"]
+    lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    for c in curves:
+        first, stays = first_all_above(c)
+        rate = float(np.nanmean(c.rate)) if c.rate.size else float("nan")
+        wall = float(np.nanmean(c.wall)) if c.wall.size else float("nan")
+        row = [c.name, f"{c.done()}/{len(c.seeds)}", *(cell(c, s) for s in COLUMNS),
+               "never" if first is None else f"{first // 1000}k" + ("" if stays else " (not kept)"),
+               f"{rate:.0f}" if rate == rate else "–", f"{wall / 60:.0f} min" if wall == wall else "–",
+               f"{base_rate / rate:.2f}×" if rate == rate and base_rate == base_rate else "–", target(c)]
+        lines.append("| " + " | ".join(row) + " |")
+    return "\n".join(lines)
+
+
+def figure(curves: list[Curves], path: Path) -> Path:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(6.8, 4.3))
+    for i, c in enumerate(curves):
+        idx = complete(c)
+        if idx.size == 0:
+            continue
+        x, succ = c.steps[idx] / 1000, c.success[:, idx]
+        ax.plot(x, succ.mean(axis=0), color=f"C{i}", lw=2 if c.name == BASELINE else 1.4,
+                label=f"{c.name} ({len(c.seeds)} seeds): mean")
+        ax.plot(x, succ.min(axis=0), ":", color=f"C{i}", lw=1)
+    ax.axhline(MEAN, color="0.5", lw=0.8, ls="--")
+    ax.axvline(BY / 1000, color="0.5", lw=0.8, ls="--")
+    ax.set_xlabel("environment steps (×1000)")
+    ax.set_ylabel("success rate (solid: mean, dotted: worst seed)")
+    ax.set_ylim(-0.02, 1.02)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=7)
+    fig.tight_layout()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    return path
+
+
+def ordered(curves: list[Curves]) -> list[Curves]:
+    """The baseline first, then the candidates by name."""
+    return sorted(curves, key=lambda c: (c.name != BASELINE, c.name))
+
+
+def report(folder: Path) -> str:
+    curves = ordered(read_sweep(folder))
+    return ("Success rate at each evaluation: mean over seeds [worst seed]; \"cost per step\" is the "
+            f"baseline's env-steps/s over the candidate's (trials side by side on the same machine).\n\n"
+            f"{ablation_table(curves)}\n\n![success of each candidate](figures/screen_success.png)\n")
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("folder", type=Path)
+    parser.add_argument("--figure", type=Path, default=HERE / "figures" / "screen_success.png")
+    parser.add_argument("--readme", action="store_true", help="write the table into README.md")
+    args = parser.parse_args()
+    text = report(args.folder)
+    print(figure(ordered(read_sweep(args.folder)), args.figure))
+    print(text)
+    if args.readme:
+        write_results_block(HERE / "README.md", text)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,62 @@
+"""The screen's analysis: the issue's target and the "every seed ≥ 0.8 from" column on made-up
+curves whose answers are known by hand, and the README block writer."""
+from __future__ import annotations
+
+import importlib.util
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from stlc.errors import UsageError
+from stlc.sweep.report import Curves, write_results_block
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+def load_analysis():
+    spec = importlib.util.spec_from_file_location("beyond_analyse", ROOT / "examples/beyond_paper/analyse.py")
+    module = importlib.util.module_from_spec(spec)
+    assert spec.loader is not None
+    spec.loader.exec_module(module)
+    return module
+
+
+def curves(rows: list[list[float]], every: int = 50_000) -> Curves:
+    succ = np.array(rows, dtype=np.float64)
+    steps = np.arange(1, succ.shape[1] + 1) * every
+    return Curves("x", list(range(len(rows))), steps, succ, np.zeros_like(succ), target=int(steps.max()))
+
+
+analysis = load_analysis()
+
+
+@pytest.mark.parametrize("rows, want", [
+    ([[0.0, 0.9, 1.0, 1.0, 1.0, 1.0], [0.0, 1.0, 1.0, 1.0, 1.0, 1.0]], "yes, at 100k"),
+    ([[0.0, 0.9, 1.0, 1.0, 0.7, 1.0], [0.0, 1.0, 1.0, 1.0, 1.0, 1.0]], "no (met at 100k, a seed fell below 0.8 later)"),
+    ([[0.0, 0.0, 0.0, 1.0, 1.0, 1.0], [0.0, 1.0, 1.0, 1.0, 1.0, 1.0]], "no"),      # first met at 200k
+    ([[0.0, 0.85, 0.85, 1.0, 1.0, 1.0], [0.0, 0.9, 0.9, 1.0, 1.0, 1.0]], "no"),    # mean < 0.95 by 150k
+    ([[0.0, 1.0], [0.0, 1.0]], "so far (met at 100k)"),                            # not at 300k yet
+    ([[0.0, 0.0], [0.0, 0.0]], "open"),
+])
+def test_target(rows: list[list[float]], want: str) -> None:
+    assert analysis.target(curves(rows)) == want
+
+
+def test_every_seed_above_the_floor_from() -> None:
+    assert analysis.first_all_above(curves([[0.0, 0.9, 0.7], [0.0, 0.8, 1.0]])) == (100_000, False)
+    assert analysis.first_all_above(curves([[0.0, 0.9, 0.9], [0.0, 0.5, 1.0]])) == (150_000, True)
+    assert analysis.first_all_above(curves([[0.0, 0.1], [0.0, 0.9]])) == (None, False)
+    # a seed that has not evaluated yet at a step leaves that step out
+    c = curves([[0.0, 0.9, np.nan], [0.0, 0.9, 0.1]])
+    assert analysis.first_all_above(c) == (100_000, True)
+
+
+def test_results_block_is_replaced_between_the_markers(tmp_path: Path) -> None:
+    readme = tmp_path / "README.md"
+    readme.write_text("head\n<!-- results:start -->\nold\n<!-- results:end -->\ntail\n", encoding="utf-8")
+    write_results_block(readme, "new $1 \\1\n")          # replacement text taken literally
+    assert readme.read_text(encoding="utf-8") == "head\n<!-- results:start -->\nnew $1 \\1\n<!-- results:end -->\ntail\n"
+    readme.write_text("no markers\n", encoding="utf-8")
+    with pytest.raises(UsageError, match="no <!-- results:start -->"):
+        write_results_block(readme, "x")
