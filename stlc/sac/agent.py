@@ -28,6 +28,9 @@ critics work in the normalised action box [−1, 1]^A (log π is a density there
 H_0 = −dim U means the same for any bounds, as in SB3); ``act`` rescales to the env's
 bounds and ``update`` normalises the stored env actions back.
 
+``critic_input = "plant"`` (BPQL) changes only what the critics read: their state input is the
+batch's ``priv``/``next_priv`` (the plant's state where the action is applied) instead of s/s'.
+
 Forward and backward passes are written by hand (``networks.py``) over flat per-seed
 batched parameters; no autograd, no host sync, nothing shared across seeds.
 """
