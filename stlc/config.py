@@ -80,6 +80,12 @@ class TrainConfig:
     critic_layernorm: bool = False
     """LayerNorm after each hidden layer of the critics (Ball et al. 2023; DroQ, Hiraoka et al.
     2022): bounded critic features that tolerate ``updates_per_step`` > 1.  Plain learner only."""
+    actor_average: float = 0.0
+    """Polyak averaging of the actor for the *deterministic* policy (evaluation, ``best``, the
+    exported controller): θ̄_π ← (1 − r)·θ̄_π + r·θ_π after every update, r = this rate; exploration
+    keeps the live actor.  Evaluated success of the live actor dips for single evaluations (1.00 →
+    0.03 → 0.99) while the policy before and after is good; the average rides over such dips
+    (Polyak & Juditsky 1992; SWA, Izmailov et al. 2018).  0: the live actor (the paper)."""
     critic_input: str = "observation"
     """What the critics read beside the action.  ``observation``: the agent's state ẑ (the paper).
     ``plant``: BPQL's β-critic (Kim et al., NeurIPS 2023) — the plant's own state and its window's
@@ -159,7 +165,7 @@ PRESETS: dict[str, dict[str, Any]] = {
               "learning_starts": 0, "updates_per_step": 1, "update_order": "joint",
               "alpha_loss": "alpha", "env_options": {}, "delay_model": "fixed",
               "n_step": 1, "alpha_min": 0.0, "reward_shaping": "none", "critic_privileged": False,
-              "critic_layernorm": False, "critic_input": "observation"},
+              "critic_layernorm": False, "critic_input": "observation", "actor_average": 0.0},
     "authors": {"delay_model": "fixed", "learning_starts": 10_000, "update_order": "sequential",
                 "alpha_loss": "log_alpha", "env_options": {"wrap_angle": True}},
 }
@@ -213,6 +219,8 @@ def validate(cfg: TrainConfig) -> TrainConfig:
         raise UsageError(f"config: d_ca = {cfg.d_ca} exceeds its bound d_ca_max = {cfg.d_ca_max}")
     if not (math.isfinite(cfg.alpha_min) and 0 <= cfg.alpha_min <= cfg.alpha_init):
         raise UsageError(f"config: alpha_min must be in [0, alpha_init = {cfg.alpha_init}], got {cfg.alpha_min}")
+    if not (math.isfinite(cfg.actor_average) and 0 <= cfg.actor_average < 1):
+        raise UsageError(f"config: actor_average must be in [0, 1) (0: off), got {cfg.actor_average}")
     if cfg.critic_input == "plant" and cfg.delay_model != "fixed":
         raise UsageError(f"config: critic_input = \"plant\" needs constant delays (BPQL's setting: the "
                          f"step an action is applied must be known), got delay_model = {cfg.delay_model!r}")

@@ -82,10 +82,13 @@ def _spec(run: Path, info: dict[str, Any]) -> tuple[Any, str]:
 
 
 def _layers(weights: dict[str, Any], index: int) -> list[tuple[np.ndarray, np.ndarray]]:
+    """The deterministic policy's layers: the averaged actor where the run kept one
+    (``actor_average > 0``, what its evaluations ran), else the actor."""
+    net = "actor_average" if "actor_average.w0" in weights else "actor"
     layers = []
-    while f"actor.w{len(layers)}" in weights:
+    while f"{net}.w{len(layers)}" in weights:
         l = len(layers)
-        w, b = weights[f"actor.w{l}"], weights[f"actor.b{l}"]
+        w, b = weights[f"{net}.w{l}"], weights[f"{net}.b{l}"]
         layers.append((w[index].detach().cpu().numpy().astype(np.float32),
                        b[index].detach().cpu().numpy().astype(np.float32)))
     if not layers:

@@ -28,6 +28,8 @@ critics work in the normalised action box [−1, 1]^A (log π is a density there
 H_0 = −dim U means the same for any bounds, as in SB3); ``act`` rescales to the env's
 bounds and ``update`` normalises the stored env actions back.
 
+``actor_average = r > 0`` keeps θ̄_π ← (1 − r)θ̄_π + rθ_π after each update (after the soft
+target update) and runs it for deterministic actions; exploration uses θ_π.
 ``critic_input = "plant"`` (BPQL) changes only what the critics read: their state input is the
 batch's ``priv``/``next_priv`` (the plant's state where the action is applied) instead of s/s'.
 
@@ -106,6 +108,14 @@ class SACAgent(SeedGenerators):
         init_mlp_(self.params, "critic", init_gens)
         self.params["log_alpha"].fill_(math.log(config.alpha_init))
         self._critic_flat = self.params.block("critic.")
+        self._actor_flat = self.params.block("actor.")
+        self.average_rate = config.actor_average
+        self.average: FlatParams | None = None
+        """The Polyak-averaged actor θ̄_π (``actor_average > 0``): what ``act(deterministic=True)`` runs."""
+        if self.average_rate > 0:
+            self.average = FlatParams(mlp_shapes("actor_average", (obs_dim, H, H, 2 * act_dim), (S,)),
+                                      self.device, dtype)
+            self.average.flat.copy_(self._actor_flat)
         self.target.flat.copy_(self._critic_flat)
         self.generators = [torch.Generator(self.device).manual_seed(derived_seed(s, 1)) for s in self.seeds]
         self.optimizer = FlatAdam(self.params.flat, config.lr)
@@ -115,6 +125,7 @@ class SACAgent(SeedGenerators):
         self.updates = torch.zeros((), dtype=torch.int64, device=self.device)
 
         self.actor_layers = self.params.layers("actor")
+        self.policy_layers = self.actor_layers if self.average is None else self.average.layers("actor_average")
         self.critic_layers = self.params.layers("critic")
         self.target_layers = self.target.layers("critic_target")
         self.actor_grads = self.grads.layers("actor")
@@ -126,7 +137,7 @@ class SACAgent(SeedGenerators):
 
     # ------------------------------------------------------------------ state
     def _named_state(self) -> dict[str, Tensor]:
-        named = {**self.params.views, **self.target.views}
+        named = {**self.params.views, **self.target.views, **(self.average.views if self.average is not None else {})}
         for name, (start, stop) in self.params.offsets.items():
             shape = self.params.shapes[name]
             named[f"adam.exp_avg.{name}"] = self.optimizer.exp_avg[start:stop].view(shape)
@@ -163,6 +174,7 @@ class SACAgent(SeedGenerators):
 
         Also takes ``(S, N, obs_dim)`` → ``(S, N, act_dim)`` (N observations per seed in
         one pass, e.g. for evaluation). Sampling noise comes from each seed's generator.
+        ``deterministic``: tanh(μ) of the averaged actor where ``actor_average > 0``.
         """
         obs = np.asarray(obs)
         if obs.ndim == 2 and obs.shape == (self.n_seeds, self.obs_dim):
@@ -173,7 +185,7 @@ class SACAgent(SeedGenerators):
         else:
             raise ValueError(f"SACAgent.act: expected obs of shape ({self.n_seeds}, {self.obs_dim}) "
                              f"or ({self.n_seeds}, N, {self.obs_dim}), got {obs.shape}")
-        out = mlp_forward(x, self.actor_layers)  # (S, 2A, N)
+        out = mlp_forward(x, self.policy_layers if deterministic else self.actor_layers)  # (S, 2A, N)
         A = self.act_dim
         a = out[:, :A]
         if not deterministic:
@@ -253,6 +265,8 @@ class SACAgent(SeedGenerators):
         if self.log_alpha_min is not None:  # the α floor (config.alpha_min)
             self.params["log_alpha"].clamp_(min=self.log_alpha_min)
         self.target.flat.lerp_(self._critic_flat, self.tau)
+        if self.average is not None:
+            self.average.flat.lerp_(self._actor_flat, self.average_rate)
         self.updates.add_(1)
 
         # critic loss, actor loss, mean Q as sums, then every row scaled at once

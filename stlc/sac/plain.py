@@ -29,13 +29,15 @@ Candidates that exist here only (config switches, tried on this learner first):
 applied; also on the fast path);
 ``critic_layernorm`` (Linear–LayerNorm–ReLU hidden layers in the critics and their targets,
 state names ``critic.ln_w{k}``/``ln_b{k}``; Ball et al. 2023, DroQ, CrossQ).
-Both learners take ``n_step`` discounts and the ``alpha_min`` floor.
+Both learners take ``n_step`` discounts, the ``alpha_min`` floor and the ``actor_average``
+(Polyak-averaged actor for deterministic actions).
 
 Noise for ``update``: ``(S, 2B, A)`` standard normals for the rows [s ; s'] (joint), or
 ``(S, 3B, A)`` for [s ; s' ; s again] (sequential: the last block is α's fresh sample).
 """
 from __future__ import annotations
 
+import copy
 import math
 from contextlib import contextmanager
 from typing import Iterator, Sequence
@@ -106,6 +108,8 @@ class SeedLearner(nn.Module):
         self.reads_obs = config.critic_input == "observation"
         H, q_sizes = config.hidden, (critic_width(obs_dim, act_dim, priv_dim, config), config.hidden, config.hidden, 1)
         self.actor = mlp((obs_dim, H, H, 2 * act_dim), dtype, device)
+        # actor_average: the Polyak-averaged actor that deterministic actions run
+        self.average = copy.deepcopy(self.actor).requires_grad_(False) if config.actor_average > 0 else None
         ln = config.critic_layernorm
         self.critics = nn.ModuleList(mlp(q_sizes, dtype, device, ln) for _ in range(2))
         self.targets = nn.ModuleList(mlp(q_sizes, dtype, device, ln) for _ in range(2)).requires_grad_(False)
@@ -172,6 +176,9 @@ class SeedLearner(nn.Module):
             for target, critic in zip(self.targets, self.critics):
                 for tp, p in zip(target.parameters(), critic.parameters()):
                     tp.lerp_(p, cfg.tau_soft)
+            if self.average is not None:
+                for ap, p in zip(self.average.parameters(), self.actor.parameters()):
+                    ap.lerp_(p, cfg.actor_average)
         q_mean = (q[0].mean() + q[1].mean()) / 2
         return [t.detach() for t in (critic_loss, actor_loss, alpha_loss, alpha, -logp.mean(), q_mean)]
 
@@ -220,6 +227,9 @@ class PlainSAC(SeedGenerators):
         state.update(init.views)
         state.update({k.replace("critic.", "critic_target.", 1): v for k, v in init.views.items()
                       if k.startswith("critic.")})
+        if self.config.actor_average > 0:
+            state.update({k.replace("actor.", "actor_average.", 1): v for k, v in init.views.items()
+                          if k.startswith("actor.")})
         self.load_state_dict(state)
 
     # ------------------------------------------------------------------ state
@@ -228,6 +238,8 @@ class PlainSAC(SeedGenerators):
         slots: dict[str, list[Tensor]] = {}
         nets = {"actor": lambda l: [l.actor], "critic": lambda l: list(l.critics),
                 "critic_target": lambda l: list(l.targets)}
+        if self.config.actor_average > 0:
+            nets["actor_average"] = lambda l: [l.average]
         for name, members in nets.items():
             for module, prefix in ((nn.Linear, ""), (nn.LayerNorm, "ln_")):   # ln_: critic_layernorm
                 for k in range(len(_of_type(members(self.learners[0])[0], module))):
@@ -235,7 +247,7 @@ class PlainSAC(SeedGenerators):
                         slots[f"{name}.{prefix}{kind}{k}"] = [getattr(_of_type(m, module)[k], attr)
                                                               for ln in self.learners for m in members(ln)]
         slots["log_alpha"] = [ln.log_alpha for ln in self.learners]
-        for name in [n for n in slots if not n.startswith("critic_target")]:
+        for name in [n for n in slots if not n.startswith(("critic_target", "actor_average"))]:
             for moment in ("exp_avg", "exp_avg_sq"):
                 slots[f"adam.{moment}.{name}"] = [self._adam_state(p)[moment] for p in slots[name]]
         slots["adam.step"] = [st["step"] for ln in self.learners for opt in ln.opts.values()
@@ -298,7 +310,8 @@ class PlainSAC(SeedGenerators):
         x = torch.as_tensor(obs, dtype=self.dtype, device=self.device).reshape(self.n_seeds, -1, self.obs_dim)
         out = []
         for learner, gen, xs in zip(self.learners, self.generators, x):
-            mu, raw = learner.actor(xs).chunk(2, dim=-1)
+            net = learner.average if deterministic and learner.average is not None else learner.actor
+            mu, raw = net(xs).chunk(2, dim=-1)
             if not deterministic:
                 mu = mu + raw.clamp(LOG_STD_MIN, LOG_STD_MAX).exp() * self._normal(gen, xs.shape[0])
             out.append(self.action_bias + torch.tanh(mu) * self.action_scale)

@@ -181,3 +181,21 @@ def test_load_policy_refuses_a_changed_spec(run, tmp_path):
     spec.write_text(spec.read_text() + "\n# edited\n")
     with pytest.raises(UsageError, match="changed since"):
         stlc.load_policy(copy)
+
+
+def test_a_run_with_an_averaged_actor_deploys_the_average(tmp_path):
+    """load_policy (so also stlc export) runs what the run's evaluations ran: the averaged actor."""
+    from stlc.sac.agent import SACAgent
+    from stlc.training import checkpoint
+
+    run = make_tiny_run(tmp_path, seeds=(0,), steps=200, actor_average=0.05)
+    policy = run.policy(checkpoint="latest")
+    ck = checkpoint.load(checkpoint.resolve(run.folder, "latest"))
+    assert "actor_average.w0" in ck.weights
+    agent = SACAgent(policy.obs_dim, policy.act_dim, -1.0, 1.0, policy.config, seeds=[0])
+    agent.load_state_dict(ck.weights)
+    obs = np.random.default_rng(0).normal(0, 1, (1, 20, policy.obs_dim)).astype(np.float32)
+    np.testing.assert_allclose(policy.act(obs[0]), agent.act(obs, deterministic=True)[0], atol=2e-6)
+    live = Actor([(ck.weights[f"actor.w{i}"][0].numpy(), ck.weights[f"actor.b{i}"][0].numpy()) for i in range(3)],
+                 policy.actor.low, policy.actor.high, TraceError)
+    assert not np.allclose(live(obs[0]), policy.act(obs[0]), atol=1e-4)

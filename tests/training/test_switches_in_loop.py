@@ -1,5 +1,5 @@
 """Each candidate switch of the config (n_step, alpha_min, reward_shaping, critic_privileged,
-critic_layernorm, critic_input) end to end in the real loop: it trains, and train(n) + resume(n) == train(2n).
+critic_layernorm, critic_input, actor_average) end to end in the real loop: it trains, and train(n) + resume(n) == train(2n).
 
 The robot runs a shrunk paper spec (T = 12 steps, lock-step vector env); BandEnv (the serial
 path, episodes of 10 steps) checks the switches that do not need a spec.
@@ -40,6 +40,8 @@ SWITCHES: dict[str, dict[str, Any]] = {
                                      "update_order": "sequential", "delay_model": "step"},
     "critic_layernorm": {"critic_layernorm": True, "learner": "plain", "updates_per_step": 2},
     "critic_input_plant": {"critic_input": "plant"},
+    "actor_average": {"actor_average": 0.05},
+    "actor_average_plain": {"actor_average": 0.05, "learner": "plain", "update_order": "sequential"},
     "critic_input_plant_plain": {"critic_input": "plant", "learner": "plain", "n_step": 3,
                                  "update_order": "sequential"},
 }
