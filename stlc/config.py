@@ -128,6 +128,12 @@ class TrainConfig:
     threads: int = 0
     """torch.set_num_threads; 0 picks the faster of 1 and all cores by timing a few updates at the
     start of the run (the choice is recorded in run.json)."""
+    flush_denormal: bool = True
+    """Flush subnormal floats to zero in this process (``torch.set_flush_denormal``).  The Adam
+    moments of dead ReLU units decay through the subnormal range, where x86 arithmetic is up to
+    ~100× slower: a 200k-step robot run held 22 % of its floats there, and flushing made the fused
+    Adam step 3× and a whole training step ≈ 13 % faster (tests/benchmarks).  Values below 1.2e-38
+    become 0; learning is unaffected.  False: IEEE gradual underflow (runs before this switch)."""
     tensorboard: bool = False
     """Also log each evaluation to DIR/tensorboard (needs the `stlc[tensorboard]` extra)."""
     env_options: Mapping[str, Any] = dataclasses.field(default_factory=dict)

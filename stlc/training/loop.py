@@ -25,6 +25,7 @@ import torch
 
 from stlc.config import TrainConfig
 from stlc.training.control import StopFlag, TrainResult, sigint_to
+from stlc.training.denormals import denormals_flushed
 from stlc.training.run_dir import prepare
 from stlc.training.session import Session
 
@@ -52,9 +53,10 @@ def train(env_factory: Any, spec: Any, config: TrainConfig, out_dir: str | Path,
     flag = StopFlag()
     threads = torch.get_num_threads()  # the run may change it; the caller's process keeps its own
     try:
-        session.open(resume)
-        with sigint_to(flag):
-            return session.run(flag, progress)
+        with denormals_flushed(config.flush_denormal):   # what the caller's thread had comes back
+            session.open(resume)
+            with sigint_to(flag):
+                return session.run(flag, progress)
     finally:
         session.close()
         torch.set_num_threads(threads)

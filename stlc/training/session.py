@@ -18,6 +18,7 @@ from stlc.config import TrainConfig
 from stlc.training.env_batch import TRAIN_STREAM, EnvBatch, episode_seed
 from stlc.training.envs import batch_factory, describe_space, for_evaluation
 from stlc.training.evaluate import evaluate
+from stlc.training.denormals import flushing
 from stlc.training.control import CHECK_EVERY, NonFiniteError, StopFlag, TrainResult, now
 from stlc.training.loop_state import LoopState, UpdateStats
 from stlc.training.reporting import Reporter
@@ -90,7 +91,7 @@ class Session:
             self.recent.extend(self.state.recent_returns)
             self.wall_base, self.t_open = self.state.wall_time_s, now()
         info = {**self.run_info, **self.identity, "obs_dim": self.obs_dim, "act_dim": self.act_dim,
-                "threads": threads}
+                "threads": threads, "flush_denormal": flushing()}
         if resume:  # keep the command that started the run; list the resumes after it
             first = read_run_json(self.out)
             info["command"] = first.get("command", info.get("command"))

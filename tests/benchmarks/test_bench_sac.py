@@ -248,3 +248,42 @@ def test_f_update_critic_input(benchmark, critic_input: str, order: str) -> None
         benchmark.pedantic(agent.update, args=(b,), rounds=20, iterations=5, warmup_rounds=2)
     finally:
         torch.set_num_threads(old)
+
+
+# ------------------------------------------------------------------ subnormal floats
+def _kill_units(agent: SACAgent, share: float, gen: torch.Generator) -> None:
+    """Make ``share`` of every hidden layer's units dead (bias −1e3: ReLU output and gradients 0)
+    with subnormal Adam moments on their weights, as a trained run's dead units have."""
+    tiny = torch.finfo(torch.float32).tiny
+    opt = agent.optimizer
+    for net in ("actor", "critic"):
+        for layer in (0, 1):
+            b = agent.params[f"{net}.b{layer}"]
+            dead = torch.rand(b.shape[-1], generator=gen) < share
+            b[..., dead] = -1e3
+            for name, index in ((f"{net}.w{layer}", (..., dead, slice(None))), (f"{net}.b{layer}", (..., dead)),
+                                (f"{net}.w{layer + 1}", (..., slice(None), dead))):
+                start, stop = agent.params.offsets[name]
+                shape = agent.params.shapes[name]
+                for moments in (opt.exp_avg, opt.exp_avg_sq):
+                    view = moments[start:stop].view(shape)
+                    view[index] = tiny * (0.1 + 0.9 * torch.rand(view[index].shape, generator=gen))
+
+
+@pytest.mark.parametrize("flush", [False, True], ids=["gradual_underflow", "flush_denormal"])
+def test_g_update_with_dead_units(benchmark, flush: bool) -> None:
+    """A sequential update (the authors' preset) with 30 % dead hidden units whose Adam moments are
+    subnormal (a 200k-step robot run held 22 % of its floats there: dead units' zero gradients let
+    their moments decay through the subnormal range for ~16k updates); flush_denormal (the default)
+    against IEEE gradual underflow, 1 thread."""
+    old_threads = torch.get_num_threads()
+    torch.set_flush_denormal(False)
+    torch.set_num_threads(1)
+    try:
+        agent = SACAgent(OBS, ACT, -1.0, 1.0, TrainConfig(update_order="sequential"), seeds=(0,))
+        _kill_units(agent, 0.3, torch.Generator().manual_seed(0))
+        torch.set_flush_denormal(flush)
+        benchmark.pedantic(agent.update, args=(fixed_batch(1),), rounds=20, iterations=5, warmup_rounds=0)
+    finally:
+        torch.set_flush_denormal(False)
+        torch.set_num_threads(old_threads)
