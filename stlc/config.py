@@ -92,7 +92,8 @@ class TrainConfig:
     flags at the step the actuator *applies* the action (x_{k+D}, f̂_{k+D}, D = d_sc + d_ca), so the
     critic learns on the small, Markov τ-MDP state instead of the augmented one; the actor keeps ẑ and
     is trained against Q(x_{k+D}, f̂_{k+D}, ·), known in simulation only.  Needs constant delays
-    (``delay_model = "fixed"``); rows are relabelled by :mod:`stlc.training.applied_state`."""
+    (``delay_model = "fixed"``) and fixed-length episodes (the τd-MDP's: all lanes end together);
+    rows are relabelled by :mod:`stlc.training.applied_state`."""
     n_step: int = 1
     """n-step returns (Sutton 1988; Rainbow, Hessel et al. 2018): each replayed target is
     R = Σ_{i<k} γ^i r_{t+i} + γ^k(1 − d)(min Q⁻ − α log π')(s_{t+k}), k = n or fewer where the
@@ -129,11 +130,12 @@ class TrainConfig:
     """torch.set_num_threads; 0 picks the faster of 1 and all cores by timing a few updates at the
     start of the run (the choice is recorded in run.json)."""
     flush_denormal: bool = True
-    """Flush subnormal floats to zero in this process (``torch.set_flush_denormal``).  The Adam
+    """Flush subnormal floats to zero while the run trains (``torch.set_flush_denormal`` in the
+    training thread, inherited by the torch worker threads started during the run).  The Adam
     moments of dead ReLU units decay through the subnormal range, where x86 arithmetic is up to
-    ~100× slower: a 200k-step robot run held 22 % of its floats there, and flushing made the fused
-    Adam step 3× and a whole training step ≈ 13 % faster (tests/benchmarks).  Values below 1.2e-38
-    become 0; learning is unaffected.  False: IEEE gradual underflow (runs before this switch)."""
+    ~100× slower; measurements in :mod:`stlc.training.denormals`.  Values below 1.2e-38 become 0:
+    results are not bit-identical to gradual underflow, the algorithm is the same.  An execution
+    setting, like ``threads``: it may change on resume.  False: IEEE gradual underflow."""
     tensorboard: bool = False
     """Also log each evaluation to DIR/tensorboard (needs the `stlc[tensorboard]` extra)."""
     env_options: Mapping[str, Any] = dataclasses.field(default_factory=dict)

@@ -31,29 +31,37 @@ def complete(c: Curves) -> np.ndarray:
     return np.flatnonzero(~np.isnan(c.success).any(axis=0))
 
 
+def worst_after(c: Curves, step: int, until: int | None = None) -> float:
+    """The lowest success of any seed at any evaluation after ``step`` (up to ``until``), counting
+    the evaluations of seeds that are ahead of the others too; +inf if there are none."""
+    later = (c.steps > step) & (c.steps <= (until if until is not None else c.steps.max(initial=0)))
+    values = c.success[:, later]
+    values = values[~np.isnan(values)]
+    return float(values.min()) if values.size else float("inf")
+
+
 def first_all_above(c: Curves, floor: float = FLOOR) -> tuple[int | None, bool]:
-    """The first step at which every seed is ≥ ``floor``, and whether every seed stays ≥ it at
-    every later step all seeds have reached (None, False if it never happens)."""
+    """The first step (all seeds evaluated) at which every seed is ≥ ``floor``, and whether every
+    seed stays ≥ it at every later evaluation (None, False if it never happens)."""
     idx = complete(c)
     ok = (c.success[:, idx] >= floor).all(axis=0)
     if not ok.any():
         return None, False
-    first = int(np.argmax(ok))
-    return int(c.steps[idx[first]]), bool(ok[first:].all())
+    first = int(c.steps[idx[int(np.argmax(ok))]])
+    return first, worst_after(c, first) >= floor
 
 
 def target(c: Curves) -> str:
     """Whether the issue's target is met, and where; "open" while the seeds have not reached 300k."""
     idx = complete(c)
     steps, succ = c.steps[idx], c.success[:, idx]
-    early = np.flatnonzero((steps <= BY) & (succ.min(axis=0) >= FLOOR) & (succ.mean(axis=0) >= MEAN))
+    early = steps[(steps <= BY) & (succ.min(axis=0) >= FLOOR) & (succ.mean(axis=0) >= MEAN)]
     if early.size == 0:
         return "no" if steps.size and steps.max() >= BY else "open"
-    at = int(early[0])
-    later = (steps > steps[at]) & (steps <= UNTIL)
-    if not (succ[:, later] >= FLOOR).all():
-        return f"no (met at {steps[at] // 1000}k, a seed fell below {FLOOR} later)"
-    return f"yes, at {steps[at] // 1000}k" if steps.max() >= UNTIL else f"so far (met at {steps[at] // 1000}k)"
+    kept = [int(s) for s in early if worst_after(c, int(s), UNTIL) >= FLOOR]
+    if not kept:
+        return f"no (met at {int(early[0]) // 1000}k, a seed fell below {FLOOR} later)"
+    return f"yes, at {kept[0] // 1000}k" if steps.max() >= UNTIL else f"so far (met at {kept[0] // 1000}k)"
 
 
 def cell(c: Curves, step: int) -> str:

@@ -20,6 +20,10 @@ from typing import Any
 import numpy as np
 
 
+DELAY_ENTRIES = 2
+"""The trailing entries of p_k that are the delays (d_sc, d_ca); the ones before are the plant's state and flags."""
+
+
 def privileged_dim(engine: Any) -> int:
     """n_x + M + 2."""
     return len(engine.signals) + int(engine.tracker.M) + 2

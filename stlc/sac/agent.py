@@ -137,7 +137,9 @@ class SACAgent(SeedGenerators):
 
     # ------------------------------------------------------------------ state
     def _named_state(self) -> dict[str, Tensor]:
-        named = {**self.params.views, **self.target.views, **(self.average.views if self.average is not None else {})}
+        named = {**self.params.views, **self.target.views}
+        if self.average is not None:
+            named.update(self.average.views)
         for name, (start, stop) in self.params.offsets.items():
             shape = self.params.shapes[name]
             named[f"adam.exp_avg.{name}"] = self.optimizer.exp_avg[start:stop].view(shape)

@@ -21,11 +21,14 @@ is then a contiguous row.
 from __future__ import annotations
 
 import math
-from typing import Any, NamedTuple, Sequence
+from typing import TYPE_CHECKING, Any, NamedTuple, Sequence
 
 import numpy as np
 import torch
 from torch import Tensor
+
+if TYPE_CHECKING:
+    from stlc.config import TrainConfig
 
 Shapes = dict[str, tuple[int, ...]]
 
@@ -39,11 +42,10 @@ def mlp_shapes(net: str, sizes: Sequence[int], lead: tuple[int, ...]) -> Shapes:
     return shapes
 
 
-def critic_width(obs_dim: int, act_dim: int, priv_dim: int, config: Any) -> int:
+def critic_width(obs_dim: int, act_dim: int, priv_dim: int, config: TrainConfig) -> int:
     """Input width of the critics: [obs, act], [obs, priv, act] (``critic_privileged``) or
     [priv, act] (``critic_input = "plant"``, priv the plant's state where the action is applied)."""
-    reads_obs = getattr(config, "critic_input", "observation") == "observation"
-    return (obs_dim if reads_obs else 0) + priv_dim + act_dim
+    return (obs_dim if config.critic_input == "observation" else 0) + priv_dim + act_dim
 
 
 class Layer(NamedTuple):

@@ -202,6 +202,8 @@ class PlainSAC(SeedGenerators):
         self.n_seeds, self.obs_dim, self.act_dim, self.dtype = len(self.seeds), obs_dim, act_dim, dtype
         if self.n_seeds == 0:
             raise ValueError("PlainSAC: need at least one seed")
+        if config.critic_input == "plant" and self.priv_dim == 0:
+            raise ValueError("PlainSAC: critic_input = \"plant\" needs priv_dim > 0 (the plant state's width)")
         self.device = torch.device(device if device is not None else config.device)
         if config.threads > 0:
             torch.set_num_threads(config.threads)

@@ -46,7 +46,8 @@ class Workspace:
     """Every intermediate of one update for batch size B, allocated once, with its views.
 
     Shapes: actor quantities ``(S, A, 2B)`` (transposed head, columns [s ; s']), critic
-    inputs ``(S, 2, rows, D + A)`` seen as ``(2S, rows, D + A)``.
+    inputs ``(S, 2, rows, C + A)`` seen as ``(2S, rows, C + A)``, C the critics' state width
+    (D, or the plant state's with ``critic_input = "plant"``).
     """
 
     def __init__(self, agent: Any, B: int) -> None:

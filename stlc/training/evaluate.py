@@ -111,6 +111,20 @@ class CheckpointEval:
     env_id: str
 
 
+def _learner_of(weights: dict[str, Any], cfg: Any, obs_dim: int, act_dim: int, act_space: Any,
+                seeds: list[int]) -> Any:
+    """The learner a checkpoint was written by, with its critic's width (a privileged or plant
+    critic reads more or other inputs than ẑ), so its whole state loads."""
+    from stlc.sac.agent import SACAgent
+    from stlc.sac.plain import PlainSAC
+
+    width = int(weights["critic.w0"].shape[-1]) if "critic.w0" in weights else obs_dim + act_dim
+    priv_dim = width - act_dim - (obs_dim if cfg.critic_input == "observation" else 0)
+    make = PlainSAC if cfg.learner == "plain" else SACAgent
+    extra = {"priv_dim": priv_dim} if priv_dim > 0 else {}
+    return make(obs_dim, act_dim, act_space.low, act_space.high, cfg, seeds=seeds, device=cfg.device, **extra)
+
+
 def evaluate_run(run_dir: str | Path, which: str = "latest", *, episodes: int | None = None,
                  spec_path: str | None = None, eval_seed: int | None = None,
                  record: bool = True) -> CheckpointEval:
@@ -121,10 +135,9 @@ def evaluate_run(run_dir: str | Path, which: str = "latest", *, episodes: int | 
     """
     from stlc.errors import UsageError
     from stlc.training import checkpoint
-    from stlc.training.envs import EnvFactory, batch_factory
+    from stlc.training.envs import EnvFactory, batch_factory, for_evaluation
     from stlc.training.run_dir import read_config, read_run_json, sha256_text, spec_file
     from stlc.training.run_setup import load_spec
-    from stlc.sac.agent import SACAgent
 
     run = Path(run_dir)
     info, cfg = read_run_json(run), read_config(run)
@@ -138,10 +151,9 @@ def evaluate_run(run_dir: str | Path, which: str = "latest", *, episodes: int | 
         raise UsageError(f"{where} has changed since {run} was trained "
                          "(sha256 differs); pass --spec with the original spec file")
     seeds, episodes = list(info["seeds"]), episodes or cfg.eval_episodes
-    envs = batch_factory(EnvFactory(info["env_id"]), spec, cfg)(len(seeds) * episodes)
+    envs = batch_factory(EnvFactory(info["env_id"]), spec, for_evaluation(cfg))(len(seeds) * episodes)
     act_space = envs.single_action_space
-    agent = SACAgent(int(info["obs_dim"]), int(info["act_dim"]), act_space.low, act_space.high,
-                     cfg, seeds=seeds, device=cfg.device)
+    agent = _learner_of(ck.weights, cfg, int(info["obs_dim"]), int(info["act_dim"]), act_space, seeds)
     agent.load_state_dict(ck.weights)
     try:
         result = evaluate(agent, envs, n_seeds=len(seeds), episodes=episodes, gamma=cfg.gamma,

@@ -71,9 +71,10 @@ class Session:
         self.obs_dim, self.act_dim = int(np.prod(obs_space.shape)), int(np.prod(act_space.shape))
         self.priv_dim = self._privileged_dim(envs)
         if self.cfg.critic_input == "plant":
+            from stlc.env.privileged import DELAY_ENTRIES
             from stlc.training.applied_state import AppliedStateRows
 
-            self.priv_dim -= 2   # the critic reads the plant's state and flags, not the (constant) delays
+            self.priv_dim -= DELAY_ENTRIES   # the critic reads the plant's state and flags, not the delays
             self.applied = AppliedStateRows(self.S, self.cfg.d_sc + self.cfg.d_ca, self.obs_dim,
                                             self.act_dim, self.priv_dim)
         self.low, self.high = act_space.low.astype(np.float32), act_space.high.astype(np.float32)

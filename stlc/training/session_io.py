@@ -20,9 +20,10 @@ from stlc.training.control import NonFiniteError
 from stlc.training.loop_state import LoopState
 from stlc.training.run_dir import read_run_json
 
-RESUMABLE = frozenset({"steps", "device", "threads", "eval_every", "checkpoint_every",
+RESUMABLE = frozenset({"steps", "device", "threads", "flush_denormal", "eval_every", "checkpoint_every",
                        "keep_checkpoints", "tensorboard"})
-"""Config fields a resumed run may change: run length and bookkeeping, not the algorithm."""
+"""Config fields a resumed run may change: run length, execution and bookkeeping, not the algorithm
+(a run started before ``flush_denormal`` existed resumes flushed unless told otherwise)."""
 
 
 def identity_of(run_info: Mapping[str, Any], obs_space: dict[str, Any],

@@ -276,14 +276,15 @@ def test_g_update_with_dead_units(benchmark, flush: bool) -> None:
     subnormal (a 200k-step robot run held 22 % of its floats there: dead units' zero gradients let
     their moments decay through the subnormal range for ~16k updates); flush_denormal (the default)
     against IEEE gradual underflow, 1 thread."""
+    from stlc.training.denormals import denormals_flushed
+
     old_threads = torch.get_num_threads()
-    torch.set_flush_denormal(False)
     torch.set_num_threads(1)
     try:
-        agent = SACAgent(OBS, ACT, -1.0, 1.0, TrainConfig(update_order="sequential"), seeds=(0,))
-        _kill_units(agent, 0.3, torch.Generator().manual_seed(0))
-        torch.set_flush_denormal(flush)
-        benchmark.pedantic(agent.update, args=(fixed_batch(1),), rounds=20, iterations=5, warmup_rounds=0)
+        with denormals_flushed(False):      # built with gradual underflow, so the subnormals stay
+            agent = SACAgent(OBS, ACT, -1.0, 1.0, TrainConfig(update_order="sequential"), seeds=(0,))
+            _kill_units(agent, 0.3, torch.Generator().manual_seed(0))
+        with denormals_flushed(flush):      # no warm-up: dead units' moments stay subnormal anyway
+            benchmark.pedantic(agent.update, args=(fixed_batch(1),), rounds=20, iterations=5, warmup_rounds=0)
     finally:
-        torch.set_flush_denormal(False)
         torch.set_num_threads(old_threads)

@@ -43,13 +43,20 @@ def test_target(rows: list[list[float]], want: str) -> None:
     assert analysis.target(curves(rows)) == want
 
 
+def test_target_met_again_after_a_dip_counts() -> None:
+    dip = [0.0, 1.0, 0.7] + [1.0] * 9                       # evaluations every 25k, to 300k
+    assert analysis.target(curves([dip, [0.0] + [1.0] * 11], every=25_000)) == "yes, at 100k"
+
+
 def test_every_seed_above_the_floor_from() -> None:
     assert analysis.first_all_above(curves([[0.0, 0.9, 0.7], [0.0, 0.8, 1.0]])) == (100_000, False)
     assert analysis.first_all_above(curves([[0.0, 0.9, 0.9], [0.0, 0.5, 1.0]])) == (150_000, True)
     assert analysis.first_all_above(curves([[0.0, 0.1], [0.0, 0.9]])) == (None, False)
-    # a seed that has not evaluated yet at a step leaves that step out
+    # a seed that is ahead and falls counts, though the other has not evaluated there yet
     c = curves([[0.0, 0.9, np.nan], [0.0, 0.9, 0.1]])
-    assert analysis.first_all_above(c) == (100_000, True)
+    assert analysis.first_all_above(c) == (100_000, False)
+    assert analysis.target(curves([[0.0, 1.0, 1.0, np.nan, np.nan, np.nan],
+                                   [0.0, 1.0, 1.0, 0.5, 1.0, 1.0]])) == "no (met at 100k, a seed fell below 0.8 later)"
 
 
 def test_results_block_is_replaced_between_the_markers(tmp_path: Path) -> None:

@@ -181,9 +181,8 @@ def test_fast_equals_plain_with_a_plant_critic(D: int, P: int, A: int, B: int, S
 
 
 def test_the_critic_ignores_the_agents_observation() -> None:
-    """Same (priv, act, r, next_priv), different ẑ' only through a': with a' fixed by a
-    deterministic actor (zero noise) and the same ẑ, changing ẑ in rows it never reads changes
-    nothing in the critic loss: the critic reads s, not ẑ."""
+    """The same batch but for ẑ (obs), which only the actor reads: the critic loss, computed
+    before any step, is the same to the last bit — the critic reads s, not ẑ."""
     D, P, A, B = 3, 2, 1, 5
     cfg = TrainConfig(hidden=6, critic_input="plant")
     gen = torch.Generator().manual_seed(0)

@@ -10,6 +10,7 @@ import math
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import pytest
 import torch
 
@@ -115,3 +116,25 @@ def test_serial_envs_carry_the_privileged_vectors() -> None:
     plant = [e.unwrapped.state for e in batch.envs]           # Pendulum's (θ, θ̇) → c, s, w
     np.testing.assert_allclose(res.privileged[:, :3], [[np.cos(th), np.sin(th), w] for th, w in plant], rtol=1e-5)
     np.testing.assert_allclose(res.privileged[:, -2:], 0.5)
+
+
+@pytest.mark.parametrize("name", ["critic_input_plant", "critic_input_plant_plain", "critic_privileged",
+                                  "critic_layernorm", "reward_shaping", "actor_average"])
+def test_a_run_with_the_switch_evaluates_afresh_as_it_did_in_training(tmp_path: Path, name: str) -> None:
+    """``stlc eval``'s evaluate_run rebuilds the learner the run used (its critic's width) and the
+    evaluation envs (the spec's reward, no privileged vectors): the last checkpoint's success and
+    returns equal the run's own last evaluation."""
+    import csv
+
+    from stlc.training.evaluate import evaluate_run
+
+    spec = tmp_path / "spec.stl"
+    spec.write_text(SPEC, encoding="utf-8")
+    cfg = CFG.replace(**SWITCHES[name])
+    train(EnvFactory(), stlc.load(spec), cfg, tmp_path / "run", seeds=[0, 1], progress="none",
+          run_info={"env_id": "stlc/TwoWheeledRobot-v0"}, spec_text=SPEC)
+    with open(tmp_path / "run" / "progress.csv", encoding="utf-8") as fh:
+        rows = [r for r in csv.DictReader(fh) if int(r["step"]) == cfg.steps]
+    got = evaluate_run(tmp_path / "run", "latest", record=False)
+    assert [float(r["success_rate"]) for r in rows] == got.result.success.mean(axis=1).tolist()
+    np.testing.assert_allclose([float(r["return_mean"]) for r in rows], got.result.returns.mean(axis=1), rtol=1e-5)
