@@ -5,6 +5,7 @@
     seeds = [0, 1, 2, 3, 4]                  # or "0-4"
     steps = 600000                           # optional: the config's steps
     preset = "authors"                       # optional: the base of every variant
+    order = "seeds"                          # optional: seed 0 of every variant first (default "variants")
     [base]                                   # TrainConfig fields for every variant
     eval_every = 10000
     [variants.proposed]                      # one table per variant: what it changes
@@ -17,6 +18,9 @@ A variant's name may hold ``/`` (``"authors/proposed"``): its trials then live i
 folders, ``DIR/authors/proposed/seed0``.  Precedence, lowest first: stlc's defaults, the
 preset (top level, or the variant's own), ``[base]``, the top-level ``steps``, the variant's
 table (``env_options`` tables merge key by key).
+Trials run in file order: every seed of the first variant, then the next (``order = "variants"``),
+or, with ``order = "seeds"``, the first seed of every variant, then the second, … — so that a sweep
+stopped half-way has a few seeds of every variant to compare, not all seeds of some.
 Every mistake names the file and the key; nothing is started until the whole file is good.
 """
 from __future__ import annotations
@@ -29,7 +33,8 @@ from typing import Any, Mapping
 from stlc.config import TrainConfig, from_mapping, read_toml
 from stlc.errors import UsageError
 
-TOP_KEYS = ("spec", "env", "seeds", "steps", "preset", "base", "variants", "max_retries")
+TOP_KEYS = ("spec", "env", "seeds", "steps", "preset", "base", "variants", "max_retries", "order")
+ORDERS = ("variants", "seeds")
 VARIANT_KEYS = ("seeds", "spec", "env")
 """Keys of a variant table that are not TrainConfig fields."""
 _NAME = re.compile(r"^[A-Za-z0-9_.-]+(/[A-Za-z0-9_.-]+)*$")
@@ -56,7 +61,7 @@ class Trial:
 
 @dataclass(frozen=True)
 class Sweep:
-    """A checked sweep file: its trials in file order (variants, then seeds)."""
+    """A checked sweep file: its trials in run order (``order``: variants, then seeds, or seeds first)."""
 
     path: Path
     trials: tuple[Trial, ...]
@@ -144,6 +149,9 @@ def load(path: str | Path) -> Sweep:
     retries = data.get("max_retries", 3)
     if not isinstance(retries, int) or isinstance(retries, bool) or retries < 0:
         raise _fail(path, "max_retries", f"expected an integer >= 0, got {retries!r}")
+    order = data.get("order", "variants")
+    if order not in ORDERS:
+        raise _fail(path, "order", f"expected one of {', '.join(repr(o) for o in ORDERS)}, got {order!r}")
     default_spec = _spec(data["spec"], path, "spec")
     trials: list[Trial] = []
     variants = _table(data["variants"], path, "[variants]")
@@ -170,6 +178,14 @@ def load(path: str | Path) -> Sweep:
         trials += [Trial(name, s, config, spec_path, text, env) for s in own_seeds]
     specs = _check_specs(path, trials)
     _check_envs(path, trials, specs)
+    if order == "seeds":   # the k-th seed of every variant before the (k+1)-th of any
+        rank = {id(t): i for i, t in enumerate(trials)}
+        nth: dict[str, int] = {}
+        place = {}
+        for t in trials:
+            place[id(t)] = nth.get(t.variant, 0)
+            nth[t.variant] = place[id(t)] + 1
+        trials.sort(key=lambda t: (place[id(t)], rank[id(t)]))
     return Sweep(path, tuple(trials), tuple(variants), retries)
 
 

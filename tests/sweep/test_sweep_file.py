@@ -47,10 +47,18 @@ def test_seed_ranges_and_a_variant_s_own_seeds(tmp_path: Path) -> None:
         "a/seed0", "a/seed1", "a/seed2", "a/seed5", "b/seed7"]
 
 
+def test_seed_major_order_gives_every_variant_its_first_seeds_first(tmp_path: Path) -> None:
+    path = write_sweep(tmp_path, '[variants.a]\n[variants.b]\nseeds = [7]\n[variants.c]\n', seeds='"0-2"')
+    path.write_text('order = "seeds"\n' + path.read_text())
+    assert [t.name for t in sweep_file.load(path).trials] == [
+        "a/seed0", "b/seed7", "c/seed0", "a/seed1", "c/seed1", "a/seed2", "c/seed2"]
+
+
 @pytest.mark.parametrize("body, top, message", [
     (TWO_VARIANTS + "[variants.x]\nhiden = 3\n", "",
      r"\[variants\.x\]: unknown key 'hiden'"),
     (TWO_VARIANTS, "colour = 1\n", r"key 'colour': unknown key; known keys: spec, env"),
+    (TWO_VARIANTS, 'order = "random"\n', r"order: expected one of 'variants', 'seeds', got 'random'"),
     (TWO_VARIANTS + "[variants.y]\nseeds = []\n", "", r"\[variants\.y\] seeds: no seeds"),
     (TWO_VARIANTS + "[variants.z]\npreset = \"mine\"\n", "", r"unknown preset 'mine'"),
     (TWO_VARIANTS + "[variants.w]\nbatch_size = 0\n", "", r"\[variants\.w\]: batch_size must be > 0"),
