@@ -91,9 +91,10 @@ class TrainConfig:
     ``plant``: BPQL's β-critic (Kim et al., NeurIPS 2023) — the plant's own state and its window's
     flags at the step the actuator *applies* the action (x_{k+D}, f̂_{k+D}, D = d_sc + d_ca), so the
     critic learns on the small, Markov τ-MDP state instead of the augmented one; the actor keeps ẑ and
-    is trained against Q(x_{k+D}, f̂_{k+D}, ·), known in simulation only.  Needs constant delays
-    (``delay_model = "fixed"``) and fixed-length episodes (the τd-MDP's: all lanes end together);
-    rows are relabelled by :mod:`stlc.training.applied_state`."""
+    is trained against Q(x_{k+D}, f̂_{k+D}, ·), known in simulation only.  Under delays that change
+    (``delay_model`` episode/step) the critic credits, at each plant step, the decision whose action
+    the actuator applied (newest-packet rule).  Needs fixed-length episodes (the τd-MDP's: all lanes
+    end together); rows are relabelled by :mod:`stlc.training.applied_state`."""
     n_step: int = 1
     """n-step returns (Sutton 1988; Rainbow, Hessel et al. 2018): each replayed target is
     R = Σ_{i<k} γ^i r_{t+i} + γ^k(1 − d)(min Q⁻ − α log π')(s_{t+k}), k = n or fewer where the
@@ -229,9 +230,6 @@ def validate(cfg: TrainConfig) -> TrainConfig:
         raise UsageError(f"config: alpha_min must be in [0, alpha_init = {cfg.alpha_init}], got {cfg.alpha_min}")
     if not (math.isfinite(cfg.actor_average) and 0 <= cfg.actor_average < 1):
         raise UsageError(f"config: actor_average must be in [0, 1) (0: off), got {cfg.actor_average}")
-    if cfg.critic_input == "plant" and cfg.delay_model != "fixed":
-        raise UsageError(f"config: critic_input = \"plant\" needs constant delays (BPQL's setting: the "
-                         f"step an action is applied must be known), got delay_model = {cfg.delay_model!r}")
     if cfg.critic_input == "plant" and cfg.critic_privileged:
         raise UsageError("config: critic_input = \"plant\" and critic_privileged are two different critics; "
                          "choose one")

@@ -174,6 +174,8 @@ class DelayLine:
     operations.  Per-decision delays keep a ring of the last d + 1 actions with their arrival
     times and apply the latest-packet rule; a decision older than k − d has always arrived and is
     dominated by a_{k−d}, so d + 1 slots suffice.  Both agree when the delays are constant.
+    ``applied`` holds, after each ``send``, the step j of the decision whose action u_k is (u_k = a_j),
+    −1 where u_k is the idle input (what a critic on the applied action needs to know).
     """
 
     def __init__(self, n_envs: int, n_u: int, d: int, idle: np.ndarray) -> None:
@@ -190,10 +192,12 @@ class DelayLine:
         self._constant: np.ndarray | None = None
         self._same: int | None = None
         self.u = np.zeros((n_envs, n_u))
+        self.applied = np.full(n_envs, -1, dtype=np.int64)
 
     def reset(self, constant: np.ndarray | None = None) -> None:
         """Empty the line; ``constant`` (N,) fixes each env's total delay for the episode."""
         self.u[:] = self.idle
+        self.applied.fill(-1)
         if constant is None:
             self._constant = self._same = None
             self._arrival.fill(np.iinfo(np.int64).max)   # empty slots never arrive
@@ -209,6 +213,8 @@ class DelayLine:
             else:
                 self._acts[self._rows, (k + self._constant) % self.slots] = a
             np.copyto(self.u, self._acts[:, k % self.slots])
+            np.subtract(k, self._constant, out=self.applied)
+            self.applied[self.applied < 0] = -1
             return self.u
         assert delay is not None
         s = k % self.slots
@@ -221,4 +227,6 @@ class DelayLine:
         got = self._arrived[self._rows, newest]
         self.u[:] = self._acts[self._rows, newest]
         self.u[~got] = self.idle                                   # nothing arrived yet: idle input
+        np.subtract(k, self._key[self._rows, newest], out=self.applied)
+        self.applied[~got] = -1
         return self.u

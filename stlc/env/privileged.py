@@ -24,6 +24,13 @@ DELAY_ENTRIES = 2
 """The trailing entries of p_k that are the delays (d_sc, d_ca); the ones before are the plant's state and flags."""
 
 
+def applied_decision(engine: Any) -> np.ndarray:
+    """(N,) the step j of the decision whose action the actuator applied in the latest step
+    (u_k = a_j; −1: the idle input), a copy: which decision a critic on the applied action must
+    credit (``info["applied_decision"]``, with the privileged vector)."""
+    return engine.line.applied.copy()
+
+
 def privileged_dim(engine: Any) -> int:
     """n_x + M + 2."""
     return len(engine.signals) + int(engine.tracker.M) + 2

@@ -19,7 +19,7 @@ from gymnasium import error, spaces
 
 from stlc.env.engine import TauDEngine
 from stlc.env.extended import ObsScale
-from stlc.env.privileged import privileged as privileged_vector, privileged_dim
+from stlc.env.privileged import applied_decision, privileged as privileged_vector, privileged_dim
 
 
 def require_boxes(observation_space: Any, action_space: Any) -> tuple[spaces.Box, spaces.Box]:
@@ -47,7 +47,8 @@ class TauDMDP(gymnasium.Wrapper, gymnasium.utils.RecordConstructorArgs):
     terminated/truncated end the episode early (then ``info["robustness"]`` is nan).
     ``shaping`` (a :class:`~stlc.env.shaping.RobustnessShaping`, for training only) adds
     γΦ(z') − Φ(z) to the reward; ``info["spec_reward"]`` then holds R_z itself.  ``privileged``
-    adds ``info["privileged"]`` (reset and step), the critic-only vector of :mod:`stlc.env.privileged`.
+    adds ``info["privileged"]`` (reset and step), the critic-only vector of :mod:`stlc.env.privileged`, and
+    after a step ``info["applied_decision"]``, the step of the decision whose action was applied (−1: idle).
     """
 
     def __init__(self, env: gymnasium.Env, spec: Any, d_sc: Any, d_ca: Any, d_sc_max: int,
@@ -117,6 +118,7 @@ class TauDMDP(gymnasium.Wrapper, gymnasium.utils.RecordConstructorArgs):
             info.update(self._delays())
         if self.privileged_dim:
             info["privileged"] = privileged_vector(self.engine)[0]
+            info["applied_decision"] = int(applied_decision(self.engine)[0])
         if terminated or truncated:
             rho, success = self.engine.outcome()
             info["robustness"], info["is_success"] = float(rho[0]), bool(success[0])

@@ -14,7 +14,8 @@ sub-envs end on the same step; autoreset follows gymnasium 1.x (``metadata["auto
 Infos use the vector convention (an array per key plus a ``_key`` mask), so env i matches
 ``TauDMDP`` on a single plant seeded with ``seed + i`` inside ``gymnasium.vector.SyncVectorEnv``.
 ``shaping`` (training only) adds γΦ(z') − Φ(z) as in ``TauDMDP``; ``info["spec_reward"]`` holds R_z.
-``privileged``: ``info["privileged"]`` (N, p) of the returned observations (:mod:`stlc.env.privileged`).
+``privileged``: ``info["privileged"]`` (N, p) of the returned observations (:mod:`stlc.env.privileged`),
+and after a step ``info["applied_decision"]`` (N,), the decision whose action was applied (−1: idle).
 """
 from __future__ import annotations
 
@@ -27,7 +28,7 @@ from gymnasium.vector.utils import batch_space
 
 from stlc.env.engine import TauDEngine
 from stlc.env.extended import ObsScale
-from stlc.env.privileged import privileged as privileged_vector, privileged_dim
+from stlc.env.privileged import applied_decision, privileged as privileged_vector, privileged_dim
 from stlc.env.taud_mdp import require_boxes
 
 
@@ -150,7 +151,8 @@ class TauDMDPVectorEnv(VectorEnv):
         self.engine.write(self._obs)
         info = _masked(self.engine.delay_info()) if self._per_step_delays else {}
         if self.privileged_dim:
-            info.update(_masked({"privileged": privileged_vector(self.engine)}))
+            info.update(_masked({"privileged": privileged_vector(self.engine),
+                                 "applied_decision": applied_decision(self.engine)}))
         done = self.engine.done
         if done:
             rho, success = self.engine.outcome()

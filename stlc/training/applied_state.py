@@ -15,7 +15,8 @@ is the next decision, the one applied at k + D + 1 — and the actor is trained 
 Q(s_{k+D}, ·).  Row k is complete once decision k + D has been taken, so rows come out D steps
 late; the last D decisions of an episode act after its end and give no row.  All lanes step in
 lock-step (the replay rings share one write position), so they must start and end episodes
-together, as the τd-MDP's fixed-length episodes do.
+together, as the τd-MDP's fixed-length episodes do.  :class:`AppliedInputRows` does the same for
+delays that change, from the decision the τd-MDP reports as applied at each step.
 """
 from __future__ import annotations
 
@@ -89,3 +90,73 @@ class AppliedStateRows:
     def clear(self) -> None:
         """Forget the pending decisions (a fresh start of every lane's episode, e.g. on resume)."""
         self._taken[:] = 0
+
+
+class AppliedInputRows:
+    """The same rows for delays that change (``delay_model`` episode or step): keyed by the
+    decision the actuator actually applies.
+
+    With per-step delays and the newest-packet rule, u_t = a_{j(t)} for the decision j(t) the
+    τd-MDP reports (``info["applied_decision"]``; −1 while nothing has arrived), which may hold over
+    several steps or skip a decision.  The row of plant step t is
+
+        obs = ẑ_{j(t)},  act = a_{j(t)},  rew = r_t,  next_obs = ẑ_{j(t+1)},  priv = s_t,  next_priv = s_{t+1}
+
+    — the critic learns Q(s_t, u_t) and the target draws a' at the decision applied next, as BPQL's
+    β-critic; it is complete one step later, when j(t+1) is known.  At an episode's last step
+    j(t+1) does not exist and ẑ_{j(t)+1} stands in (exact for constant delays, where these rows equal
+    :class:`AppliedStateRows`').  Steps whose input is idle give no row, and as the lanes share the
+    replay rings a step gives a row only when every lane applies some decision (one lane per trial
+    in a sweep: nothing is lost).  Decisions older than t − d are never applied, so d + 2 are kept.
+    """
+
+    def __init__(self, n_lanes: int, d: int, obs_dim: int, act_dim: int, state_dim: int) -> None:
+        self.slots, self.state_dim = int(d) + 2, int(state_dim)
+        self._obs = np.zeros((self.slots, n_lanes, obs_dim), np.float32)
+        self._act = np.zeros((self.slots, n_lanes, act_dim), np.float32)
+        self._next_obs = np.zeros((self.slots, n_lanes, obs_dim), np.float32)
+        self._lanes = np.arange(n_lanes)
+        self._t = 0
+        self._pending: tuple[np.ndarray, ...] | None = None   # step t's (j, rew, term, trunc, priv, next_priv)
+
+    def push(self, obs: np.ndarray, act: np.ndarray, rew: np.ndarray, next_obs: np.ndarray,
+             terminated: np.ndarray, truncated: np.ndarray, priv: np.ndarray, next_priv: np.ndarray,
+             applied: np.ndarray) -> list[Row]:
+        """Record decision t and plant step t (``applied``: j(t) per lane); the rows now complete."""
+        slot = self._t % self.slots
+        self._obs[slot], self._act[slot], self._next_obs[slot] = obs, act, next_obs
+        applied = np.asarray(applied, np.int64)
+        live = self._t - applied[applied >= 0]
+        if live.size and (live.min() < 0 or live.max() > self.slots - 2):
+            raise ValueError(f"applied decisions {applied.tolist()} at step {self._t} are outside "
+                             f"[t − d, t] (d = {self.slots - 2})")
+        rows = []
+        if self._pending is not None:
+            rows += self._finish(self._pending, self._obs[applied % self.slots, self._lanes], applied >= 0)
+        k = self.state_dim
+        self._pending = (applied, np.asarray(rew, np.float32), np.asarray(terminated, bool),
+                         np.asarray(truncated, bool), np.asarray(priv)[:, :k].astype(np.float32),
+                         np.asarray(next_priv)[:, :k].astype(np.float32))
+        ended = self._pending[2] | self._pending[3]
+        if not ended.any():
+            self._t += 1
+            return rows
+        if not ended.all():
+            raise UsageError("critic_input = \"plant\" needs every lane to start and end its episodes "
+                             "together (fixed-length episodes, as the τd-MDP's); lanes drifted apart")
+        j = applied
+        rows += self._finish(self._pending, self._next_obs[j % self.slots, self._lanes], j >= 0)
+        self.clear()
+        return rows
+
+    def _finish(self, pending: tuple[np.ndarray, ...], next_obs: np.ndarray, next_known: np.ndarray) -> list[Row]:
+        j, rew, term, trunc, priv, next_priv = pending
+        if not (j >= 0).all() or not next_known.all():
+            return []      # some lane's input was idle: no row for this step (the rings are shared)
+        s = j % self.slots
+        return [Row(self._obs[s, self._lanes].copy(), self._act[s, self._lanes].copy(), rew, next_obs.copy(),
+                    term, trunc, priv, next_priv)]
+
+    def clear(self) -> None:
+        """Forget the pending decisions (a fresh start of every lane's episode, e.g. on resume)."""
+        self._t, self._pending = 0, None

@@ -30,6 +30,9 @@ class StepResult:
     """(N,) R_z itself where the envs shape ``reward`` (``info["spec_reward"]``); None: unshaped."""
     privileged: np.ndarray | None = None
     """(N, p) critic-only vectors of ``obs`` (``info["privileged"]``); None where not asked for."""
+    applied: np.ndarray | None = None
+    """(N,) the decision whose action was applied in this step (``info["applied_decision"]``,
+    −1: idle); with ``privileged`` only."""
 
     @property
     def done(self) -> np.ndarray:
@@ -104,6 +107,7 @@ class SerialEnvs:
                          np.zeros(n, bool), np.zeros(n, bool), np.zeros(n, bool),
                          np.full(n, np.nan))
         spec_reward = np.zeros(n)
+        applied = np.full(n, -1, dtype=np.int64)
         for i in range(n) if active is None else np.flatnonzero(active):
             obs, rew, term, trunc, info = self.envs[i].step(actions[i])
             res.obs[i] = np.asarray(obs, dtype=np.float32).reshape(-1)
@@ -113,11 +117,12 @@ class SerialEnvs:
                 res.spec_reward = spec_reward
             if self.privileged_dim:
                 self._priv[i] = info["privileged"]
+                applied[i] = info["applied_decision"]
             if term or trunc:
                 res.success[i] = bool(info.get("is_success", False))
                 res.robustness[i] = float(info.get("robustness", np.nan))
         if self.privileged_dim:
-            res.privileged = self._priv.copy()
+            res.privileged, res.applied = self._priv.copy(), applied
         return res
 
     def privileged(self) -> np.ndarray | None:
@@ -185,7 +190,8 @@ class VectorEnvs:
         return StepResult(np.asarray(obs, dtype=np.float32), np.asarray(rew, dtype=np.float64),
                           np.asarray(term, dtype=bool), np.asarray(trunc, dtype=bool), success, rho,
                           None if spec_reward is None else np.asarray(spec_reward, dtype=np.float64),
-                          self.privileged())
+                          self.privileged(),
+                          None if "applied_decision" not in info else np.asarray(info["applied_decision"], np.int64))
 
     def privileged(self) -> np.ndarray | None:
         return None if self._priv is None else np.array(self._priv, dtype=np.float32)

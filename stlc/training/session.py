@@ -72,11 +72,15 @@ class Session:
         self.priv_dim = self._privileged_dim(envs)
         if self.cfg.critic_input == "plant":
             from stlc.env.privileged import DELAY_ENTRIES
-            from stlc.training.applied_state import AppliedStateRows
+            from stlc.training.applied_state import AppliedInputRows, AppliedStateRows
 
             self.priv_dim -= DELAY_ENTRIES   # the critic reads the plant's state and flags, not the delays
-            self.applied = AppliedStateRows(self.S, self.cfg.d_sc + self.cfg.d_ca, self.obs_dim,
-                                            self.act_dim, self.priv_dim)
+            if self.cfg.delay_model == "fixed":
+                self.applied = AppliedStateRows(self.S, self.cfg.d_sc + self.cfg.d_ca, self.obs_dim,
+                                                self.act_dim, self.priv_dim)
+            else:   # delays that change: credit the decision the τd-MDP reports as applied
+                self.applied = AppliedInputRows(self.S, self.cfg.d_sc_max + self.cfg.d_ca_max, self.obs_dim,
+                                                self.act_dim, self.priv_dim)
         self.low, self.high = act_space.low.astype(np.float32), act_space.high.astype(np.float32)
         spec_text = getattr(getattr(getattr(self.spec, "checked", None), "module", None), "source", "")
         self.run_info.setdefault("spec_sha256", sha256_text(spec_text or ""))
@@ -240,13 +244,18 @@ class Session:
 
     def _store(self, obs: np.ndarray, action: np.ndarray, res: Any) -> None:
         """Put step k's transition in the replay buffer (``critic_input = "plant"``: the row of
-        decision k − D, relabelled to the state at which its action was applied)."""
+        decision k − D, relabelled to the state at which its action was applied; under changing
+        delays the row of the decision applied in the last step)."""
         reward = res.reward.astype(np.float32)
         if self.applied is not None:
-            row = self.applied.push(obs, action, reward, res.obs, res.terminated, res.truncated,
-                                    self.priv, res.privileged)
+            args = (obs, action, reward, res.obs, res.terminated, res.truncated, self.priv, res.privileged)
+            if self.cfg.delay_model == "fixed":
+                row = self.applied.push(*args)
+                rows = [] if row is None else [row]
+            else:
+                rows = self.applied.push(*args, res.applied)
             self.priv = res.privileged
-            if row is not None:
+            for row in rows:
                 extra = {"truncated": row.truncated} if self.cfg.n_step > 1 else {}
                 self.buffer.add(row.obs, row.act, row.rew, row.next_obs, row.terminated,
                                 priv=row.priv, next_priv=row.next_priv, **extra)

@@ -52,10 +52,15 @@ def test_idle_action_is_applied_until_the_first_decision_lands(integrator_spec):
 
 def latest_packet(actions: np.ndarray, delays: np.ndarray, idle: float) -> list[float]:
     """Brute force of the documented rule: u_t = a_j with j = max{k <= t : k + D_k <= t}."""
+    return [actions[j] if j >= 0 else idle for j in latest_index(delays)]
+
+
+def latest_index(delays: np.ndarray) -> list[int]:
+    """j of that rule at each t, −1 where nothing has arrived."""
     out = []
-    for t in range(len(actions)):
+    for t in range(len(delays)):
         arrived = [k for k in range(t + 1) if k + delays[k] <= t]
-        out.append(actions[max(arrived)] if arrived else idle)
+        out.append(max(arrived) if arrived else -1)
     return out
 
 
@@ -67,8 +72,12 @@ def test_delay_line_follows_latest_packet_rule(d, data):
     actions = np.arange(1.0, steps + 1)
     line = DelayLine(1, 1, d, np.array([-7.0]))
     line.reset()
-    got = [float(line.send(k, np.array([[actions[k]]]), delays[k:k + 1])[0, 0]) for k in range(steps)]
+    got, applied = [], []
+    for k in range(steps):
+        got.append(float(line.send(k, np.array([[actions[k]]]), delays[k:k + 1])[0, 0]))
+        applied.append(int(line.applied[0]))
     assert got == latest_packet(actions, delays, -7.0)
+    assert applied == latest_index(delays)
 
 
 @settings(max_examples=40, deadline=None)
@@ -82,6 +91,8 @@ def test_constant_delay_fast_path_equals_the_general_rule(d, seed):
     for k in range(3 * (d + 1) + 2):
         a = rng.normal(size=(4, 2))
         np.testing.assert_array_equal(fast.send(k, a), general.send(k, a, delays))
+        np.testing.assert_array_equal(fast.applied, general.applied)
+        np.testing.assert_array_equal(fast.applied, np.where(k >= delays, k - delays, -1))
 
 
 def test_out_of_order_packets_hand_checked():

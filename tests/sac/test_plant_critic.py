@@ -20,8 +20,9 @@ from stlc.errors import UsageError
 from stlc.sac.agent import STATS, SACAgent
 from stlc.sac.buffer import FullBatch
 from stlc.sac.plain import PlainSAC, sample
-from stlc.training.applied_state import AppliedStateRows
+from stlc.training.applied_state import AppliedInputRows, AppliedStateRows
 from test_plain_vs_fast import assert_same
+from tests.short_spec import SHORT_ROBOT_SPEC
 
 
 # ---------------------------------------------------------------------- the relabelled rows
@@ -73,12 +74,123 @@ def test_lanes_that_drift_apart_are_refused() -> None:
         rows.push(z, z, np.zeros(2), z, no, no, s, s)
 
 
-SPEC = """\
-signal x, y, theta
-region1 = 3.75 <= x <= 5 and 3.75 <= y <= 5
-region2 = 3.75 <= x <= 5 and 1.25 <= y <= 2.5
-spec G[0,10] (F[0,2] region1 and F[0,2] region2)
-"""
+def reference_input_rows(episodes: list[dict[str, np.ndarray]]) -> list[tuple[np.ndarray, ...]]:
+    """Per-step delays, from the definition: plant step t gives a row when every lane applies some
+    decision j(t) ≥ 0; next_obs is ẑ_{j(t+1)}, or ẑ_{j(t)+1} at the episode's last step."""
+    out = []
+    for ep in episodes:
+        L, lanes = ep["applied"].shape
+        for t in range(L):
+            j = ep["applied"][t]
+            if (j < 0).any():
+                continue
+            rows = np.arange(lanes)
+            nxt = ep["obs"][ep["applied"][t + 1], rows] if t + 1 < L else ep["next_obs"][j, rows]
+            out.append((ep["obs"][j, rows], ep["act"][j, rows], ep["rew"][t], nxt, ep["term"][t], ep["trunc"][t],
+                        ep["state"][t][:, :-2], ep["state"][t + 1][:, :-2]))
+    return out
+
+
+def newest_packet(delays: np.ndarray) -> np.ndarray:
+    """j(t) = max{k ≤ t : k + D_k ≤ t} per lane (−1 before the first arrival), by brute force."""
+    L, lanes = delays.shape
+    out = np.full((L, lanes), -1)
+    for i in range(lanes):
+        for t in range(L):
+            arrived = [k for k in range(t + 1) if k + delays[k, i] <= t]
+            out[t, i] = max(arrived) if arrived else -1
+    return out
+
+
+@settings(max_examples=60, deadline=None)
+@given(d=st.integers(0, 5), lanes=st.integers(1, 3), lengths=st.lists(st.integers(1, 12), min_size=1, max_size=3),
+       terminate=st.booleans(), seed=st.integers(0, 10_000))
+def test_per_step_rows_credit_the_decision_the_actuator_applies(d: int, lanes: int, lengths: list[int],
+                                                                terminate: bool, seed: int) -> None:
+    gen = np.random.default_rng(seed)
+    rows = AppliedInputRows(lanes, d, 2, 1, state_dim=3)
+    episodes, got = [], []
+    for L in lengths:
+        ep = {"obs": gen.normal(size=(L, lanes, 2)), "act": gen.normal(size=(L, lanes, 1)),
+              "rew": gen.normal(size=(L, lanes)), "next_obs": gen.normal(size=(L, lanes, 2)),
+              "state": gen.normal(size=(L + 1, lanes, 5)), "applied": newest_packet(gen.integers(0, d + 1, (L, lanes))),
+              "term": np.zeros((L, lanes), bool), "trunc": np.zeros((L, lanes), bool)}
+        (ep["term"] if terminate else ep["trunc"])[L - 1] = True
+        episodes.append(ep)
+        for t in range(L):
+            got += [tuple(r) for r in rows.push(ep["obs"][t], ep["act"][t], ep["rew"][t], ep["next_obs"][t],
+                                                ep["term"][t], ep["trunc"][t], ep["state"][t], ep["state"][t + 1],
+                                                ep["applied"][t])]
+    want = reference_input_rows(episodes)
+    assert len(got) == len(want)
+    for g, w in zip(got, want):
+        for a, b in zip(g, w):
+            np.testing.assert_allclose(np.asarray(a, np.float64), np.asarray(b, np.float64), rtol=1e-6)
+
+
+@settings(max_examples=30, deadline=None)
+@given(D=st.integers(0, 4), L=st.integers(1, 10), seed=st.integers(0, 1000))
+def test_with_constant_delays_the_per_step_rows_are_the_fixed_delay_rows(D: int, L: int, seed: int) -> None:
+    gen = np.random.default_rng(seed)
+    fixed, general = AppliedStateRows(2, D, 2, 1, 3), AppliedInputRows(2, D + 1, 2, 1, 3)
+    a, b = [], []
+    z = gen.normal(size=(L + 1, 2, 2))           # ẑ_0 … ẑ_L: a step's next_obs is the next step's obs
+    for t in range(L):
+        args = (z[t], gen.normal(size=(2, 1)), gen.normal(size=2), z[t + 1],
+                np.zeros(2, bool), np.full(2, t == L - 1), gen.normal(size=(2, 5)), gen.normal(size=(2, 5)))
+        row = fixed.push(*args)
+        a += [] if row is None else [row]
+        b += general.push(*args, np.full(2, t - D if t >= D else -1))
+    assert len(a) == len(b) == max(L - D, 0)
+    for x, y in zip(a, b):
+        for u, v in zip(x, y):
+            np.testing.assert_array_equal(u, v)
+
+
+def test_an_applied_decision_outside_the_window_is_refused() -> None:
+    rows = AppliedInputRows(1, 2, 1, 1, 1)
+    z, s, no = np.zeros((1, 1)), np.zeros((1, 3)), np.zeros(1, bool)
+    with pytest.raises(ValueError, match="outside"):
+        rows.push(z, z, np.zeros(1), z, no, no, s, s, np.array([1]))     # decision 1 at step 0
+
+
+SPEC = SHORT_ROBOT_SPEC
+
+
+def test_per_step_delays_in_the_taud_mdp_credit_the_applied_decision() -> None:
+    """The τd-MDP with per-step delays: info["applied_decision"] names the decision whose action the
+    plant received, and each row's action is the input applied at the row's plant state."""
+    from stlc.env.robot import TwoWheeledRobotBatch
+    from stlc.env.vector import TauDMDPVectorEnv
+
+    spec, n = stlc.loads(SPEC), 2
+    plant = TwoWheeledRobotBatch(n)
+    env = TauDMDPVectorEnv(plant, spec, (0, 2), (0, 3), 2, 3, privileged=True, delay_model="step")
+    applied_u: list[np.ndarray] = []
+    step = plant.step
+    plant.step = lambda u: (applied_u.append(np.array(u, dtype=np.float64)), step(u))[1]  # type: ignore[method-assign]
+    obs, info = env.reset(seed=5)
+    n_state = len(spec.signals) + int(env.engine.tracker.M)
+    rows = AppliedInputRows(n, 5, obs.shape[1], 2, n_state)
+    gen, priv, acts, states, js, emitted = np.random.default_rng(1), info["privileged"], [], [info["privileged"]], [], []
+    for t in range(env.engine.T):
+        a = gen.uniform(env.single_action_space.low, env.single_action_space.high, (n, 2)).astype(np.float32)
+        next_obs, r, term, trunc, info = env.step(a)
+        acts.append(a)
+        js.append(info["applied_decision"])
+        states.append(info["privileged"])
+        emitted += rows.push(obs, a, r, next_obs, term, trunc, priv, info["privileged"], info["applied_decision"])
+        obs, priv = next_obs, info["privileged"]
+    js = np.array(js)
+    for t in range(env.engine.T):                       # the reported decision is what the plant got
+        for i in range(n):
+            if js[t, i] >= 0:
+                np.testing.assert_allclose(applied_u[t][i], acts[js[t, i]][i], rtol=1e-6)
+    steps = [t for t in range(env.engine.T) if (js[t] >= 0).all()]
+    assert len(emitted) == len(steps) and len(steps) > env.engine.T - 8
+    for t, row in zip(steps, emitted):
+        np.testing.assert_allclose(row.act, np.stack([acts[js[t, i]][i] for i in range(n)]))
+        np.testing.assert_allclose(row.priv, states[t][:, :n_state])
 
 
 @pytest.mark.parametrize("d_sc, d_ca", [(0, 0), (1, 2), (3, 4)])
@@ -203,8 +315,6 @@ def test_mismatched_batches_and_configs_are_refused() -> None:
             FullBatch(*b[:5]))
     with pytest.raises(ValueError, match="needs priv_dim > 0"):
         SACAgent(3, 1, -1.0, 1.0, TrainConfig(hidden=4, critic_input="plant"))
-    with pytest.raises(UsageError, match="needs constant delays"):
-        TrainConfig(critic_input="plant").replace(delay_model="step")
     with pytest.raises(UsageError, match="two different critics"):
         TrainConfig(learner="plain").replace(critic_input="plant", critic_privileged=True)
     with pytest.raises(UsageError, match="critic_input must be one of"):

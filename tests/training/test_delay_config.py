@@ -8,13 +8,9 @@ import stlc
 from stlc.config import TrainConfig, from_mapping
 from stlc.errors import UsageError
 from stlc.training.envs import EnvFactory, batch_factory
+from tests.short_spec import SHORT_ROBOT_SPEC
 
-SPEC = """\
-signal x, y, theta
-region1 = 3.75 <= x <= 5 and 3.75 <= y <= 5
-region2 = 3.75 <= x <= 5 and 1.25 <= y <= 2.5
-spec G[0,10] (F[0,2] region1 and F[0,2] region2)
-"""
+SPEC = SHORT_ROBOT_SPEC
 
 
 def test_fixed_delays_are_the_paper_s() -> None:

@@ -14,13 +14,9 @@ from stlc.training.envs import EnvFactory, batch_factory, for_evaluation
 from stlc.training.loop import train
 from stlc.training.session import Session
 from test_loop_fakes import BandEnv
+from tests.short_spec import SHORT_ROBOT_SPEC
 
-SPEC = """\
-signal x, y, theta
-region1 = 3.75 <= x <= 5 and 3.75 <= y <= 5
-region2 = 3.75 <= x <= 5 and 1.25 <= y <= 2.5
-spec G[0,10] (F[0,2] region1 and F[0,2] region2)
-"""
+SPEC = SHORT_ROBOT_SPEC
 SHAPED = TrainConfig(reward_shaping="robustness", shaping_scale=2.0, shaping_rho_scale=5.0, d_sc=1, d_ca=1,
                      d_sc_max=2, d_ca_max=2)
 

@@ -20,13 +20,9 @@ from stlc.training import checkpoint
 from stlc.training.envs import EnvFactory
 from stlc.training.loop import train
 from test_loop_fakes import BandEnv
+from tests.short_spec import SHORT_ROBOT_SPEC
 
-SPEC = """\
-signal x, y, theta
-region1 = 3.75 <= x <= 5 and 3.75 <= y <= 5
-region2 = 3.75 <= x <= 5 and 1.25 <= y <= 2.5
-spec G[0,10] (F[0,2] region1 and F[0,2] region2)
-"""
+SPEC = SHORT_ROBOT_SPEC
 CFG = TrainConfig(steps=48, hidden=16, buffer_size=100, batch_size=8, learning_starts=6,
                   eval_every=24, eval_episodes=2, checkpoint_every=24, threads=1, d_sc=1, d_ca=1,
                   d_sc_max=2, d_ca_max=2)
@@ -45,6 +41,8 @@ SWITCHES: dict[str, dict[str, Any]] = {
     "actor_average_plain": {"actor_average": 0.05, "learner": "plain", "update_order": "sequential"},
     "critic_input_plant_plain": {"critic_input": "plant", "learner": "plain", "n_step": 3,
                                  "update_order": "sequential"},
+    "critic_input_plant_step_delays": {"critic_input": "plant", "delay_model": "step", "n_step": 2},
+    "critic_input_plant_episode_delays": {"critic_input": "plant", "delay_model": "episode"},
 }
 BAND_SWITCHES = ("n_step", "n_step_plain_sequential", "alpha_min", "critic_layernorm")
 
