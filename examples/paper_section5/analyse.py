@@ -106,10 +106,18 @@ def difference_ci(a: np.ndarray, b: np.ndarray, samples: int = 10_000, seed: int
     return float(a.mean() - b.mean()), float(lo), float(hi)
 
 
-def verdict(diff: tuple[float, float, float]) -> str:
-    d, lo, hi = diff
+MIN_SEEDS = 3
+"""Fewer seeds than this on either side give the difference but no verdict (a bootstrap of one or
+two seeds is no interval)."""
+
+
+def verdict(a: np.ndarray, b: np.ndarray) -> str:
+    """mean(a) − mean(b), its interval and what it says; no verdict on too few seeds."""
+    d, lo, hi = difference_ci(a, b)
+    if min(a.size, b.size) < MIN_SEEDS:
+        return f"{d:+.2f} (n = {a.size} vs {b.size}: too few seeds for a verdict)"
     word = "holds" if lo > 0 else ("reversed" if hi < 0 else "not resolved (interval spans 0)")
-    return f"{d:+.2f} [{lo:+.2f}, {hi:+.2f}]: {word}"
+    return f"{d:+.2f} [{lo:+.2f}, {hi:+.2f}]: {word} (n = {a.size} vs {b.size})"
 
 
 def last_common(a: Curves, b: Curves) -> int | None:
@@ -135,13 +143,13 @@ def claims(data: dict[tuple[str, str], Curves]) -> str:
             o = data.get((source, other))
             if p is None or o is None or (step := last_common(p, o)) is None:
                 continue
-            lines.append(f"| {source} | {text} | {verdict(difference_ci(at(p, step), at(o, step)))} "
+            lines.append(f"| {source} | {text} | {verdict(at(p, step), at(o, step))} "
                          f"| {step // 1000}k |")
         t = data.get((source, "tau_mdp"))
         if p is not None and t is not None and early_return(t).size and early_return(p).size:
             lines.append(f"| {source} | 3. the τ-MDP's return rises faster early (mean return over "
                          f"the evaluations ≤ {EARLY // 1000}k) | "
-                         f"{verdict(difference_ci(early_return(t), early_return(p)))} | ≤ {EARLY // 1000}k |")
+                         f"{verdict(early_return(t), early_return(p))} | ≤ {EARLY // 1000}k |")
     return "\n".join(lines)
 
 
