@@ -17,7 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
-from stlc.sweep.report import Curves, read_sweep, write_results_block
+from stlc.sweep.report import Curves, evaluated_at, read_sweep, write_results_block
 
 HERE = Path(__file__).resolve().parent
 BASELINE = "authors"
@@ -65,9 +65,7 @@ def target(c: Curves) -> str:
 
 
 def cell(c: Curves, step: int) -> str:
-    hit = np.flatnonzero(c.steps == step)
-    v = c.success[:, hit[0]] if hit.size else np.zeros(0)
-    v = v[~np.isnan(v)]
+    v = evaluated_at(c, step)
     if v.size == 0:
         return "–"
     few = "" if v.size == len(c.seeds) else f", n={v.size}"

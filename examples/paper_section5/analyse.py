@@ -15,7 +15,8 @@ from pathlib import Path
 
 import numpy as np
 
-from stlc.sweep.report import Curves, bootstrap_ci, read_reference, read_sweep, write_results_block
+from stlc.sweep.report import (Curves, bootstrap_ci, evaluated_at as at, read_reference, read_sweep,
+                               write_results_block)
 
 HERE = Path(__file__).resolve().parent
 AUTHORS = HERE / "authors_results"
@@ -45,12 +46,6 @@ def load(folder: Path) -> dict[tuple[str, str], Curves]:
     for variant, (theirs, _) in VARIANTS.items():
         out[("published", variant)] = read_reference(variant, AUTHORS / theirs)
     return out
-
-
-def at(c: Curves, step: int, metric: str = "success") -> np.ndarray:
-    values = c.success if metric == "success" else c.returns
-    hit = np.flatnonzero(c.steps == step)
-    return values[:, hit[0]][~np.isnan(values[:, hit[0]])] if hit.size else np.zeros(0)
 
 
 def cell(v: np.ndarray) -> str:

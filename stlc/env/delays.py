@@ -192,12 +192,13 @@ class DelayLine:
         self._constant: np.ndarray | None = None
         self._same: int | None = None
         self.u = np.zeros((n_envs, n_u))
-        self.applied = np.full(n_envs, -1, dtype=np.int64)
+        self._k = -1                                     # the step of the latest send (−1: none yet)
+        self._age_sent = np.zeros(n_envs, dtype=np.int64)   # per-step delays: age of the applied decision
 
     def reset(self, constant: np.ndarray | None = None) -> None:
         """Empty the line; ``constant`` (N,) fixes each env's total delay for the episode."""
         self.u[:] = self.idle
-        self.applied.fill(-1)
+        self._k = -1
         if constant is None:
             self._constant = self._same = None
             self._arrival.fill(np.iinfo(np.int64).max)   # empty slots never arrive
@@ -213,8 +214,7 @@ class DelayLine:
             else:
                 self._acts[self._rows, (k + self._constant) % self.slots] = a
             np.copyto(self.u, self._acts[:, k % self.slots])
-            np.subtract(k, self._constant, out=self.applied)
-            self.applied[self.applied < 0] = -1
+            self._k = k
             return self.u
         assert delay is not None
         s = k % self.slots
@@ -227,6 +227,16 @@ class DelayLine:
         got = self._arrived[self._rows, newest]
         self.u[:] = self._acts[self._rows, newest]
         self.u[~got] = self.idle                                   # nothing arrived yet: idle input
-        np.subtract(k, self._key[self._rows, newest], out=self.applied)
-        self.applied[~got] = -1
+        self._age_sent = self._key[self._rows, newest]             # slots (never arrived) where idle
+        self._k = k
         return self.u
+
+    @property
+    def applied(self) -> np.ndarray:
+        """(N,) the step j of the decision applied at the latest ``send`` (u_k = a_j), −1 for the idle
+        input; derived on demand, so the per-step ``send`` pays nothing for it."""
+        if self._k < 0:
+            return np.full(len(self._rows), -1, dtype=np.int64)
+        age = self._constant if self._constant is not None else self._age_sent
+        j = self._k - age
+        return np.where((j >= 0) & (age < self.slots), j, -1)

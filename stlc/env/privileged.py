@@ -28,7 +28,7 @@ def applied_decision(engine: Any) -> np.ndarray:
     """(N,) the step j of the decision whose action the actuator applied in the latest step
     (u_k = a_j; −1: the idle input), a copy: which decision a critic on the applied action must
     credit (``info["applied_decision"]``, with the privileged vector)."""
-    return engine.line.applied.copy()
+    return engine.line.applied
 
 
 def privileged_dim(engine: Any) -> int:

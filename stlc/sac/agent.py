@@ -48,8 +48,8 @@ from torch import Tensor
 from stlc.sac.buffer import Batch, FullBatch
 from stlc.config import TrainConfig
 from stlc.sac.fused import LOG_STD_MAX, LOG_STD_MIN, FlatAdam
-from stlc.sac.networks import (FlatParams, SeedGenerators, action_box, derived_seed, init_mlp_, mlp_forward,
-                               mlp_shapes)
+from stlc.sac.networks import (FlatParams, SeedGenerators, action_box, critic_width, derived_seed, init_mlp_,
+                               mlp_forward, mlp_shapes)
 from stlc.sac.sequential import SequentialWorkspace, update_sequential
 from stlc.sac.workspace import Workspace
 
@@ -82,7 +82,7 @@ class SACAgent(SeedGenerators):
         if self.reads_plant != (priv_dim > 0):
             raise ValueError("SACAgent: critic_input = \"plant\" needs priv_dim > 0 (the plant state's width), "
                              f"and priv_dim is for that critic only; got priv_dim = {priv_dim}")
-        self.critic_obs_dim = priv_dim if self.reads_plant else obs_dim
+        self.critic_obs_dim = critic_width(obs_dim, act_dim, priv_dim, config) - act_dim
         """Width of the critics' state input: ẑ, or the plant's state where the action is applied."""
         self.device = torch.device(device if device is not None else config.device)
         self.dtype = dtype

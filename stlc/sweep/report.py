@@ -152,9 +152,13 @@ def checkpoints(curves: Sequence[Curves], every: int = EVERY) -> list[int]:
     return [steps[i] for i in pick]
 
 
-def _at(c: Curves, step: int) -> np.ndarray:
+def evaluated_at(c: Curves, step: int, metric: str = "success") -> np.ndarray:
+    """The seeds' ``metric`` (success or returns) at evaluation ``step``, seeds that have not got
+    there left out (empty if none has)."""
+    values = c.success if metric == "success" else c.returns
     hit = np.flatnonzero(c.steps == step)
-    return c.success[:, hit[0]] if hit.size else np.full(len(c.seeds), np.nan)
+    column = values[:, hit[0]] if hit.size else np.zeros(0)
+    return column[~np.isnan(column)]
 
 
 @dataclass(frozen=True)
@@ -170,8 +174,8 @@ def summarise(c: Curves, columns: Sequence[int]) -> Row:
     nums: dict[str, float] = {}
     cells["seeds"] = f"{len(c.seeds)}" if c.reference or c.target is None else f"{c.done()}/{len(c.seeds)}"
     for step in columns:
-        v = _at(c, step)
-        n = int((~np.isnan(v)).sum())
+        v = evaluated_at(c, step)
+        n = v.size
         key = f"{step // 1000}k" if step >= 1000 else str(step)
         if n == 0:
             cells[key] = "–"

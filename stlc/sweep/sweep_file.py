@@ -27,6 +27,7 @@ from __future__ import annotations
 
 import re
 from dataclasses import dataclass
+from itertools import zip_longest
 from pathlib import Path
 from typing import Any, Mapping
 
@@ -179,13 +180,10 @@ def load(path: str | Path) -> Sweep:
     specs = _check_specs(path, trials)
     _check_envs(path, trials, specs)
     if order == "seeds":   # the k-th seed of every variant before the (k+1)-th of any
-        rank = {id(t): i for i, t in enumerate(trials)}
-        nth: dict[str, int] = {}
-        place = {}
+        per_variant: dict[str, list[Trial]] = {}
         for t in trials:
-            place[id(t)] = nth.get(t.variant, 0)
-            nth[t.variant] = place[id(t)] + 1
-        trials.sort(key=lambda t: (place[id(t)], rank[id(t)]))
+            per_variant.setdefault(t.variant, []).append(t)
+        trials = [t for kth in zip_longest(*per_variant.values()) for t in kth if t is not None]
     return Sweep(path, tuple(trials), tuple(variants), retries)
 
 

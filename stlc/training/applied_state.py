@@ -40,6 +40,11 @@ class Row(NamedTuple):
     next_priv: np.ndarray
 
 
+def _lanes_drifted() -> UsageError:
+    return UsageError("critic_input = \"plant\" needs every lane to start and end its episodes "
+                      "together (fixed-length episodes, as the τd-MDP's); lanes drifted apart")
+
+
 class AppliedStateRows:
     """Holds the last D decisions of each lane and emits the row of decision k at decision k + D.
 
@@ -48,10 +53,10 @@ class AppliedStateRows:
 
     >>> rows = AppliedStateRows(n_lanes=1, delay=1, obs_dim=1, act_dim=1, state_dim=1)
     >>> z, s = np.zeros((1, 1)), np.zeros((1, 2))
-    >>> rows.push(z, z, np.ones(1), z, np.zeros(1, bool), np.zeros(1, bool), s, s) is None
-    True
-    >>> rows.push(z, z, np.full(1, 2.0), z, np.zeros(1, bool), np.zeros(1, bool), s, s).rew
-    array([2.])
+    >>> rows.push(z, z, np.ones(1), z, np.zeros(1, bool), np.zeros(1, bool), s, s)
+    []
+    >>> rows.push(z, z, np.full(1, 2.0), z, np.zeros(1, bool), np.zeros(1, bool), s, s)[0].rew
+    array([2.], dtype=float32)
     """
 
     def __init__(self, n_lanes: int, delay: int, obs_dim: int, act_dim: int, state_dim: int) -> None:
@@ -61,31 +66,31 @@ class AppliedStateRows:
         self._obs = np.zeros((slots, n_lanes, obs_dim), np.float32)
         self._act = np.zeros((slots, n_lanes, act_dim), np.float32)
         self._next_obs = np.zeros((slots, n_lanes, obs_dim), np.float32)
+        self._lanes = np.arange(n_lanes)
         self._taken = np.zeros(n_lanes, np.int64)   # decisions taken in each lane's current episode
 
     def push(self, obs: np.ndarray, act: np.ndarray, rew: np.ndarray, next_obs: np.ndarray,
              terminated: np.ndarray, truncated: np.ndarray, priv: np.ndarray,
-             next_priv: np.ndarray) -> Row | None:
+             next_priv: np.ndarray, applied: np.ndarray | None = None) -> list[Row]:
         """Record decision j of every lane (``priv``: the privileged vector before step j,
-        ``next_priv`` after it); the row of decision j − D, or None while no lane has one."""
-        j = self._taken
+        ``next_priv`` after it); the row of decision j − D, none while no lane has one.
+        ``applied`` (the decision the τd-MDP reports as applied) is j − D here and not needed."""
+        j, lanes = self._taken, self._lanes
         slot = j % (self.delay + 1)
-        lanes = np.arange(len(j))
         self._obs[slot, lanes], self._act[slot, lanes], self._next_obs[slot, lanes] = obs, act, next_obs
         ready = j >= self.delay
         ended = np.asarray(terminated, bool) | np.asarray(truncated, bool)
         self._taken = np.where(ended, 0, j + 1)
         if not ready.any():
-            return None
+            return []
         if not ready.all():
-            raise UsageError("critic_input = \"plant\" needs every lane to start and end its episodes "
-                             "together (fixed-length episodes, as the τd-MDP's); lanes drifted apart")
+            raise _lanes_drifted()
         old = (j - self.delay) % (self.delay + 1)
         k = self.state_dim
-        return Row(self._obs[old, lanes].copy(), self._act[old, lanes].copy(), np.asarray(rew, np.float32),
-                   self._next_obs[old, lanes].copy(), np.asarray(terminated, bool),
-                   np.asarray(truncated, bool), np.asarray(priv)[:, :k].astype(np.float32),
-                   np.asarray(next_priv)[:, :k].astype(np.float32))
+        return [Row(self._obs[old, lanes].copy(), self._act[old, lanes].copy(), np.asarray(rew, np.float32),
+                    self._next_obs[old, lanes].copy(), np.asarray(terminated, bool),
+                    np.asarray(truncated, bool), np.asarray(priv)[:, :k].astype(np.float32),
+                    np.asarray(next_priv)[:, :k].astype(np.float32))]
 
     def clear(self) -> None:
         """Forget the pending decisions (a fresh start of every lane's episode, e.g. on resume)."""
@@ -130,9 +135,12 @@ class AppliedInputRows:
         if live.size and (live.min() < 0 or live.max() > self.slots - 2):
             raise ValueError(f"applied decisions {applied.tolist()} at step {self._t} are outside "
                              f"[t − d, t] (d = {self.slots - 2})")
+        if self._pending is not None and (applied < self._pending[0]).any():
+            raise ValueError(f"applied decisions {applied.tolist()} at step {self._t} are older than the "
+                             f"last step's {self._pending[0].tolist()} (the newest-packet rule never goes back)")
         rows = []
-        if self._pending is not None:
-            rows += self._finish(self._pending, self._obs[applied % self.slots, self._lanes], applied >= 0)
+        if self._pending is not None:   # step t − 1's row: its next decision is j(t)
+            rows += self._finish(self._pending, self._obs[applied % self.slots, self._lanes])
         k = self.state_dim
         self._pending = (applied, np.asarray(rew, np.float32), np.asarray(terminated, bool),
                          np.asarray(truncated, bool), np.asarray(priv)[:, :k].astype(np.float32),
@@ -142,17 +150,17 @@ class AppliedInputRows:
             self._t += 1
             return rows
         if not ended.all():
-            raise UsageError("critic_input = \"plant\" needs every lane to start and end its episodes "
-                             "together (fixed-length episodes, as the τd-MDP's); lanes drifted apart")
-        j = applied
-        rows += self._finish(self._pending, self._next_obs[j % self.slots, self._lanes], j >= 0)
+            raise _lanes_drifted()
+        rows += self._finish(self._pending, self._next_obs[applied % self.slots, self._lanes])
         self.clear()
         return rows
 
-    def _finish(self, pending: tuple[np.ndarray, ...], next_obs: np.ndarray, next_known: np.ndarray) -> list[Row]:
+    def _finish(self, pending: tuple[np.ndarray, ...], next_obs: np.ndarray) -> list[Row]:
+        """Step t's row with ``next_obs`` for its next decision; none where some lane's input was
+        idle (the rings are shared; once a decision has arrived the next step's is one too)."""
         j, rew, term, trunc, priv, next_priv = pending
-        if not (j >= 0).all() or not next_known.all():
-            return []      # some lane's input was idle: no row for this step (the rings are shared)
+        if not (j >= 0).all():
+            return []
         s = j % self.slots
         return [Row(self._obs[s, self._lanes].copy(), self._act[s, self._lanes].copy(), rew, next_obs.copy(),
                     term, trunc, priv, next_priv)]

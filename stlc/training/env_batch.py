@@ -107,7 +107,7 @@ class SerialEnvs:
                          np.zeros(n, bool), np.zeros(n, bool), np.zeros(n, bool),
                          np.full(n, np.nan))
         spec_reward = np.zeros(n)
-        applied = np.full(n, -1, dtype=np.int64)
+        applied = np.full(n, -1, dtype=np.int64) if self.privileged_dim else None
         for i in range(n) if active is None else np.flatnonzero(active):
             obs, rew, term, trunc, info = self.envs[i].step(actions[i])
             res.obs[i] = np.asarray(obs, dtype=np.float32).reshape(-1)
@@ -117,7 +117,7 @@ class SerialEnvs:
                 res.spec_reward = spec_reward
             if self.privileged_dim:
                 self._priv[i] = info["privileged"]
-                applied[i] = info["applied_decision"]
+                applied[i] = info["applied_decision"]  # type: ignore[index]
             if term or trunc:
                 res.success[i] = bool(info.get("is_success", False))
                 res.robustness[i] = float(info.get("robustness", np.nan))

@@ -115,14 +115,11 @@ def _learner_of(weights: dict[str, Any], cfg: Any, obs_dim: int, act_dim: int, a
                 seeds: list[int]) -> Any:
     """The learner a checkpoint was written by, with its critic's width (a privileged or plant
     critic reads more or other inputs than ẑ), so its whole state loads."""
-    from stlc.sac.agent import SACAgent
-    from stlc.sac.plain import PlainSAC
+    from stlc.sac import build_learner
 
     width = int(weights["critic.w0"].shape[-1]) if "critic.w0" in weights else obs_dim + act_dim
     priv_dim = width - act_dim - (obs_dim if cfg.critic_input == "observation" else 0)
-    make = PlainSAC if cfg.learner == "plain" else SACAgent
-    extra = {"priv_dim": priv_dim} if priv_dim > 0 else {}
-    return make(obs_dim, act_dim, act_space.low, act_space.high, cfg, seeds=seeds, device=cfg.device, **extra)
+    return build_learner(obs_dim, act_dim, act_space.low, act_space.high, cfg, seeds, max(priv_dim, 0))
 
 
 def evaluate_run(run_dir: str | Path, which: str = "latest", *, episodes: int | None = None,

@@ -153,14 +153,10 @@ class Session:
         return buf.sample(self.cfg.batch_size)
 
     def _agent(self) -> Any:
-        make = self.make_agent
-        if make is None and self.cfg.learner == "plain":
-            from stlc.sac.plain import PlainSAC as make
-        elif make is None:
-            from stlc.sac.agent import SACAgent as make
-        extra = {"priv_dim": self.priv_dim} if self.priv_dim else {}
-        return make(self.obs_dim, self.act_dim, self.low, self.high, self.cfg,
-                    seeds=self.seeds, device=self.cfg.device, **extra)
+        from stlc.sac import build_learner
+
+        return build_learner(self.obs_dim, self.act_dim, self.low, self.high, self.cfg, self.seeds,
+                             self.priv_dim, make=self.make_agent)
 
     def _buffer(self) -> Any:
         make = self.make_buffer
@@ -248,12 +244,8 @@ class Session:
         delays the row of the decision applied in the last step)."""
         reward = res.reward.astype(np.float32)
         if self.applied is not None:
-            args = (obs, action, reward, res.obs, res.terminated, res.truncated, self.priv, res.privileged)
-            if self.cfg.delay_model == "fixed":
-                row = self.applied.push(*args)
-                rows = [] if row is None else [row]
-            else:
-                rows = self.applied.push(*args, res.applied)
+            rows = self.applied.push(obs, action, reward, res.obs, res.terminated, res.truncated,
+                                     self.priv, res.privileged, res.applied)
             self.priv = res.privileged
             for row in rows:
                 extra = {"truncated": row.truncated} if self.cfg.n_step > 1 else {}

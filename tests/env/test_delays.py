@@ -7,6 +7,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from plants import Integrator
+from tests.reference.delays import latest_index, latest_packet
 
 from stlc.env.delays import DELAY_CHUNK, DelayLine, DelaySchedule, UniformStepDelays, validate_delays
 from stlc.env.taud_mdp import TauDMDP
@@ -48,20 +49,6 @@ def test_every_input_is_the_action_of_d_steps_before(integrator_spec, d_sc, d_ca
 def test_idle_action_is_applied_until_the_first_decision_lands(integrator_spec):
     inputs, observed = run_integrator(integrator_spec, np.full(6, 2.0), d_sc=1, d_ca=2, idle_action=[-1.0])
     np.testing.assert_array_equal(inputs, [-1, -1, -1, 2, 2, 2])
-
-
-def latest_packet(actions: np.ndarray, delays: np.ndarray, idle: float) -> list[float]:
-    """Brute force of the documented rule: u_t = a_j with j = max{k <= t : k + D_k <= t}."""
-    return [actions[j] if j >= 0 else idle for j in latest_index(delays)]
-
-
-def latest_index(delays: np.ndarray) -> list[int]:
-    """j of that rule at each t, −1 where nothing has arrived."""
-    out = []
-    for t in range(len(delays)):
-        arrived = [k for k in range(t + 1) if k + delays[k] <= t]
-        out.append(max(arrived) if arrived else -1)
-    return out
 
 
 @settings(max_examples=60, deadline=None)

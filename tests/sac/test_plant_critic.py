@@ -22,6 +22,7 @@ from stlc.sac.buffer import FullBatch
 from stlc.sac.plain import PlainSAC, sample
 from stlc.training.applied_state import AppliedInputRows, AppliedStateRows
 from test_plain_vs_fast import assert_same
+from tests.reference.delays import latest_index
 from tests.short_spec import SHORT_ROBOT_SPEC
 
 
@@ -38,32 +39,50 @@ def reference_rows(episodes: list[dict[str, np.ndarray]], D: int) -> list[tuple[
     return out
 
 
+def random_episodes(gen: np.random.Generator, lengths: list[int], lanes: int, terminate: bool,
+                    d: int | None = None) -> list[dict[str, np.ndarray]]:
+    """Episodes of made-up decisions (2-dim ẑ, 1-dim a, 3 + 2 privileged entries) ending in a
+    termination or a truncation; ``d``: also per-step delays ≤ d and their newest-packet j(t)."""
+    out = []
+    for L in lengths:
+        ep = {"obs": gen.normal(size=(L, lanes, 2)), "act": gen.normal(size=(L, lanes, 1)),
+              "rew": gen.normal(size=(L, lanes)), "next_obs": gen.normal(size=(L, lanes, 2)),
+              "state": gen.normal(size=(L + 1, lanes, 5)),
+              "term": np.zeros((L, lanes), bool), "trunc": np.zeros((L, lanes), bool)}
+        if d is not None:
+            ep["applied"] = newest_packet(gen.integers(0, d + 1, (L, lanes)))
+        (ep["term"] if terminate else ep["trunc"])[L - 1] = True
+        out.append(ep)
+    return out
+
+
+def fed(rows: AppliedStateRows | AppliedInputRows, episodes: list[dict[str, np.ndarray]]) -> list[tuple]:
+    """Every row the relabeller emits when the episodes are pushed step by step."""
+    got = []
+    for ep in episodes:
+        for t in range(len(ep["act"])):
+            applied = ep["applied"][t] if "applied" in ep else None
+            got += [tuple(r) for r in rows.push(ep["obs"][t], ep["act"][t], ep["rew"][t], ep["next_obs"][t],
+                                                ep["term"][t], ep["trunc"][t], ep["state"][t], ep["state"][t + 1],
+                                                applied)]
+    return got
+
+
+def assert_same_rows(got: list[tuple], want: list[tuple]) -> None:
+    assert len(got) == len(want)
+    for g, w in zip(got, want):
+        for a, b in zip(g, w):
+            np.testing.assert_allclose(np.asarray(a, np.float64), np.asarray(b, np.float64), rtol=1e-6)
+
+
 @settings(max_examples=60, deadline=None)
 @given(D=st.integers(0, 5), lanes=st.integers(1, 3), lengths=st.lists(st.integers(1, 9), min_size=1, max_size=4),
        terminate=st.booleans(), seed=st.integers(0, 10_000))
 def test_rows_are_decisions_shifted_to_their_application_step(D: int, lanes: int, lengths: list[int],
                                                              terminate: bool, seed: int) -> None:
-    gen = np.random.default_rng(seed)
-    n_obs, n_act, n_state = 2, 1, 3
-    rows = AppliedStateRows(lanes, D, n_obs, n_act, state_dim=n_state)
-    episodes, got = [], []
-    for L in lengths:
-        ep = {"obs": gen.normal(size=(L, lanes, n_obs)), "act": gen.normal(size=(L, lanes, n_act)),
-              "rew": gen.normal(size=(L, lanes)), "next_obs": gen.normal(size=(L, lanes, n_obs)),
-              "state": gen.normal(size=(L + 1, lanes, n_state + 2)),
-              "term": np.zeros((L, lanes), bool), "trunc": np.zeros((L, lanes), bool)}
-        (ep["term"] if terminate else ep["trunc"])[L - 1] = True
-        episodes.append(ep)
-        for j in range(L):
-            row = rows.push(ep["obs"][j], ep["act"][j], ep["rew"][j], ep["next_obs"][j], ep["term"][j],
-                            ep["trunc"][j], ep["state"][j], ep["state"][j + 1])
-            if row is not None:
-                got.append(tuple(row))
-    want = reference_rows(episodes, D)
-    assert len(got) == len(want)
-    for g, w in zip(got, want):
-        for a, b in zip(g, w):
-            np.testing.assert_allclose(np.asarray(a, np.float64), np.asarray(b, np.float64), rtol=1e-6)
+    episodes = random_episodes(np.random.default_rng(seed), lengths, lanes, terminate)
+    got = fed(AppliedStateRows(lanes, D, 2, 1, state_dim=3), episodes)
+    assert_same_rows(got, reference_rows(episodes, D))
 
 
 def test_lanes_that_drift_apart_are_refused() -> None:
@@ -92,14 +111,8 @@ def reference_input_rows(episodes: list[dict[str, np.ndarray]]) -> list[tuple[np
 
 
 def newest_packet(delays: np.ndarray) -> np.ndarray:
-    """j(t) = max{k ≤ t : k + D_k ≤ t} per lane (−1 before the first arrival), by brute force."""
-    L, lanes = delays.shape
-    out = np.full((L, lanes), -1)
-    for i in range(lanes):
-        for t in range(L):
-            arrived = [k for k in range(t + 1) if k + delays[k, i] <= t]
-            out[t, i] = max(arrived) if arrived else -1
-    return out
+    """j(t) per lane of delays ``(L, lanes)``: the delay line's brute-force reference, lane by lane."""
+    return np.stack([latest_index(delays[:, i]) for i in range(delays.shape[1])], axis=1)
 
 
 @settings(max_examples=60, deadline=None)
@@ -107,25 +120,9 @@ def newest_packet(delays: np.ndarray) -> np.ndarray:
        terminate=st.booleans(), seed=st.integers(0, 10_000))
 def test_per_step_rows_credit_the_decision_the_actuator_applies(d: int, lanes: int, lengths: list[int],
                                                                 terminate: bool, seed: int) -> None:
-    gen = np.random.default_rng(seed)
-    rows = AppliedInputRows(lanes, d, 2, 1, state_dim=3)
-    episodes, got = [], []
-    for L in lengths:
-        ep = {"obs": gen.normal(size=(L, lanes, 2)), "act": gen.normal(size=(L, lanes, 1)),
-              "rew": gen.normal(size=(L, lanes)), "next_obs": gen.normal(size=(L, lanes, 2)),
-              "state": gen.normal(size=(L + 1, lanes, 5)), "applied": newest_packet(gen.integers(0, d + 1, (L, lanes))),
-              "term": np.zeros((L, lanes), bool), "trunc": np.zeros((L, lanes), bool)}
-        (ep["term"] if terminate else ep["trunc"])[L - 1] = True
-        episodes.append(ep)
-        for t in range(L):
-            got += [tuple(r) for r in rows.push(ep["obs"][t], ep["act"][t], ep["rew"][t], ep["next_obs"][t],
-                                                ep["term"][t], ep["trunc"][t], ep["state"][t], ep["state"][t + 1],
-                                                ep["applied"][t])]
-    want = reference_input_rows(episodes)
-    assert len(got) == len(want)
-    for g, w in zip(got, want):
-        for a, b in zip(g, w):
-            np.testing.assert_allclose(np.asarray(a, np.float64), np.asarray(b, np.float64), rtol=1e-6)
+    episodes = random_episodes(np.random.default_rng(seed), lengths, lanes, terminate, d=d)
+    got = fed(AppliedInputRows(lanes, d, 2, 1, state_dim=3), episodes)
+    assert_same_rows(got, reference_input_rows(episodes))
 
 
 @settings(max_examples=30, deadline=None)
@@ -138,8 +135,7 @@ def test_with_constant_delays_the_per_step_rows_are_the_fixed_delay_rows(D: int,
     for t in range(L):
         args = (z[t], gen.normal(size=(2, 1)), gen.normal(size=2), z[t + 1],
                 np.zeros(2, bool), np.full(2, t == L - 1), gen.normal(size=(2, 5)), gen.normal(size=(2, 5)))
-        row = fixed.push(*args)
-        a += [] if row is None else [row]
+        a += fixed.push(*args)
         b += general.push(*args, np.full(2, t - D if t >= D else -1))
     assert len(a) == len(b) == max(L - D, 0)
     for x, y in zip(a, b):
@@ -218,9 +214,7 @@ def test_the_stored_state_is_the_plants_where_the_action_is_applied(d_sc: int, d
         acts.append(a)
         rewards.append(r)
         states.append(info["privileged"])
-        row = rows.push(obs, a, r, next_obs, term, trunc, priv, info["privileged"])
-        if row is not None:
-            emitted.append(row)
+        emitted += rows.push(obs, a, r, next_obs, term, trunc, priv, info["privileged"])
         obs, priv = next_obs, info["privileged"]
     T = env.engine.T
     assert len(emitted) == max(T - D, 0)
