@@ -4,9 +4,12 @@
     python examples/paper_section5/analyse.py examples/paper_section5/results --readme
 
 DIR holds ``<preset>/<variant>/seed<k>/progress.csv`` (what ``stlc sweep`` writes for
-``section5.toml``, or the committed ``results/``).  The authors' per-seed data (15 seeds, an
+``section5.toml``, or the committed ``results/``); the trials of ``beyond.toml`` (per-step random
+delays, the Pendulum) may sit in the same folder (``random_delays/…``, ``pendulum/…``) or in their
+own, given with ``--beyond``.  The authors' per-seed data (15 seeds, an
 evaluation every 10,000 steps, row i at i·10,000 steps) are read from ``authors_results/``.
-``--readme`` rewrites the part of this folder's README between the ``results`` markers.
+``--readme`` rewrites the parts of this folder's README between the ``results`` and the ``beyond``
+markers.
 """
 from __future__ import annotations
 
@@ -35,14 +38,31 @@ FIGURES = (  # (file, metric, variants), the paper's Sec. V.A and V.B
 )
 EARLY = 150_000
 """Claim 3 (the τ-MDP's return rises faster early) is judged on the mean return up to here."""
+BEYOND = (  # (title, (source, variant) a, label a, (source, variant) b, label b, checkpoints, figure)
+    ("Per-step random delays (d_sc, d_ca redrawn from [0, 5] at every step) against the fixed 3 + 4, "
+     "proposed method, preset authors",
+     ("authors", "proposed"), "fixed delays 3 + 4", ("random_delays", "proposed"), "per-step random delays",
+     CHECKPOINTS, "fig7_random_delays.png"),
+    ("A second plant: Pendulum-v1 swing-up-and-stay, τd-MDP + preprocessing against the τ-MDP",
+     ("pendulum", "tau_delta"), "τd-MDP + preprocessing", ("pendulum", "tau_mdp"), "τ-MDP + preprocessing",
+     (25_000, 50_000, 75_000, 100_000, 125_000, 150_000), "fig8_pendulum.png"),
+)
+"""Item 4 of the Section V issue: each a pair of curves, compared checkpoint by checkpoint and,
+at the last evaluation both reached on every seed, by the difference of their means."""
+
+
+def load_trials(folder: Path) -> dict[tuple[str, str], Curves]:
+    """(group, variant) → curves of the trials under ``folder`` (``<group>/<variant>/seed<k>``)."""
+    out = {}
+    for c in read_sweep(folder):
+        group, _, variant = c.name.partition("/")
+        out[(group, variant)] = c
+    return out
 
 
 def load(folder: Path) -> dict[tuple[str, str], Curves]:
-    """(source, variant) → curves; source is a preset name or ``"published"``."""
-    out = {}
-    for c in read_sweep(folder):
-        preset, _, variant = c.name.partition("/")
-        out[(preset, variant)] = c
+    """(source, variant) → curves; source is a preset name, a group of beyond.toml or ``"published"``."""
+    out = load_trials(folder)
     for variant, (theirs, _) in VARIANTS.items():
         out[("published", variant)] = read_reference(variant, AUTHORS / theirs)
     return out
@@ -185,8 +205,58 @@ def figures(data: dict[tuple[str, str], Curves], out: Path) -> list[Path]:
     return written
 
 
-def report(folder: Path) -> str:
-    data = load(folder)
+def beyond_report(data: dict[tuple[str, str], Curves]) -> str:
+    """One table per pair of :data:`BEYOND` that has trials: success per checkpoint, the difference."""
+    parts = []
+    for title, key_a, label_a, key_b, label_b, steps, _ in BEYOND:
+        a, b = data.get(key_a), data.get(key_b)
+        if b is None or a is None:
+            parts.append(f"**{title}.** No trials yet.")
+            continue
+        lines = [f"**{title}.**", "", f"| steps | {label_a} | {label_b} |", "|---|---|---|"]
+        lines += [f"| {s // 1000}k | {cell(at(a, s))} | {cell(at(b, s))} |" for s in steps
+                  if at(a, s).size or at(b, s).size]
+        common = last_common(a, b)
+        if common is not None:
+            lines += ["", f"{label_a} − {label_b}, success at {common // 1000}k: "
+                          f"{verdict(at(a, common), at(b, common))}."]
+        parts.append("\n".join(lines))
+    return "\n\n".join(parts) + "\n"
+
+
+def beyond_figures(data: dict[tuple[str, str], Curves], out: Path) -> list[Path]:
+    """Success of each :data:`BEYOND` pair, mean ± std over seeds (pairs without trials: none)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    written = []
+    for title, key_a, label_a, key_b, label_b, _, name in BEYOND:
+        pair = [(data.get(k), label) for k, label in ((key_a, label_a), (key_b, label_b))]
+        if any(c is None or not c.steps.size for c, _ in pair):
+            continue
+        out.mkdir(parents=True, exist_ok=True)
+        fig, ax = plt.subplots(figsize=(6.6, 4.3))
+        for i, (c, label) in enumerate(pair):
+            with np.errstate(all="ignore"):
+                mean, std = np.nanmean(c.success, axis=0), np.nanstd(c.success, axis=0)
+            ax.plot(c.steps / 1000, mean, color=f"C{i}", label=f"{label} ({len(c.seeds)} seeds)")
+            ax.fill_between(c.steps / 1000, np.clip(mean - std, 0, 1), np.clip(mean + std, 0, 1),
+                            color=f"C{i}", alpha=0.15)
+        ax.set_title(title.split(",")[0].split(":")[0], fontsize=9)
+        ax.set_xlabel("environment steps (×1000)")
+        ax.set_ylabel("success rate")
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=7)
+        fig.tight_layout()
+        fig.savefig(out / name, dpi=120)
+        plt.close(fig)
+        written.append(out / name)
+    return written
+
+
+def report(data: dict[tuple[str, str], Curves]) -> str:
     return (f"### Success rate: stlc's mean [95% bootstrap interval] beside the authors'\n\n"
             f"{interval_table(data)}\n\n### Per-seed success at the last step all seeds reached\n\n"
             f"{per_seed_table(data)}\n\n### The paper's three claims, on each source's data\n\n"
@@ -197,14 +267,20 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("folder", type=Path)
     parser.add_argument("--figures", type=Path, default=HERE / "figures")
+    parser.add_argument("--beyond", type=Path, help="beyond.toml's trials, if not in FOLDER")
     parser.add_argument("--readme", action="store_true", help="write the tables into README.md")
     args = parser.parse_args()
-    text = report(args.folder)
-    for path in figures(load(args.folder), args.figures):
+    data = load(args.folder)
+    if args.beyond is not None:
+        data.update(load_trials(args.beyond))
+    text, beyond = report(data), beyond_report(data)
+    for path in figures(data, args.figures) + beyond_figures(data, args.figures):
         print(path)
     print(text)
+    print(beyond)
     if args.readme:
         write_results_block(HERE / "README.md", text)
+        write_results_block(HERE / "README.md", beyond, name="beyond")
 
 
 if __name__ == "__main__":
