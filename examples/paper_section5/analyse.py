@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import argparse
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -185,24 +186,36 @@ def figures(data: dict[tuple[str, str], Curves], out: Path) -> list[Path]:
                 c = data.get((source, variant))
                 if c is None or not c.steps.size:
                     continue
-                values = c.success if metric == "success" else c.returns
-                with np.errstate(all="ignore"):
-                    mean, std = np.nanmean(values, axis=0), np.nanstd(values, axis=0)
-                ax.plot(c.steps / 1000, mean, styles[source], color=f"C{i}",
-                        label=f"{names[source]}: {VARIANTS[variant][1]} ({len(c.seeds)} seeds)")
-                lo, hi = mean - std, mean + std
-                if metric == "success":  # a rate: the band stays inside [0, 1]
-                    lo, hi = np.clip(lo, 0, 1), np.clip(hi, 0, 1)
-                ax.fill_between(c.steps / 1000, lo, hi, color=f"C{i}", alpha=0.1)
-        ax.set_xlabel("environment steps (×1000)")
-        ax.set_ylabel("success rate" if metric == "success" else "mean discounted return")
-        ax.grid(alpha=0.3)
-        ax.legend(fontsize=6.5)
-        fig.tight_layout()
-        fig.savefig(out / name, dpi=120)
-        plt.close(fig)
-        written.append(out / name)
+                band(ax, c, metric, f"C{i}", styles[source],
+                     f"{names[source]}: {VARIANTS[variant][1]} ({len(c.seeds)} seeds)")
+        written.append(save(fig, ax, out / name, metric, legend_size=6.5))
     return written
+
+
+def band(ax: Any, c: Curves, metric: str, color: str, style: str, label: str) -> None:
+    """Mean over seeds as a line, ± one std as a band (a success rate's kept inside [0, 1])."""
+    values = c.success if metric == "success" else c.returns
+    with np.errstate(all="ignore"):
+        mean, std = np.nanmean(values, axis=0), np.nanstd(values, axis=0)
+    ax.plot(c.steps / 1000, mean, style, color=color, label=label)
+    lo, hi = mean - std, mean + std
+    if metric == "success":
+        lo, hi = np.clip(lo, 0, 1), np.clip(hi, 0, 1)
+    ax.fill_between(c.steps / 1000, lo, hi, color=color, alpha=0.1)
+
+
+def save(fig: Any, ax: Any, path: Path, metric: str, legend_size: float) -> Path:
+    import matplotlib.pyplot as plt
+
+    ax.set_xlabel("environment steps (×1000)")
+    ax.set_ylabel("success rate" if metric == "success" else "mean discounted return")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=legend_size)
+    fig.tight_layout()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    return path
 
 
 def beyond_report(data: dict[tuple[str, str], Curves]) -> str:
@@ -236,23 +249,11 @@ def beyond_figures(data: dict[tuple[str, str], Curves], out: Path) -> list[Path]
         pair = [(data.get(k), label) for k, label in ((key_a, label_a), (key_b, label_b))]
         if any(c is None or not c.steps.size for c, _ in pair):
             continue
-        out.mkdir(parents=True, exist_ok=True)
         fig, ax = plt.subplots(figsize=(6.6, 4.3))
         for i, (c, label) in enumerate(pair):
-            with np.errstate(all="ignore"):
-                mean, std = np.nanmean(c.success, axis=0), np.nanstd(c.success, axis=0)
-            ax.plot(c.steps / 1000, mean, color=f"C{i}", label=f"{label} ({len(c.seeds)} seeds)")
-            ax.fill_between(c.steps / 1000, np.clip(mean - std, 0, 1), np.clip(mean + std, 0, 1),
-                            color=f"C{i}", alpha=0.15)
+            band(ax, c, "success", f"C{i}", "-", f"{label} ({len(c.seeds)} seeds)")
         ax.set_title(title.split(",")[0].split(":")[0], fontsize=9)
-        ax.set_xlabel("environment steps (×1000)")
-        ax.set_ylabel("success rate")
-        ax.grid(alpha=0.3)
-        ax.legend(fontsize=7)
-        fig.tight_layout()
-        fig.savefig(out / name, dpi=120)
-        plt.close(fig)
-        written.append(out / name)
+        written.append(save(fig, ax, out / name, "success", legend_size=7))
     return written
 
 

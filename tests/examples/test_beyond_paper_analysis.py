@@ -2,7 +2,6 @@
 curves whose answers are known by hand, and the README block writer."""
 from __future__ import annotations
 
-import importlib.util
 from pathlib import Path
 
 import numpy as np
@@ -10,16 +9,8 @@ import pytest
 
 from stlc.errors import UsageError
 from stlc.sweep.report import Curves, write_results_block
+from tests.examples.example_scripts import load_example
 
-ROOT = Path(__file__).resolve().parents[2]
-
-
-def load_analysis():
-    spec = importlib.util.spec_from_file_location("beyond_analyse", ROOT / "examples/beyond_paper/analyse.py")
-    module = importlib.util.module_from_spec(spec)
-    assert spec.loader is not None
-    spec.loader.exec_module(module)
-    return module
 
 
 def curves(rows: list[list[float]], every: int = 50_000) -> Curves:
@@ -28,7 +19,7 @@ def curves(rows: list[list[float]], every: int = 50_000) -> Curves:
     return Curves("x", list(range(len(rows))), steps, succ, np.zeros_like(succ), target=int(steps.max()))
 
 
-analysis = load_analysis()
+analysis = load_example("examples/beyond_paper/analyse.py")
 
 
 @pytest.mark.parametrize("rows, want", [

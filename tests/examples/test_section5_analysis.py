@@ -3,7 +3,6 @@ step they are judged at, the early-return measure and the beyond-the-paper pairs
 curves whose answers are known by hand; and the whole script on a folder of fake trials."""
 from __future__ import annotations
 
-import importlib.util
 import json
 from pathlib import Path
 
@@ -12,19 +11,11 @@ import pytest
 from hypothesis import given, settings, strategies as st
 
 from stlc.sweep.report import Curves
-
-ROOT = Path(__file__).resolve().parents[2]
-
-
-def load_analysis():
-    spec = importlib.util.spec_from_file_location("section5_analyse", ROOT / "examples/paper_section5/analyse.py")
-    module = importlib.util.module_from_spec(spec)
-    assert spec.loader is not None
-    spec.loader.exec_module(module)
-    return module
+from tests.examples.example_scripts import load_example
 
 
-analysis = load_analysis()
+
+analysis = load_example("examples/paper_section5/analyse.py")
 
 
 def curves(success: list[list[float]], every: int = 50_000, returns: list[list[float]] | None = None) -> Curves:
