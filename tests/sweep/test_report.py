@@ -7,7 +7,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from hypothesis import given, settings, strategies as st
+from hypothesis import example, given, settings, strategies as st
 
 from stlc.cli.main import main
 from stlc.sweep.report import bootstrap_ci, read_reference, read_sweep, write_report
@@ -94,22 +94,31 @@ def test_read_sweep_groups_by_variant_path(tmp_path: Path) -> None:
 
 
 def _plain_bootstrap(values: list[float], samples: int, seed: int) -> tuple[float, float]:
-    """The textbook percentile bootstrap, one resample at a time."""
-    rng = np.random.default_rng(seed)
-    means = sorted(float(np.mean(rng.choice(values, size=len(values), replace=True)))
-                   for _ in range(samples))
-    return float(np.quantile(means, 0.025)), float(np.quantile(means, 0.975))
+    """The textbook percentile bootstrap, one resample at a time, on the same draws: the seed's
+    table of resampled indices (what ``Generator.choice`` with replacement draws), each row's
+    mean, sorted, and the 2.5/97.5 percentiles by linear interpolation between order statistics."""
+    table = np.random.default_rng(seed).integers(0, len(values), size=(samples, len(values)))
+    means = sorted(sum(values[i] for i in row) / len(values) for row in table.tolist())
+
+    def percentile(q: float) -> float:
+        h = (len(means) - 1) * q
+        below = int(h)
+        above = min(below + 1, len(means) - 1)
+        return means[below] + (h - below) * (means[above] - means[below])
+
+    return percentile(0.025), percentile(0.975)
 
 
 @settings(max_examples=25, deadline=None)
 @given(st.lists(st.floats(0, 1), min_size=1, max_size=15))
+@example([1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 1.0])     # ties: once failed a tolerance against another seed
 def test_bootstrap_interval_brackets_the_mean_and_matches_the_textbook(values: list[float]) -> None:
     lo, hi = bootstrap_ci(np.array(values), samples=4000, seed=1)
     mean = float(np.mean(values))
     assert min(values) - 1e-12 <= lo <= mean + 1e-12 and mean - 1e-12 <= hi <= max(values) + 1e-12
-    ref_lo, ref_hi = _plain_bootstrap(values, 4000, 2)
-    spread = max(values) - min(values)
-    assert abs(lo - ref_lo) <= 0.08 * spread + 1e-9 and abs(hi - ref_hi) <= 0.08 * spread + 1e-9
+    # same draws, so the same interval (an independent seed's could differ by a whole atom of the
+    # resampled means' distribution when the data have ties, e.g. 0/1 success rates)
+    assert (lo, hi) == pytest.approx(_plain_bootstrap(values, 4000, 1), abs=1e-9)
 
 
 def test_a_seed_without_evaluations_does_not_shrink_best_and_final(tmp_path: Path) -> None:
