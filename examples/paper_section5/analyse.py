@@ -39,14 +39,16 @@ FIGURES = (  # (file, metric, variants), the paper's Sec. V.A and V.B
 )
 EARLY = 150_000
 """Claim 3 (the τ-MDP's return rises faster early) is judged on the mean return up to here."""
-BEYOND = (  # (title, (source, variant) a, label a, (source, variant) b, label b, checkpoints, figure)
+BEYOND = (  # (title, (source, variant) a, label a, (source, variant) b, label b, checkpoints, figure,
+           #  what to say while there are no trials)
     ("Per-step random delays (d_sc, d_ca redrawn from [0, 5] at every step) against the fixed 3 + 4, "
      "proposed method, preset authors",
      ("authors", "proposed"), "fixed delays 3 + 4", ("random_delays", "proposed"), "per-step random delays",
-     CHECKPOINTS, "fig7_random_delays.png"),
+     CHECKPOINTS, "fig7_random_delays.png", ""),
     ("A second plant: Pendulum-v1 swing-up-and-stay, τd-MDP + preprocessing against the τ-MDP",
      ("pendulum", "tau_delta"), "τd-MDP + preprocessing", ("pendulum", "tau_mdp"), "τ-MDP + preprocessing",
-     (25_000, 50_000, 75_000, 100_000, 125_000, 150_000), "fig8_pendulum.png"),
+     (25_000, 50_000, 75_000, 100_000, 125_000, 150_000), "fig8_pendulum.png",
+     "Not in beyond.toml: the pilots above never learned the swing-up spec."),
 )
 """Item 4 of the Section V issue: each a pair of curves, compared checkpoint by checkpoint and,
 at the last evaluation both reached on every seed, by the difference of their means."""
@@ -221,10 +223,10 @@ def save(fig: Any, ax: Any, path: Path, metric: str, legend_size: float) -> Path
 def beyond_report(data: dict[tuple[str, str], Curves]) -> str:
     """One table per pair of :data:`BEYOND` that has trials: success per checkpoint, the difference."""
     parts = []
-    for title, key_a, label_a, key_b, label_b, steps, _ in BEYOND:
+    for title, key_a, label_a, key_b, label_b, steps, _, note in BEYOND:
         a, b = data.get(key_a), data.get(key_b)
         if b is None or a is None:
-            parts.append(f"**{title}.** No trials yet.")
+            parts.append(f"**{title}.** No trials yet." + (f" {note}" if note else ""))
             continue
         lines = [f"**{title}.**", "", f"| steps | {label_a} | {label_b} |", "|---|---|---|"]
         lines += [f"| {s // 1000}k | {cell(at(a, s))} | {cell(at(b, s))} |" for s in steps
@@ -245,7 +247,7 @@ def beyond_figures(data: dict[tuple[str, str], Curves], out: Path) -> list[Path]
     import matplotlib.pyplot as plt
 
     written = []
-    for title, key_a, label_a, key_b, label_b, _, name in BEYOND:
+    for title, key_a, label_a, key_b, label_b, _, name, _ in BEYOND:
         pair = [(data.get(k), label) for k, label in ((key_a, label_a), (key_b, label_b))]
         if any(c is None or not c.steps.size for c, _ in pair):
             continue
