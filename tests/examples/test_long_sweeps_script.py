@@ -32,3 +32,19 @@ def test_the_script_parses_and_prints_its_usage() -> None:
     subprocess.run(["bash", "-n", str(SCRIPT)], check=True)
     out = subprocess.run(["bash", str(SCRIPT)], capture_output=True, text=True)
     assert out.returncode == 2 and "long_sweeps.sh start" in out.stdout
+
+
+@pytest.mark.parametrize("entry", chain(), ids=lambda e: e[1])
+def test_every_sweep_of_the_chain_loads_with_the_trials_its_results_folder_expects(entry: list[str]) -> None:
+    """A broken sweep file would only fail hours into an unattended chain; the committed trials must
+    be trials of their sweep (else a new machine's seeding would not count them as finished)."""
+    from stlc.sweep.sweep_file import load
+
+    file, _, results = entry
+    sweep = load(ROOT / "examples" / file)
+    names = {t.name for t in sweep.trials}
+    assert len(names) == len(sweep.trials) > 0
+    committed = {p.parent.relative_to(ROOT / "examples" / results).as_posix()
+                 for p in (ROOT / "examples" / results).rglob("run.json")}
+    mine = {n for n in committed if n.split("/")[0] in {t.variant.split("/")[0] for t in sweep.trials}}
+    assert mine <= names, f"committed trials that {file} does not define: {sorted(mine - names)}"
