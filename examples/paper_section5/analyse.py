@@ -14,6 +14,7 @@ markers.
 from __future__ import annotations
 
 import argparse
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -39,13 +40,26 @@ FIGURES = (  # (file, metric, variants), the paper's Sec. V.A and V.B
 )
 EARLY = 150_000
 """Claim 3 (the τ-MDP's return rises faster early) is judged on the mean return up to here."""
-BEYOND = (  # (title, (source, variant) a, label a, (source, variant) b, label b, checkpoints, figure,
-           #  what to say while there are no trials)
-    ("Per-step random delays (d_sc, d_ca redrawn from [0, 5] at every step) against the fixed 3 + 4, "
+@dataclass(frozen=True)
+class Pair:
+    """Two curves compared in the beyond-the-paper block."""
+
+    title: str
+    key_a: tuple[str, str]
+    label_a: str
+    key_b: tuple[str, str]
+    label_b: str
+    steps: tuple[int, ...]
+    figure: str
+    note: str   # what to say while there are no trials
+
+
+BEYOND = (
+    Pair("Per-step random delays (d_sc, d_ca redrawn from [0, 5] at every step) against the fixed 3 + 4, "
      "proposed method, preset authors",
      ("authors", "proposed"), "fixed delays 3 + 4", ("random_delays", "proposed"), "per-step random delays",
      CHECKPOINTS, "fig7_random_delays.png", ""),
-    ("A second plant: Pendulum-v1 swing-up-and-stay, τd-MDP + preprocessing against the τ-MDP",
+    Pair("A second plant: Pendulum-v1 swing-up-and-stay, τd-MDP + preprocessing against the τ-MDP",
      ("pendulum", "tau_delta"), "τd-MDP + preprocessing", ("pendulum", "tau_mdp"), "τ-MDP + preprocessing",
      (25_000, 50_000, 75_000, 100_000, 125_000, 150_000), "fig8_pendulum.png",
      "Not in beyond.toml: the pilots above never learned the swing-up spec."),
@@ -223,17 +237,19 @@ def save(fig: Any, ax: Any, path: Path, metric: str, legend_size: float) -> Path
 def beyond_report(data: dict[tuple[str, str], Curves]) -> str:
     """One table per pair of :data:`BEYOND` that has trials: success per checkpoint, the difference."""
     parts = []
-    for title, key_a, label_a, key_b, label_b, steps, _, note in BEYOND:
-        a, b = data.get(key_a), data.get(key_b)
+    for pair in BEYOND:
+        a, b = data.get(pair.key_a), data.get(pair.key_b)
         if b is None or a is None:
-            parts.append(f"**{title}.** No trials yet." + (f" {note}" if note else ""))
+            parts.append(f"**{pair.title}.** No trials yet." + (f" {pair.note}" if pair.note else ""))
             continue
-        lines = [f"**{title}.**", "", f"| steps | {label_a} | {label_b} |", "|---|---|---|"]
-        lines += [f"| {s // 1000}k | {cell(at(a, s))} | {cell(at(b, s))} |" for s in steps
-                  if at(a, s).size or at(b, s).size]
+        lines = [f"**{pair.title}.**", "", f"| steps | {pair.label_a} | {pair.label_b} |", "|---|---|---|"]
+        for s in pair.steps:
+            va, vb = at(a, s), at(b, s)
+            if va.size or vb.size:
+                lines.append(f"| {s // 1000}k | {cell(va)} | {cell(vb)} |")
         common = last_common(a, b)
         if common is not None:
-            lines += ["", f"{label_a} − {label_b}, success at {common // 1000}k: "
+            lines += ["", f"{pair.label_a} − {pair.label_b}, success at {common // 1000}k: "
                           f"{verdict(at(a, common), at(b, common))}."]
         parts.append("\n".join(lines))
     return "\n\n".join(parts) + "\n"
@@ -247,15 +263,15 @@ def beyond_figures(data: dict[tuple[str, str], Curves], out: Path) -> list[Path]
     import matplotlib.pyplot as plt
 
     written = []
-    for title, key_a, label_a, key_b, label_b, _, name, _ in BEYOND:
-        pair = [(data.get(k), label) for k, label in ((key_a, label_a), (key_b, label_b))]
-        if any(c is None or not c.steps.size for c, _ in pair):
+    for pair in BEYOND:
+        sides = [(data.get(pair.key_a), pair.label_a), (data.get(pair.key_b), pair.label_b)]
+        if any(c is None or not c.steps.size for c, _ in sides):
             continue
         fig, ax = plt.subplots(figsize=(6.6, 4.3))
-        for i, (c, label) in enumerate(pair):
+        for i, (c, label) in enumerate(sides):
             band(ax, c, "success", f"C{i}", "-", f"{label} ({len(c.seeds)} seeds)")
-        ax.set_title(title.split(",")[0].split(":")[0], fontsize=9)
-        written.append(save(fig, ax, out / name, "success", legend_size=7))
+        ax.set_title(pair.title.split(",")[0].split(":")[0], fontsize=9)
+        written.append(save(fig, ax, out / pair.figure, "success", legend_size=7))
     return written
 
 
