@@ -142,6 +142,11 @@ class TrainConfig:
     env_options: Mapping[str, Any] = dataclasses.field(default_factory=dict)
     """Keyword arguments of the plant (``gym.make(env, **env_options)``; the batched robot takes
     the same), e.g. ``{wrap_angle = true}`` for the robot."""
+    reset_options: Mapping[str, Any] = dataclasses.field(default_factory=dict)
+    """Options of every reset of the plant, training and evaluation alike (``env.reset(options=…)``),
+    which set the task's initial states: e.g. ``{x_init = 0.3, y_init = 0.5}`` starts Pendulum-v1
+    within ±0.3 rad of upright at |θ̇| ≤ 0.5 (its default: anywhere, |θ̇| ≤ 1); the robot takes
+    ``{state = [x, y, θ]}``."""
     preset: str = ""
     """The preset these values started from (``paper``, ``authors``; empty: stlc's defaults)."""
 
@@ -164,9 +169,14 @@ class TrainConfig:
 
     def to_dict(self) -> dict[str, Any]:
         out = {k: v for k, v in dataclasses.asdict(self).items() if v is not None}
-        out["env_options"] = dict(self.env_options)
+        for name in TABLE_FIELDS:
+            out[name] = dict(getattr(self, name))
         return out
 
+
+TABLE_FIELDS = ("env_options", "reset_options")
+"""The config fields that are tables: a later layer (a preset, a file, a variant) merges into them
+key by key instead of replacing them."""
 
 PRESETS: dict[str, dict[str, Any]] = {
     "paper": {"hidden": 256, "buffer_size": 100_000, "batch_size": 64, "lr": 3e-4, "tau_soft": 0.01,
@@ -222,8 +232,10 @@ def validate(cfg: TrainConfig) -> TrainConfig:
                              f"got {getattr(cfg, name)!r}")
     if cfg.preset and cfg.preset not in PRESETS:
         raise UsageError(f"config: unknown preset {cfg.preset!r}; known presets: {', '.join(PRESETS)}")
-    if not isinstance(cfg.env_options, Mapping) or not all(isinstance(k, str) for k in cfg.env_options):
-        raise UsageError(f"config: env_options must be a table of name = value, got {cfg.env_options!r}")
+    for name in TABLE_FIELDS:
+        table = getattr(cfg, name)
+        if not isinstance(table, Mapping) or not all(isinstance(k, str) for k in table):
+            raise UsageError(f"config: {name} must be a table of name = value, got {table!r}")
     if cfg.d_ca > cfg.d_ca_max:
         raise UsageError(f"config: d_ca = {cfg.d_ca} exceeds its bound d_ca_max = {cfg.d_ca_max}")
     if not (math.isfinite(cfg.alpha_min) and 0 <= cfg.alpha_min <= cfg.alpha_init):
@@ -290,10 +302,10 @@ def _overlay(values: Mapping[str, Any], base: TrainConfig) -> TrainConfig:
             value = float(value)
         if isinstance(default, str) and not isinstance(value, str):
             raise UsageError(f"config: {name} must be a string, got {value!r}")
-        if name == "env_options":
+        if name in TABLE_FIELDS:
             if not isinstance(value, Mapping):
-                raise UsageError(f"config: env_options must be a table of name = value, got {value!r}")
-            value = {**base.env_options, **value}
+                raise UsageError(f"config: {name} must be a table of name = value, got {value!r}")
+            value = {**getattr(base, name), **value}
         changes[name] = value
     return validate(dataclasses.replace(base, **changes))
 

@@ -41,6 +41,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--config", metavar="FILE", help="TOML file of TrainConfig fields")
     p.add_argument("--env-option", action="append", default=[], metavar="KEY=VALUE",
                    help="a keyword argument of the plant, e.g. --env-option wrap_angle=true")
+    p.add_argument("--reset-option", action="append", default=[], metavar="KEY=VALUE",
+                   help="an option of every reset of the plant (its initial states), "
+                        "e.g. --reset-option x_init=0.3 for Pendulum-v1")
     p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                    help="override one config field (TOML value), e.g. --set hidden=64")
     p.add_argument("--device", choices=("cpu", "cuda"))
@@ -82,12 +85,14 @@ def _overrides(args: argparse.Namespace) -> dict[str, Any]:
     for item in args.set:
         key, raw = _key_value(item, "--set")
         values[key] = toml_value(raw)
-    options = dict(values.get("env_options", {}))
-    for item in args.env_option:
-        key, raw = _key_value(item, "--env-option")
-        options[key] = toml_value(raw)
-    if options:
-        values["env_options"] = options
+    for field, items, flag in (("env_options", args.env_option, "--env-option"),
+                               ("reset_options", args.reset_option, "--reset-option")):
+        options = dict(values.get(field, {}))
+        for item in items:
+            key, raw = _key_value(item, flag)
+            options[key] = toml_value(raw)
+        if options:
+            values[field] = options
     return values
 
 

@@ -17,7 +17,7 @@
 A variant's name may hold ``/`` (``"authors/proposed"``): its trials then live in nested
 folders, ``DIR/authors/proposed/seed0``.  Precedence, lowest first: stlc's defaults, the
 preset (top level, or the variant's own), ``[base]``, the top-level ``steps``, the variant's
-table (``env_options`` tables merge key by key).
+table (``env_options`` and ``reset_options`` tables merge key by key).
 Trials run in file order: every seed of the first variant, then the next (``order = "variants"``),
 or, with ``order = "seeds"``, the first seed of every variant, then the second, … — so that a sweep
 stopped half-way has a few seeds of every variant to compare, not all seeds of some.
@@ -31,7 +31,7 @@ from itertools import zip_longest
 from pathlib import Path
 from typing import Any, Mapping
 
-from stlc.config import TrainConfig, from_mapping, read_toml
+from stlc.config import TABLE_FIELDS, TrainConfig, from_mapping, read_toml
 from stlc.errors import UsageError
 
 TOP_KEYS = ("spec", "env", "seeds", "steps", "preset", "base", "variants", "max_retries", "order")
@@ -163,8 +163,9 @@ def load(path: str | Path) -> Sweep:
         table = _table(table, path, where)
         fields = {k: v for k, v in table.items() if k not in VARIANT_KEYS}
         merged = {**base, **fields}
-        if isinstance(base.get("env_options"), Mapping) and isinstance(fields.get("env_options"), Mapping):
-            merged["env_options"] = {**base["env_options"], **fields["env_options"]}
+        for name in TABLE_FIELDS:
+            if isinstance(base.get(name), Mapping) and isinstance(fields.get(name), Mapping):
+                merged[name] = {**base[name], **fields[name]}
         if "preset" in fields:  # the variant's own preset replaces the base preset
             merged = {"preset": fields["preset"], **{k: v for k, v in base.items() if k != "preset"},
                       **fields}
@@ -196,7 +197,8 @@ def _check_envs(path: Path, trials: list[Trial], specs: dict[Path, Any]) -> None
 
     seen: set[tuple[Any, ...]] = set()
     for t in trials:
-        key = (t.spec_path, t.env_id, tuple(sorted(t.config.env_options.items())), t.config.device,
+        key = (t.spec_path, t.env_id, tuple(sorted(t.config.env_options.items())),
+               tuple(sorted(t.config.reset_options.items())), t.config.device,
                t.config.preprocess, t.config.past_actions)
         if key in seen:
             continue

@@ -10,7 +10,7 @@ finished until ``reset(mask=...)`` is called with the seeds to use.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Any, Callable, Protocol, Sequence
+from typing import Any, Callable, Mapping, Protocol, Sequence
 
 import numpy as np
 from gymnasium import spaces
@@ -67,6 +67,12 @@ class EnvBatch(Protocol):
         ...
 
 
+def _options(reset_options: Mapping[str, Any]) -> dict[str, Any] | None:
+    """A fresh dict per reset (an env may change what it is given); None where there are none,
+    so that envs whose reset takes no options still work."""
+    return dict(reset_options) if reset_options else None
+
+
 def _recorded_trajectory(env: Any) -> np.ndarray | None:
     """A τd-MDP's ``trajectory`` (the true plant states of its last episode); None for other envs."""
     traj = getattr(env, "trajectory", None)
@@ -78,6 +84,8 @@ class SerialEnvs:
     """N independent gymnasium envs stepped one after the other (any Box env)."""
 
     envs: list[Any]
+    reset_options: Mapping[str, Any] = field(default_factory=dict)
+    """``options`` of every reset (the config's ``reset_options``); empty: none passed."""
     num_envs: int = field(init=False)
 
     def __post_init__(self) -> None:
@@ -95,7 +103,7 @@ class SerialEnvs:
             raise ValueError(f"reset: {len(index)} envs to reset but {len(seeds)} seeds")
         out = np.zeros((len(index), self._obs_dim), dtype=np.float32)
         for row, (i, seed) in enumerate(zip(index, seeds)):
-            obs, info = self.envs[i].reset(seed=int(seed))
+            obs, info = self.envs[i].reset(seed=int(seed), options=_options(self.reset_options))
             out[row] = np.asarray(obs, dtype=np.float32).reshape(-1)
             if self.privileged_dim:
                 self._priv[i] = info["privileged"]
@@ -149,8 +157,9 @@ class VectorEnvs:
     autoreset is disabled (the trainer resets, with its own seeds).
     """
 
-    def __init__(self, vec: Any) -> None:
+    def __init__(self, vec: Any, reset_options: Mapping[str, Any] | None = None) -> None:
         self.vec = vec
+        self.reset_options = dict(reset_options or {})
         self.num_envs = int(vec.num_envs)
         self.single_observation_space = vec.single_observation_space
         self.single_action_space = vec.single_action_space
@@ -171,12 +180,12 @@ class VectorEnvs:
                                past_actions=config.past_actions, beta=config.beta,
                                obs_scale=obs_scale, autoreset_mode="Disabled", shaping=shaping,
                                privileged=privileged)
-        return cls(vec)
+        return cls(vec, config.reset_options)
 
     def reset(self, seeds: Sequence[int], mask: np.ndarray | None = None) -> np.ndarray:
         if mask is not None and not np.all(mask):
             raise ValueError("a lock-step vector env resets all its envs at once")
-        obs, info = self.vec.reset(seed=[int(s) for s in seeds])
+        obs, info = self.vec.reset(seed=[int(s) for s in seeds], options=_options(self.reset_options))
         self._priv = info.get("privileged")
         return np.asarray(obs, dtype=np.float32)
 

@@ -111,7 +111,7 @@ def batch_factory(env_factory: Any, spec: Any, config: TrainConfig) -> BatchFact
                              "stlc builds the τd-MDP; the env factory gave a ready-made env")
         if spec is not None:
             envs = [e if _is_taud(e) else wrap(e, spec, config, None) for e in envs]
-        return SerialEnvs(envs)
+        return SerialEnvs(envs, config.reset_options)
 
     return build
 
@@ -131,7 +131,7 @@ def _registered(factory: EnvFactory, spec: Any, config: TrainConfig) -> BatchFac
     def build(n: int) -> EnvBatch:
         plants = [factory.make_plant(dict(config.env_options)) for _ in range(n)]
         check_box_spaces(plants[0], factory.env_id)
-        return SerialEnvs([wrap(p, spec, config, scale) for p in plants])
+        return SerialEnvs([wrap(p, spec, config, scale) for p in plants], config.reset_options)
 
     return build
 

@@ -55,9 +55,17 @@ def check_env(factory: EnvFactory, spec: Any, config: TrainConfig) -> None:
     plant = factory.make_plant(dict(config.env_options))
     try:
         check_box_spaces(plant, factory.env_id)
-        wrap(plant, spec, config, factory.resolved_obs_scale(len(spec.signals))).close()
+        env = wrap(plant, spec, config, factory.resolved_obs_scale(len(spec.signals)))
     except ValueError as exc:
         raise UsageError(f"--env {factory.env_id} does not fit the spec: {exc}") from None
+    try:
+        if config.reset_options:
+            env.reset(seed=0, options=dict(config.reset_options))
+    except (ValueError, TypeError, KeyError) as exc:
+        raise UsageError(f"--env {factory.env_id}: bad reset_options "
+                         f"{dict(config.reset_options)}: {exc}") from None
+    finally:
+        env.close()
 
 
 def check_device(config: TrainConfig) -> None:

@@ -1,0 +1,118 @@
+"""``reset_options``: the task's initial states, passed to every reset of the plant.
+
+The reference is the plain gymnasium plant reset with the same seed and options: the τd-MDP's
+recorded first plant state must be exactly that state, in the generic (serial) path and the
+lock-step robot alike, in training and in evaluation.
+"""
+from __future__ import annotations
+
+import tomllib
+from pathlib import Path
+
+import gymnasium as gym
+import numpy as np
+import pytest
+from hypothesis import given, settings, strategies as st
+
+import stlc
+from stlc.cli.main import main
+from stlc.cli.train_cmd import _overrides
+from stlc.config import TrainConfig, dump_toml, from_mapping
+from stlc.errors import UsageError
+from stlc.sweep import sweep_file
+from stlc.training.envs import EnvFactory, batch_factory, for_evaluation
+from stlc.training.run_setup import check_env
+from tests.short_spec import SHORT_ROBOT_SPEC
+
+PENDULUM_SPEC = "signal c, s, w\nspec F[0,5] G[0,2] c >= 0.9\n"
+
+
+def _first_states(batch) -> np.ndarray:
+    return np.stack([traj[0] for traj in batch.trajectories()])
+
+
+@settings(max_examples=25, deadline=None)
+@given(x_init=st.floats(0.0, 3.0), y_init=st.floats(0.0, 8.0),
+       seeds=st.lists(st.integers(0, 2**31 - 1), min_size=1, max_size=4, unique=True))
+def test_pendulum_starts_where_its_own_reset_with_those_options_puts_it(
+        x_init: float, y_init: float, seeds: list[int]) -> None:
+    options = {"x_init": x_init, "y_init": y_init}
+    cfg = TrainConfig(d_sc=1, d_ca=1, d_sc_max=1, d_ca_max=1, reset_options=options)
+    batch = batch_factory(EnvFactory("Pendulum-v1"), stlc.loads(PENDULUM_SPEC), cfg)(len(seeds))
+    batch.reset(seeds)
+    reference = gym.make("Pendulum-v1")
+    expected = np.stack([reference.reset(seed=s, options=dict(options))[0] for s in seeds])
+    np.testing.assert_allclose(_first_states(batch), expected, rtol=0, atol=1e-6)
+    theta = np.arctan2(expected[:, 1], expected[:, 0])
+    assert np.all(np.abs(theta) <= x_init + 1e-6) and np.all(np.abs(expected[:, 2]) <= y_init + 1e-6)
+
+
+def test_without_options_the_plant_s_default_initial_states_are_kept() -> None:
+    batch = batch_factory(EnvFactory("Pendulum-v1"), stlc.loads(PENDULUM_SPEC),
+                          TrainConfig(d_sc=1, d_ca=1, d_sc_max=1, d_ca_max=1))(16)
+    batch.reset(list(range(16)))
+    reference = gym.make("Pendulum-v1")
+    expected = np.stack([reference.reset(seed=s)[0] for s in range(16)])
+    np.testing.assert_allclose(_first_states(batch), expected, rtol=0, atol=1e-6)
+
+
+def test_the_lock_step_robot_takes_them_too() -> None:
+    x0 = [1.0, 2.0, 0.5]
+    cfg = TrainConfig(d_sc=1, d_ca=1, d_sc_max=1, d_ca_max=1, reset_options={"state": x0})
+    batch = batch_factory(EnvFactory(), stlc.loads(SHORT_ROBOT_SPEC), cfg)(5)
+    batch.reset(list(range(5)))
+    np.testing.assert_allclose(_first_states(batch), np.tile(x0, (5, 1)))
+
+
+def test_evaluation_starts_from_the_same_task() -> None:
+    cfg = TrainConfig(reward_shaping="robustness", reset_options={"x_init": 0.2})
+    assert for_evaluation(cfg).reset_options == {"x_init": 0.2}
+
+
+def test_tables_merge_key_by_key_and_round_trip_through_config_toml() -> None:
+    base = from_mapping({"reset_options": {"x_init": 0.3}})
+    cfg = from_mapping({"reset_options": {"y_init": 0.5}}, base)
+    assert cfg.reset_options == {"x_init": 0.3, "y_init": 0.5}
+    assert from_mapping(tomllib.loads(dump_toml(cfg))["train"]) == cfg
+
+
+def test_a_reset_options_value_that_is_not_a_table_is_named() -> None:
+    with pytest.raises(UsageError, match="reset_options must be a table of name = value"):
+        from_mapping({"reset_options": 0.3})
+
+
+def test_a_value_the_plant_cannot_use_is_found_before_training() -> None:
+    cfg = TrainConfig(d_sc=1, d_ca=1, d_sc_max=1, d_ca_max=1, reset_options={"x_init": "far"})
+    with pytest.raises(UsageError, match=r"--env Pendulum-v1: bad reset_options \{'x_init': 'far'\}"):
+        check_env(EnvFactory("Pendulum-v1"), stlc.loads(PENDULUM_SPEC), cfg)
+
+
+def test_the_cli_flag_reaches_the_config() -> None:
+    import argparse
+
+    args = argparse.Namespace(**{k: None for k in ("d_sc", "d_ca", "d_sc_max", "d_ca_max", "steps",
+                                                   "eval_every", "device")},
+                              no_preprocess=False, no_past_actions=False, tensorboard=False, set=[],
+                              env_option=[], reset_option=["x_init=0.3", "y_init=1"])
+    assert _overrides(args) == {"reset_options": {"x_init": 0.3, "y_init": 1}}
+
+
+def test_a_bad_cli_value_exits_2_with_the_message(capsys: pytest.CaptureFixture[str],
+                                                 tmp_path: Path) -> None:
+    spec = tmp_path / "p.stl"
+    spec.write_text(PENDULUM_SPEC)
+    rc = main(["train", str(spec), "--env", "Pendulum-v1", "--out", str(tmp_path / "run"),
+               "--reset-option", "x_init=far", "--steps", "10", "--progress", "none"])
+    err = capsys.readouterr().err
+    assert rc == 2 and "bad reset_options" in err and "Traceback" not in err
+
+
+def test_a_sweep_variant_merges_into_the_base_table(tmp_path: Path) -> None:
+    (tmp_path / "p.stl").write_text(PENDULUM_SPEC)
+    path = tmp_path / "s.toml"
+    path.write_text('spec = "p.stl"\nenv = "Pendulum-v1"\nseeds = "0"\nsteps = 10\n'
+                    "[base]\nd_sc = 1\nd_ca = 1\nd_sc_max = 1\nd_ca_max = 1\n"
+                    "reset_options = {x_init = 0.3}\n"
+                    "[variants.a]\nreset_options = {y_init = 0.5}\n")
+    (trial,) = sweep_file.load(path).trials
+    assert trial.config.reset_options == {"x_init": 0.3, "y_init": 0.5}
