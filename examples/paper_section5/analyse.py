@@ -40,6 +40,9 @@ FIGURES = (  # (file, metric, variants), the paper's Sec. V.A and V.B
 )
 EARLY = 150_000
 """Claim 3 (the τ-MDP's return rises faster early) is judged on the mean return up to here."""
+PENDULUM_CHECKPOINTS = (20_000, 40_000, 60_000, 80_000, 100_000)
+
+
 @dataclass(frozen=True)
 class Pair:
     """Two curves compared in the beyond-the-paper block."""
@@ -59,10 +62,10 @@ BEYOND = (
      "proposed method, preset authors",
      ("authors", "proposed"), "fixed delays 3 + 4", ("random_delays", "proposed"), "per-step random delays",
      CHECKPOINTS, "fig7_random_delays.png", ""),
-    Pair("A second plant: Pendulum-v1 swing-up-and-stay, τd-MDP + preprocessing against the τ-MDP",
-     ("pendulum", "tau_delta"), "τd-MDP + preprocessing", ("pendulum", "tau_mdp"), "τ-MDP + preprocessing",
-     (25_000, 50_000, 75_000, 100_000, 125_000, 150_000), "fig8_pendulum.png",
-     "Not in beyond.toml: the pilots above never learned the swing-up spec."),
+    Pair("A second plant: Pendulum-v1 balancing from near-upright starts, τd-MDP + preprocessing against "
+     "the τ-MDP, preset authors, d_sc = 3, d_ca = 4",
+     ("pendulum", "proposed"), "τd-MDP + preprocessing", ("pendulum", "tau_mdp"), "τ-MDP + preprocessing",
+     PENDULUM_CHECKPOINTS, "fig8_pendulum.png", ""),
 )
 """Item 4 of the Section V issue: each a pair of curves, compared checkpoint by checkpoint and,
 at the last evaluation both reached on every seed, by the difference of their means."""

@@ -163,9 +163,9 @@ def load(path: str | Path) -> Sweep:
         table = _table(table, path, where)
         fields = {k: v for k, v in table.items() if k not in VARIANT_KEYS}
         merged = {**base, **fields}
-        for name in TABLE_FIELDS:
-            if isinstance(base.get(name), Mapping) and isinstance(fields.get(name), Mapping):
-                merged[name] = {**base[name], **fields[name]}
+        for table_field in TABLE_FIELDS:
+            if isinstance(base.get(table_field), Mapping) and isinstance(fields.get(table_field), Mapping):
+                merged[table_field] = {**base[table_field], **fields[table_field]}
         if "preset" in fields:  # the variant's own preset replaces the base preset
             merged = {"preset": fields["preset"], **{k: v for k, v in base.items() if k != "preset"},
                       **fields}

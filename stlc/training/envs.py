@@ -56,6 +56,21 @@ def robot_obs_scale(n_signals: int) -> tuple[list[float], float]:
     return (shift, 1.0)
 
 
+def plant_options(env_id: str, config: TrainConfig) -> dict[str, Any]:
+    """The plant's keyword arguments: the config's ``env_options``, less the preset's own for any
+    plant but the robot.  A preset's env options are the robot's (the authors' wrapped heading):
+    on Pendulum-v1 ``wrap_angle`` would be an unknown keyword, and a user cannot remove a key that
+    a preset put into a table that merges key by key."""
+    from stlc.config import PRESETS
+
+    options = dict(config.env_options)
+    if env_id != ROBOT_ID and config.preset in PRESETS:
+        for key, value in PRESETS[config.preset].get("env_options", {}).items():
+            if key in options and options[key] == value:
+                del options[key]
+    return options
+
+
 def check_box_spaces(env: Any, env_id: str) -> None:
     """The τd-MDP needs Box observation (the signals) and Box action spaces."""
     for what, space in (("observation", env.observation_space), ("action", env.action_space)):
@@ -125,11 +140,11 @@ def _registered(factory: EnvFactory, spec: Any, config: TrainConfig) -> BatchFac
         raise UsageError("an EnvFactory needs a spec to build the τd-MDP")
     scale = factory.resolved_obs_scale(len(spec.signals))
     if factory.env_id == ROBOT_ID:
-        options = {**factory.kwargs, **config.env_options}
+        options = {**factory.kwargs, **plant_options(factory.env_id, config)}
         return lambda n: _robot_vector(n, spec, config, scale, options)
 
     def build(n: int) -> EnvBatch:
-        plants = [factory.make_plant(dict(config.env_options)) for _ in range(n)]
+        plants = [factory.make_plant(plant_options(factory.env_id, config)) for _ in range(n)]
         check_box_spaces(plants[0], factory.env_id)
         return SerialEnvs([wrap(p, spec, config, scale) for p in plants], config.reset_options)
 

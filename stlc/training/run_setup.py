@@ -12,7 +12,7 @@ from typing import Any, Mapping, Sequence
 
 from stlc.errors import UsageError
 from stlc.config import TrainConfig, from_mapping, load_toml
-from stlc.training.envs import ROBOT_ID, EnvFactory, check_box_spaces, wrap
+from stlc.training.envs import ROBOT_ID, EnvFactory, check_box_spaces, plant_options, wrap
 from stlc.training.run_dir import SPEC_COPY, read_config, read_run_json, sha256_text, spec_file
 
 
@@ -52,7 +52,7 @@ def load_spec(path: str | Path) -> tuple[Any, str]:
 
 def check_env(factory: EnvFactory, spec: Any, config: TrainConfig) -> None:
     """Build one wrapped env now, so a mismatch is a message, not a crash mid-run."""
-    plant = factory.make_plant(dict(config.env_options))
+    plant = factory.make_plant(plant_options(factory.env_id, config))
     try:
         check_box_spaces(plant, factory.env_id)
         env = wrap(plant, spec, config, factory.resolved_obs_scale(len(spec.signals)))

@@ -78,7 +78,7 @@ def test_beyond_pairs_table_and_difference() -> None:
     text = analysis.beyond_report({("authors", "proposed"): fixed, ("random_delays", "proposed"): random})
     assert "| 200k | 1.00 [1.00, 1.00] (n=3) | 0.00 [0.00, 0.00] (n=3) |" in text
     assert "fixed delays 3 + 4 − per-step random delays, success at 600k: +0.50 [+0.50, +0.50]: holds" in text
-    assert "Pendulum-v1 swing-up-and-stay, τd-MDP + preprocessing against the τ-MDP.** No trials yet." in text
+    assert "Pendulum-v1 balancing from near-upright starts, τd-MDP + preprocessing against the τ-MDP, preset authors, d_sc = 3, d_ca = 4.** No trials yet." in text
 
 
 def write_trial(folder: Path, seed: int, success: list[float], every: int) -> None:
@@ -95,8 +95,8 @@ def test_the_script_on_fake_trials_writes_both_readme_blocks(tmp_path: Path, mon
     for seed in range(3):
         write_trial(results / "authors/proposed" / f"seed{seed}", seed, [0.0, 1.0, 1.0], 100_000)
         write_trial(results / "authors/tau_mdp" / f"seed{seed}", seed, [0.0, 0.2, 0.1], 100_000)
-        write_trial(results / "pendulum/tau_delta" / f"seed{seed}", seed, [0.5, 1.0, 1.0], 25_000)
-        write_trial(results / "pendulum/tau_mdp" / f"seed{seed}", seed, [0.5, 0.5, 0.5], 25_000)
+        write_trial(results / "pendulum/proposed" / f"seed{seed}", seed, [0.5, 1.0, 1.0], 20_000)
+        write_trial(results / "pendulum/tau_mdp" / f"seed{seed}", seed, [0.5, 0.5, 0.5], 20_000)
     readme = tmp_path / "README.md"
     readme.write_text("a\n<!-- results:start -->\nSTALE\n<!-- results:end -->\nb\n"
                       "<!-- beyond:start -->\nSTALE\n<!-- beyond:end -->\nc\n")
@@ -106,6 +106,6 @@ def test_the_script_on_fake_trials_writes_both_readme_blocks(tmp_path: Path, mon
     body = readme.read_text()
     assert "STALE" not in body and body.startswith("a\n") and body.endswith("c\n")
     assert "| authors | 1. τd-MDP + preprocessing beats the τ-MDP in success | +0.90 [+0.90, +0.90]: holds" in body
-    assert "τd-MDP + preprocessing − τ-MDP + preprocessing, success at 75k: +0.50 [+0.50, +0.50]: holds" in body
+    assert "τd-MDP + preprocessing − τ-MDP + preprocessing, success at 60k: +0.50 [+0.50, +0.50]: holds" in body
     assert "Per-step random delays" in body and "No trials yet" in body
     assert (tmp_path / "fig/fig8_pendulum.png").is_file() and not (tmp_path / "fig/fig7_random_delays.png").exists()

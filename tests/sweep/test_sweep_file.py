@@ -129,7 +129,7 @@ def test_env_options_merge_between_base_and_variant(tmp_path: Path) -> None:
     path = write_sweep(tmp_path, "[variants.a]\nenv_options = {wrap_angle = true}\n",
                        base=BASE + "env_options = {noise_std = 0.02}\n")
     (trial,) = sweep_file.load(path).trials[:1]
-    assert trial.config.env_options == {"noise_std": 0.02, "wrap_angle": True}
+    assert trial.variant == "a" and trial.config.env_options == {"noise_std": 0.02, "wrap_angle": True}
 
 
 def test_a_changed_variant_is_not_mistaken_for_its_finished_trials(

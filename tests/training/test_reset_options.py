@@ -20,7 +20,7 @@ from stlc.cli.train_cmd import _overrides
 from stlc.config import TrainConfig, dump_toml, from_mapping
 from stlc.errors import UsageError
 from stlc.sweep import sweep_file
-from stlc.training.envs import EnvFactory, batch_factory, for_evaluation
+from stlc.training.envs import ROBOT_ID, EnvFactory, batch_factory, for_evaluation, plant_options
 from stlc.training.run_setup import check_env
 from tests.short_spec import SHORT_ROBOT_SPEC
 
@@ -115,4 +115,15 @@ def test_a_sweep_variant_merges_into_the_base_table(tmp_path: Path) -> None:
                     "reset_options = {x_init = 0.3}\n"
                     "[variants.a]\nreset_options = {y_init = 0.5}\n")
     (trial,) = sweep_file.load(path).trials
-    assert trial.config.reset_options == {"x_init": 0.3, "y_init": 0.5}
+    assert trial.variant == "a" and trial.config.reset_options == {"x_init": 0.3, "y_init": 0.5}
+
+
+def test_the_authors_preset_runs_on_another_plant_without_the_robot_s_options() -> None:
+    cfg = from_mapping({"preset": "authors", "d_sc": 1, "d_ca": 1, "d_sc_max": 1, "d_ca_max": 1,
+                        "reset_options": {"x_init": 0.1}})
+    assert plant_options("Pendulum-v1", cfg) == {} and plant_options(ROBOT_ID, cfg) == {"wrap_angle": True}
+    check_env(EnvFactory("Pendulum-v1"), stlc.loads(PENDULUM_SPEC), cfg)   # no bad env_options
+    batch = batch_factory(EnvFactory("Pendulum-v1"), stlc.loads(PENDULUM_SPEC), cfg)(2)
+    batch.reset([0, 1])
+    own = from_mapping({"preset": "authors", "env_options": {"g": 4.0}})
+    assert plant_options("Pendulum-v1", own) == {"g": 4.0}     # the user's own options stay
