@@ -141,7 +141,8 @@ class TrainConfig:
     """Also log each evaluation to DIR/tensorboard (needs the `stlc[tensorboard]` extra)."""
     env_options: Mapping[str, Any] = dataclasses.field(default_factory=dict)
     """Keyword arguments of the plant (``gym.make(env, **env_options)``; the batched robot takes
-    the same), e.g. ``{wrap_angle = true}`` for the robot."""
+    the same), e.g. ``{wrap_angle = true}`` for the robot.  A preset's own env options (the authors'
+    ``wrap_angle``) are the robot's: other plants do not get them (``stlc.training.envs.plant_options``)."""
     reset_options: Mapping[str, Any] = dataclasses.field(default_factory=dict)
     """Options of every reset of the plant, training and evaluation alike (``env.reset(options=…)``),
     which set the task's initial states: e.g. ``{x_init = 0.3, y_init = 0.5}`` starts Pendulum-v1
