@@ -197,8 +197,8 @@ def _check_envs(path: Path, trials: list[Trial], specs: dict[Path, Any]) -> None
 
     seen: set[tuple[Any, ...]] = set()
     for t in trials:
-        key = (t.spec_path, t.env_id, tuple(sorted(t.config.env_options.items())),
-               tuple(sorted(t.config.reset_options.items())), t.config.device,
+        key = (t.spec_path, t.env_id, repr(sorted(t.config.env_options.items())),   # values may be lists
+               repr(sorted(t.config.reset_options.items())), t.config.device,
                t.config.preprocess, t.config.past_actions)
         if key in seen:
             continue

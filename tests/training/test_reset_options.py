@@ -127,3 +127,14 @@ def test_the_authors_preset_runs_on_another_plant_without_the_robot_s_options() 
     batch.reset([0, 1])
     own = from_mapping({"preset": "authors", "env_options": {"g": 4.0}})
     assert plant_options("Pendulum-v1", own) == {"g": 4.0}     # the user's own options stay
+
+
+def test_a_list_valued_option_in_a_sweep_file_is_checked_like_any_other(tmp_path: Path) -> None:
+    (tmp_path / "r.stl").write_text(SHORT_ROBOT_SPEC)
+    path = tmp_path / "s.toml"
+    path.write_text('spec = "r.stl"\nseeds = "0-1"\nsteps = 10\n'
+                    "[base]\nd_sc = 1\nd_ca = 1\nd_sc_max = 1\nd_ca_max = 1\n"
+                    "[variants.pinned]\nreset_options = {state = [1.0, 2.0, 0.5]}\n"
+                    "[variants.bad]\nreset_options = {state = [1.0, 2.0]}\n")
+    with pytest.raises(UsageError, match=r"\[variants\.bad\]: .*bad reset_options.*shape \(3,\)"):
+        sweep_file.load(path)
