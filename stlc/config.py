@@ -237,6 +237,10 @@ def validate(cfg: TrainConfig) -> TrainConfig:
         table = getattr(cfg, name)
         if not isinstance(table, Mapping) or not all(isinstance(k, str) for k in table):
             raise UsageError(f"config: {name} must be a table of name = value, got {table!r}")
+        for key, value in table.items():
+            if not _toml_able(value):
+                raise UsageError(f"config: {name}.{key} must be a boolean, number, string or a list or "
+                                 f"table of those (what config.toml can hold), got {value!r}")
     if cfg.d_ca > cfg.d_ca_max:
         raise UsageError(f"config: d_ca = {cfg.d_ca} exceeds its bound d_ca_max = {cfg.d_ca_max}")
     if not (math.isfinite(cfg.alpha_min) and 0 <= cfg.alpha_min <= cfg.alpha_init):
@@ -273,13 +277,25 @@ def from_mapping(values: Mapping[str, Any], base: TrainConfig | None = None) -> 
 
 
 def _plain_scalar(value: Any) -> Any:
-    """numpy scalars (``np.float64(1e-3)`` from a user's script) as the Python numbers they are,
-    so the saved config.toml is TOML and not ``np.float64(0.001)``."""
-    if type(value).__module__ == "numpy" and hasattr(value, "item"):
-        return value.item()
+    """numpy scalars and arrays (``np.float64(1e-3)``, an initial state ``np.array([1, 2, .5])``
+    from a user's script) as the Python numbers and lists they are, tuples as lists, so the saved
+    config.toml is TOML (not ``array([1. , 2. , 0.5])``) and reloads equal to the config."""
+    if type(value).__module__ == "numpy" and hasattr(value, "tolist"):
+        return value.tolist()
     if isinstance(value, Mapping):
         return {k: _plain_scalar(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_plain_scalar(v) for v in value]
     return value
+
+
+def _toml_able(value: Any) -> bool:
+    """Whether config.toml can hold ``value``: booleans, numbers, strings, lists and tables of those."""
+    if isinstance(value, (bool, int, float, str)):
+        return True
+    if isinstance(value, list):
+        return all(_toml_able(v) for v in value)
+    return isinstance(value, Mapping) and all(isinstance(k, str) and _toml_able(v) for k, v in value.items())
 
 
 def _overlay(values: Mapping[str, Any], base: TrainConfig) -> TrainConfig:

@@ -41,6 +41,7 @@ FIGURES = (  # (file, metric, variants), the paper's Sec. V.A and V.B
 EARLY = 150_000
 """Claim 3 (the τ-MDP's return rises faster early) is judged on the mean return up to here."""
 PENDULUM_CHECKPOINTS = (20_000, 40_000, 60_000, 80_000, 100_000)
+"""The Pendulum pair's table rows (its trials are 100k steps, evaluated every 5k)."""
 
 
 @dataclass(frozen=True)

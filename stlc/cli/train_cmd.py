@@ -87,7 +87,9 @@ def _overrides(args: argparse.Namespace) -> dict[str, Any]:
         values[key] = toml_value(raw)
     for field, items, flag in (("env_options", args.env_option, "--env-option"),
                                ("reset_options", args.reset_option, "--reset-option")):
-        options = dict(values.get(field, {}))
+        if not items:   # a table given with --set stays as it is (and is checked as a table)
+            continue
+        options = dict(values.get(field, {})) if isinstance(values.get(field), dict) else {}
         for item in items:
             key, raw = _key_value(item, flag)
             options[key] = toml_value(raw)

@@ -63,11 +63,17 @@ def _draw_noise(rng: np.random.Generator, noise_std: float) -> np.ndarray:
 
 
 def _initial_state(options: dict[str, Any] | None, drawn: np.ndarray) -> np.ndarray:
-    """``options={"state": x0}`` pins the initial state (tests, demos); the draw still happens."""
+    """``options={"state": x0}`` pins the initial state (tests, demos); the draw still happens.
+    Any other option is refused: a misspelt name would otherwise train on the default starts."""
+    unknown = sorted(set(options or {}) - {"state"})
+    if unknown:
+        raise ValueError(f"unknown reset option(s) {', '.join(map(repr, unknown))}; the robot takes "
+                         "only 'state' (its initial [x, y, θ])")
     if options and "state" in options:
         state = np.asarray(options["state"], dtype=np.float64)
         if state.shape != drawn.shape[-1:] and state.shape != drawn.shape:
-            raise ValueError(f"options['state'] must have shape (3,) or {drawn.shape}, got {state.shape}")
+            shapes = "(3,)" if drawn.ndim == 1 else f"(3,) or {drawn.shape}"
+            raise ValueError(f"options['state'] must have shape {shapes}, got {state.shape}")
         return np.broadcast_to(state, drawn.shape).copy()
     return drawn
 

@@ -157,18 +157,15 @@ def load(path: str | Path) -> Sweep:
     trials: list[Trial] = []
     variants = _table(data["variants"], path, "[variants]")
     for name, table in variants.items():
-        where = f"[variants.{name}]" if "/" not in name else f'[variants."{name}"]'
+        where = _variant_where(name)
         if not _NAME.match(name):
             raise _fail(path, where, "a variant name is letters, digits, _ . - and / between parts")
         table = _table(table, path, where)
         fields = {k: v for k, v in table.items() if k not in VARIANT_KEYS}
-        merged = {**base, **fields}
+        merged = {**base, **fields}     # the variant's own preset, if any, replaces the base preset
         for table_field in TABLE_FIELDS:
             if isinstance(base.get(table_field), Mapping) and isinstance(fields.get(table_field), Mapping):
                 merged[table_field] = {**base[table_field], **fields[table_field]}
-        if "preset" in fields:  # the variant's own preset replaces the base preset
-            merged = {"preset": fields["preset"], **{k: v for k, v in base.items() if k != "preset"},
-                      **fields}
         if "steps" in data and "steps" not in fields:
             merged["steps"] = data["steps"]
         config = _config(merged, path, where)
@@ -207,7 +204,12 @@ def _check_envs(path: Path, trials: list[Trial], specs: dict[Path, Any]) -> None
             check_device(t.config)
             check_env(EnvFactory(t.env_id or ROBOT_ID), specs[t.spec_path], t.config)
         except UsageError as exc:
-            raise _fail(path, f"[variants.{t.variant}]", str(exc)) from None
+            raise _fail(path, _variant_where(t.variant), str(exc)) from None
+
+
+def _variant_where(name: str) -> str:
+    """The variant's table header as the file spells it (quoted where the name holds ``/``)."""
+    return f"[variants.{name}]" if "/" not in name else f'[variants."{name}"]'
 
 
 def _check_specs(path: Path, trials: list[Trial]) -> dict[Path, Any]:

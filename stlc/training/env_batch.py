@@ -67,10 +67,11 @@ class EnvBatch(Protocol):
         ...
 
 
-def _options(reset_options: Mapping[str, Any]) -> dict[str, Any] | None:
-    """A fresh dict per reset (an env may change what it is given); None where there are none,
-    so that envs whose reset takes no options still work."""
-    return dict(reset_options) if reset_options else None
+def _options(reset_options: Mapping[str, Any]) -> dict[str, Any]:
+    """``reset``'s keyword for the options: a fresh dict per reset (an env may change what it is
+    given), and no keyword at all where there are none, so that an env whose ``reset`` takes
+    only ``seed`` still works."""
+    return {"options": dict(reset_options)} if reset_options else {}
 
 
 def _recorded_trajectory(env: Any) -> np.ndarray | None:
@@ -103,7 +104,7 @@ class SerialEnvs:
             raise ValueError(f"reset: {len(index)} envs to reset but {len(seeds)} seeds")
         out = np.zeros((len(index), self._obs_dim), dtype=np.float32)
         for row, (i, seed) in enumerate(zip(index, seeds)):
-            obs, info = self.envs[i].reset(seed=int(seed), options=_options(self.reset_options))
+            obs, info = self.envs[i].reset(seed=int(seed), **_options(self.reset_options))
             out[row] = np.asarray(obs, dtype=np.float32).reshape(-1)
             if self.privileged_dim:
                 self._priv[i] = info["privileged"]
@@ -185,7 +186,7 @@ class VectorEnvs:
     def reset(self, seeds: Sequence[int], mask: np.ndarray | None = None) -> np.ndarray:
         if mask is not None and not np.all(mask):
             raise ValueError("a lock-step vector env resets all its envs at once")
-        obs, info = self.vec.reset(seed=[int(s) for s in seeds], options=_options(self.reset_options))
+        obs, info = self.vec.reset(seed=[int(s) for s in seeds], **_options(self.reset_options))
         self._priv = info.get("privileged")
         return np.asarray(obs, dtype=np.float32)
 

@@ -13,7 +13,7 @@ import numpy as np
 from gymnasium import spaces
 
 from stlc.errors import UsageError
-from stlc.config import TrainConfig
+from stlc.config import PRESETS, TrainConfig
 from stlc.training.env_batch import BatchFactory, EnvBatch, SerialEnvs
 
 ROBOT_ID = "stlc/TwoWheeledRobot-v0"
@@ -60,9 +60,13 @@ def plant_options(env_id: str, config: TrainConfig) -> dict[str, Any]:
     """The plant's keyword arguments: the config's ``env_options``, less the preset's own for any
     plant but the robot.  A preset's env options are the robot's (the authors' wrapped heading):
     on Pendulum-v1 ``wrap_angle`` would be an unknown keyword, and a user cannot remove a key that
-    a preset put into a table that merges key by key."""
-    from stlc.config import PRESETS
+    a preset put into a table that merges key by key.  (So such a key, set by the user to the
+    preset's value, is dropped too; config.toml keeps the resolved table as the preset gave it.)
 
+    >>> from stlc.config import preset
+    >>> plant_options("Pendulum-v1", preset("authors")), plant_options(ROBOT_ID, preset("authors"))
+    ({}, {'wrap_angle': True})
+    """
     options = dict(config.env_options)
     if env_id != ROBOT_ID and config.preset in PRESETS:
         for key, value in PRESETS[config.preset].get("env_options", {}).items():

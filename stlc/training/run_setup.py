@@ -6,12 +6,15 @@ whose spaces do not fit the spec, a bad config key, CUDA asked for but absent.
 """
 from __future__ import annotations
 
+import sys
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Mapping, Sequence
 
+import numpy as np
+
 from stlc.errors import UsageError
-from stlc.config import TrainConfig, from_mapping, load_toml
+from stlc.config import TrainConfig, from_mapping, load_toml, toml_text
 from stlc.training.envs import ROBOT_ID, EnvFactory, check_box_spaces, plant_options, wrap
 from stlc.training.run_dir import SPEC_COPY, read_config, read_run_json, sha256_text, spec_file
 
@@ -60,12 +63,26 @@ def check_env(factory: EnvFactory, spec: Any, config: TrainConfig) -> None:
         raise UsageError(f"--env {factory.env_id} does not fit the spec: {exc}") from None
     try:
         if config.reset_options:
-            env.reset(seed=0, options=dict(config.reset_options))
-    except (ValueError, TypeError, KeyError) as exc:
-        raise UsageError(f"--env {factory.env_id}: bad reset_options "
-                         f"{dict(config.reset_options)}: {exc}") from None
+            _check_reset_options(env, factory.env_id, config.reset_options)
     finally:
         env.close()
+
+
+def _check_reset_options(env: Any, env_id: str, options: Mapping[str, Any]) -> None:
+    """A value the plant cannot use is an error; options that leave the initial states as they are
+    (a plant that reads its options with ``.get`` ignores a misspelt name) get a warning line."""
+    table = toml_text(dict(options))
+    starts = []
+    try:
+        for given in (dict(options), None):
+            for seed in (0, 1):
+                first, _ = env.env.reset(seed=seed, options=given)
+                starts.append(np.asarray(first, dtype=np.float64).copy())
+    except (ValueError, TypeError, KeyError) as exc:
+        raise UsageError(f"--env {env_id}: bad reset_options {table}: {exc}") from None
+    if all(np.array_equal(a, b) for a, b in zip(starts[:2], starts[2:])):
+        print(f"stlc: warning: reset_options {table} left {env_id}'s initial states as they are "
+              "(seeds 0 and 1); is an option's name misspelt?", file=sys.stderr)
 
 
 def check_device(config: TrainConfig) -> None:

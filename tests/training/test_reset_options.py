@@ -65,8 +65,19 @@ def test_the_lock_step_robot_takes_them_too() -> None:
 
 
 def test_evaluation_starts_from_the_same_task() -> None:
-    cfg = TrainConfig(reward_shaping="robustness", reset_options={"x_init": 0.2})
-    assert for_evaluation(cfg).reset_options == {"x_init": 0.2}
+    from stlc.training.env_batch import EVAL_STREAM, episode_seed
+
+    options = {"x_init": 0.2, "y_init": 0.1}
+    cfg = TrainConfig(d_sc=1, d_ca=1, d_sc_max=1, d_ca_max=1, reward_shaping="robustness",
+                      critic_input="plant", reset_options=options)
+    evaluation = for_evaluation(cfg)
+    assert evaluation.reward_shaping == "none" and evaluation.reset_options == options
+    seeds = [episode_seed(0, EVAL_STREAM, k) for k in range(3)]
+    batch = batch_factory(EnvFactory("Pendulum-v1"), stlc.loads(PENDULUM_SPEC), evaluation)(3)
+    batch.reset(seeds)
+    reference = gym.make("Pendulum-v1")
+    expected = np.stack([reference.reset(seed=s, options=dict(options))[0] for s in seeds])
+    np.testing.assert_allclose(_first_states(batch), expected, rtol=0, atol=1e-6)
 
 
 def test_tables_merge_key_by_key_and_round_trip_through_config_toml() -> None:
@@ -76,6 +87,20 @@ def test_tables_merge_key_by_key_and_round_trip_through_config_toml() -> None:
     assert from_mapping(tomllib.loads(dump_toml(cfg))["train"]) == cfg
 
 
+@pytest.mark.parametrize("state", [np.array([1.0, 2.0, 0.5]), [np.float64(1.0), 2.0, 0.5], (1.0, 2.0, 0.5)])
+def test_a_numpy_or_tuple_initial_state_is_saved_as_toml_and_reloads_equal(state) -> None:
+    cfg = from_mapping({"preset": "authors", "reset_options": {"state": state}})
+    assert cfg.reset_options == {"state": [1.0, 2.0, 0.5]}
+    text = dump_toml(cfg)
+    assert "array" not in text and "np." not in text
+    assert from_mapping(tomllib.loads(text)["train"]) == cfg
+
+
+def test_a_value_config_toml_cannot_hold_is_named() -> None:
+    with pytest.raises(UsageError, match=r"reset_options\.state must be a boolean, number, string"):
+        from_mapping({"reset_options": {"state": None}})
+
+
 def test_a_reset_options_value_that_is_not_a_table_is_named() -> None:
     with pytest.raises(UsageError, match="reset_options must be a table of name = value"):
         from_mapping({"reset_options": 0.3})
@@ -83,18 +108,52 @@ def test_a_reset_options_value_that_is_not_a_table_is_named() -> None:
 
 def test_a_value_the_plant_cannot_use_is_found_before_training() -> None:
     cfg = TrainConfig(d_sc=1, d_ca=1, d_sc_max=1, d_ca_max=1, reset_options={"x_init": "far"})
-    with pytest.raises(UsageError, match=r"--env Pendulum-v1: bad reset_options \{'x_init': 'far'\}"):
+    with pytest.raises(UsageError, match=r'--env Pendulum-v1: bad reset_options \{x_init = "far"\}'):
         check_env(EnvFactory("Pendulum-v1"), stlc.loads(PENDULUM_SPEC), cfg)
 
 
 def test_the_cli_flag_reaches_the_config() -> None:
-    import argparse
+    from stlc.cli.main import build_parser
 
-    args = argparse.Namespace(**{k: None for k in ("d_sc", "d_ca", "d_sc_max", "d_ca_max", "steps",
-                                                   "eval_every", "device")},
-                              no_preprocess=False, no_past_actions=False, tensorboard=False, set=[],
-                              env_option=[], reset_option=["x_init=0.3", "y_init=1"])
-    assert _overrides(args) == {"reset_options": {"x_init": 0.3, "y_init": 1}}
+    args = build_parser().parse_args(["train", "s.stl", "--reset-option", "x_init=0.3",
+                                      "--reset-option", "y_init=1", "--env-option", "g=4"])
+    assert _overrides(args) == {"reset_options": {"x_init": 0.3, "y_init": 1}, "env_options": {"g": 4}}
+
+
+@pytest.mark.parametrize("raw", ["0.3", "far"])
+def test_a_table_set_to_a_plain_value_is_a_message(capsys: pytest.CaptureFixture[str], tmp_path: Path,
+                                                   raw: str) -> None:
+    spec = tmp_path / "p.stl"
+    spec.write_text(PENDULUM_SPEC)
+    rc = main(["train", str(spec), "--env", "Pendulum-v1", "--out", str(tmp_path / "run"),
+               "--set", f"reset_options={raw}", "--steps", "10", "--progress", "none"])
+    err = capsys.readouterr().err
+    assert rc == 2 and "reset_options must be a table of name = value" in err and "Traceback" not in err
+
+
+def test_a_misspelt_option_the_plant_ignores_gets_a_warning(capsys: pytest.CaptureFixture[str]) -> None:
+    cfg = TrainConfig(d_sc=1, d_ca=1, d_sc_max=1, d_ca_max=1, reset_options={"x_int": 0.1})
+    check_env(EnvFactory("Pendulum-v1"), stlc.loads(PENDULUM_SPEC), cfg)
+    assert "reset_options {x_int = 0.1} left Pendulum-v1's initial states as they are" in capsys.readouterr().err
+    check_env(EnvFactory("Pendulum-v1"), stlc.loads(PENDULUM_SPEC), cfg.replace(reset_options={"x_init": 0.1}))
+    assert "warning" not in capsys.readouterr().err
+
+
+def test_the_robot_refuses_an_option_it_does_not_know() -> None:
+    cfg = TrainConfig(d_sc=1, d_ca=1, d_sc_max=1, d_ca_max=1, reset_options={"states": [1.0, 2.0, 0.5]})
+    with pytest.raises(UsageError, match="unknown reset option\\(s\\) 'states'; the robot takes only 'state'"):
+        check_env(EnvFactory(), stlc.loads(SHORT_ROBOT_SPEC), cfg)
+
+
+def test_an_env_whose_reset_takes_no_options_still_works_without_them() -> None:
+    from stlc.training.env_batch import SerialEnvs
+
+    class SeedOnly(gym.Wrapper):
+        def reset(self, *, seed=None):          # no options keyword
+            return self.env.reset(seed=seed)
+
+    batch = SerialEnvs([SeedOnly(gym.make("Pendulum-v1"))])
+    assert batch.reset([3]).shape == (1, 3)
 
 
 def test_a_bad_cli_value_exits_2_with_the_message(capsys: pytest.CaptureFixture[str],
@@ -113,9 +172,11 @@ def test_a_sweep_variant_merges_into_the_base_table(tmp_path: Path) -> None:
     path.write_text('spec = "p.stl"\nenv = "Pendulum-v1"\nseeds = "0"\nsteps = 10\n'
                     "[base]\nd_sc = 1\nd_ca = 1\nd_sc_max = 1\nd_ca_max = 1\n"
                     "reset_options = {x_init = 0.3}\n"
-                    "[variants.a]\nreset_options = {y_init = 0.5}\n")
-    (trial,) = sweep_file.load(path).trials
-    assert trial.variant == "a" and trial.config.reset_options == {"x_init": 0.3, "y_init": 0.5}
+                    "[variants.a]\nreset_options = {y_init = 0.5}\n"
+                    '[variants.b]\npreset = "authors"\nreset_options = {y_init = 0.5}\n')
+    a, b = sweep_file.load(path).trials
+    assert a.variant == "a" and a.config.reset_options == {"x_init": 0.3, "y_init": 0.5}
+    assert b.config.preset == "authors" and b.config.reset_options == {"x_init": 0.3, "y_init": 0.5}
 
 
 def test_the_authors_preset_runs_on_another_plant_without_the_robot_s_options() -> None:
@@ -136,5 +197,5 @@ def test_a_list_valued_option_in_a_sweep_file_is_checked_like_any_other(tmp_path
                     "[base]\nd_sc = 1\nd_ca = 1\nd_sc_max = 1\nd_ca_max = 1\n"
                     "[variants.pinned]\nreset_options = {state = [1.0, 2.0, 0.5]}\n"
                     "[variants.bad]\nreset_options = {state = [1.0, 2.0]}\n")
-    with pytest.raises(UsageError, match=r"\[variants\.bad\]: .*bad reset_options.*shape \(3,\)"):
+    with pytest.raises(UsageError, match=r"\[variants\.bad\]: .*bad reset_options.*must have shape \(3,\), got"):
         sweep_file.load(path)
