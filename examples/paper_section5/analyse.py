@@ -122,7 +122,7 @@ def interval_table(data: dict[tuple[str, str], Curves]) -> str:
 def per_seed_table(data: dict[tuple[str, str], Curves]) -> str:
     lines = ["| source | variant | last step (all seeds) | success per seed |", "|---|---|---|---|"]
     for (source, variant), c in sorted(data.items()):
-        if source == "published" or not c.steps.size:
+        if source not in PRESETS or not c.steps.size:   # Section V's own trials (beyond.toml's: below)
             continue
         full = ~np.isnan(c.success).any(axis=0)
         if not full.any():
@@ -238,6 +238,15 @@ def save(fig: Any, ax: Any, path: Path, metric: str, legend_size: float) -> Path
     return path
 
 
+def per_seed(c: Curves, step: int) -> str:
+    """``seed: success [best so far]`` for each seed of ``c`` at ``step``: a learned seed that dips
+    at the one evaluation read shows as such, not as a seed that never learned."""
+    upto = c.steps <= step
+    col = int(np.flatnonzero(c.steps == step)[0])
+    best = np.nanmax(c.success[:, upto], axis=1)
+    return ", ".join(f"{s}: {v:.2f} [{b:.2f}]" for s, v, b in zip(c.seeds, c.success[:, col], best))
+
+
 def beyond_report(data: dict[tuple[str, str], Curves]) -> str:
     """One table per pair of :data:`BEYOND` that has trials: success per checkpoint, the difference."""
     parts = []
@@ -254,7 +263,10 @@ def beyond_report(data: dict[tuple[str, str], Curves]) -> str:
         common = last_common(a, b)
         if common is not None:
             lines += ["", f"{pair.label_a} − {pair.label_b}, success at {common // 1000}k: "
-                          f"{verdict(at(a, common), at(b, common))}."]
+                          f"{verdict(at(a, common), at(b, common))}.", ""]
+            lines += [f"Per seed, success at {common // 1000}k [best evaluation up to there]: "
+                      + "; ".join(f"{label}: {per_seed(c, common)}" for label, c in
+                                  ((pair.label_a, a), (pair.label_b, b))) + "."]
         parts.append("\n".join(lines))
     return "\n\n".join(parts) + "\n"
 

@@ -107,5 +107,14 @@ def test_the_script_on_fake_trials_writes_both_readme_blocks(tmp_path: Path, mon
     assert "STALE" not in body and body.startswith("a\n") and body.endswith("c\n")
     assert "| authors | 1. τd-MDP + preprocessing beats the τ-MDP in success | +0.90 [+0.90, +0.90]: holds" in body
     assert "τd-MDP + preprocessing − τ-MDP + preprocessing, success at 60k: +0.50 [+0.50, +0.50]: holds" in body
+    assert ("Per seed, success at 60k [best evaluation up to there]: τd-MDP + preprocessing: "
+            "0: 1.00 [1.00], 1: 1.00 [1.00], 2: 1.00 [1.00]; τ-MDP + preprocessing: 0: 0.50 [0.50]") in body
+    assert "| pendulum |" not in body.split("<!-- beyond:start -->")[0]   # not among Section V's seeds
     assert "Per-step random delays" in body and "No trials yet" in body
     assert (tmp_path / "fig/fig8_pendulum.png").is_file() and not (tmp_path / "fig/fig7_random_delays.png").exists()
+
+
+def test_per_seed_shows_a_dip_at_the_step_read_beside_the_best_before_it() -> None:
+    c = curves([[0.0, 0.9, 0.0, 0.8], [0.0, 0.0, 0.5, 0.7]], every=20_000)
+    assert analysis.per_seed(c, 60_000) == "0: 0.00 [0.90], 1: 0.50 [0.50]"
+    assert analysis.per_seed(c, 80_000) == "0: 0.80 [0.90], 1: 0.70 [0.70]"
