@@ -27,6 +27,15 @@ from tests.short_spec import SHORT_ROBOT_SPEC
 PENDULUM_SPEC = "signal c, s, w\nspec F[0,5] G[0,2] c >= 0.9\n"
 
 
+def _sweep_file(folder: Path, spec: str, top: str, base_and_variants: str) -> Path:
+    """A sweep file over ``spec`` with 1-step delays; ``base_and_variants`` continues ``[base]``."""
+    (folder / "spec.stl").write_text(spec)
+    path = folder / "s.toml"
+    path.write_text(f'spec = "spec.stl"\n{top}steps = 10\n'
+                    "[base]\nd_sc = 1\nd_ca = 1\nd_sc_max = 1\nd_ca_max = 1\n" + base_and_variants)
+    return path
+
+
 def _first_states(batch) -> np.ndarray:
     return np.stack([traj[0] for traj in batch.trajectories()])
 
@@ -167,13 +176,10 @@ def test_a_bad_cli_value_exits_2_with_the_message(capsys: pytest.CaptureFixture[
 
 
 def test_a_sweep_variant_merges_into_the_base_table(tmp_path: Path) -> None:
-    (tmp_path / "p.stl").write_text(PENDULUM_SPEC)
-    path = tmp_path / "s.toml"
-    path.write_text('spec = "p.stl"\nenv = "Pendulum-v1"\nseeds = "0"\nsteps = 10\n'
-                    "[base]\nd_sc = 1\nd_ca = 1\nd_sc_max = 1\nd_ca_max = 1\n"
-                    "reset_options = {x_init = 0.3}\n"
-                    "[variants.a]\nreset_options = {y_init = 0.5}\n"
-                    '[variants.b]\npreset = "authors"\nreset_options = {y_init = 0.5}\n')
+    path = _sweep_file(tmp_path, PENDULUM_SPEC, 'env = "Pendulum-v1"\nseeds = "0"\n',
+                       "reset_options = {x_init = 0.3}\n"
+                       "[variants.a]\nreset_options = {y_init = 0.5}\n"
+                       '[variants.b]\npreset = "authors"\nreset_options = {y_init = 0.5}\n')
     a, b = sweep_file.load(path).trials
     assert a.variant == "a" and a.config.reset_options == {"x_init": 0.3, "y_init": 0.5}
     assert b.config.preset == "authors" and b.config.reset_options == {"x_init": 0.3, "y_init": 0.5}
@@ -191,11 +197,8 @@ def test_the_authors_preset_runs_on_another_plant_without_the_robot_s_options() 
 
 
 def test_a_list_valued_option_in_a_sweep_file_is_checked_like_any_other(tmp_path: Path) -> None:
-    (tmp_path / "r.stl").write_text(SHORT_ROBOT_SPEC)
-    path = tmp_path / "s.toml"
-    path.write_text('spec = "r.stl"\nseeds = "0-1"\nsteps = 10\n'
-                    "[base]\nd_sc = 1\nd_ca = 1\nd_sc_max = 1\nd_ca_max = 1\n"
-                    "[variants.pinned]\nreset_options = {state = [1.0, 2.0, 0.5]}\n"
-                    "[variants.bad]\nreset_options = {state = [1.0, 2.0]}\n")
+    path = _sweep_file(tmp_path, SHORT_ROBOT_SPEC, 'seeds = "0-1"\n',
+                       "[variants.pinned]\nreset_options = {state = [1.0, 2.0, 0.5]}\n"
+                       "[variants.bad]\nreset_options = {state = [1.0, 2.0]}\n")
     with pytest.raises(UsageError, match=r"\[variants\.bad\]: .*bad reset_options.*must have shape \(3,\), got"):
         sweep_file.load(path)
