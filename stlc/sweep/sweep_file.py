@@ -189,12 +189,13 @@ def _check_envs(path: Path, trials: list[Trial], specs: dict[Path, Any]) -> None
     """Build each distinct (spec, env, env options) once and check the device, so that a trial
     cannot fail for a reason the file already shows (an unknown env, a plant that does not fit
     the spec, a bad env option, CUDA asked for where there is none)."""
-    from stlc.training.envs import ROBOT_ID, EnvFactory
+    from stlc.training.envs import ROBOT_ID, EnvFactory, plant_options
     from stlc.training.run_setup import check_device, check_env
 
     seen: set[tuple[Any, ...]] = set()
     for t in trials:
-        key = (t.spec_path, t.env_id, repr(sorted(t.config.env_options.items())),   # values may be lists
+        plant = plant_options(t.env_id or ROBOT_ID, t.config)     # what the plant is built with
+        key = (t.spec_path, t.env_id, repr(sorted(plant.items())),       # values may be lists
                repr(sorted(t.config.reset_options.items())), t.config.device,
                t.config.preprocess, t.config.past_actions)
         if key in seen:
