@@ -1,10 +1,10 @@
 #!/usr/bin/env bash
-# The project's long experiments (Section V, beyond the paper, the defaults screen) as one
-# background chain that survives the shell, resumes where it stopped, and hands its finished
-# trials back to the repository.  See DEVELOPERS.md.
+# The project's long experiments (Section V, beyond the paper, the defaults screen) as background
+# sweeps that share one local Ray cluster, survive the shell, resume where they stopped, and hand
+# their finished trials back to the repository.  See DEVELOPERS.md.
 #
 #   examples/long_sweeps.sh start     # seed the sweep folders from the committed results if they
-#                                     # are new, freeze the code, run the chain in the background
+#                                     # are new, freeze the code, run every sweep in the background
 #   examples/long_sweeps.sh status    # the newest progress lines
 #   examples/long_sweeps.sh stop      # every running trial stops at a checkpoint
 #   examples/long_sweeps.sh collect   # finished trials' small files → results/, tables → READMEs
@@ -14,22 +14,23 @@ set -euo pipefail
 repo=$(cd "$(dirname "$0")/.." && pwd)
 sweeps=${SWEEPS:-$HOME/sweeps}
 python=${PYTHON:-$repo/.venv/bin/python}
+ray=$(dirname "$python")/ray
 # sweep file (under examples/)        folder   committed results (under examples/)
-chain=(
+sweep_table=(
   "paper_section5/section5.toml        s5       paper_section5/results"
   "paper_section5/beyond.toml          beyond   paper_section5/results"
   "beyond_paper/screen.toml            screen   beyond_paper/results"
 )
 
-run_chain() {  # the background part: each sweep in turn, from the frozen code
-  local code=$1 file dir results
-  export PYTHONPATH=$code
-  cd "$sweeps"
-  for entry in "${chain[@]}"; do
-    read -r file dir results <<<"$entry"
-    echo "=== $(date -u '+%F %T') $file -> $sweeps/$dir"
-    nice -n 10 "$python" -m stlc.cli.main sweep "$code/examples/$file" --out "$sweeps/$dir" --resume || exit $?
-  done
+frozen_code() {  # a sweep keeps the code it started with: <folder>/.code names its snapshot
+  local dir=$1 sha
+  if [ -f "$sweeps/$dir/.code" ]; then sha=$(cat "$sweeps/$dir/.code"); else
+    sha=$(git -C "$repo" rev-parse --short HEAD); echo "$sha" >"$sweeps/$dir/.code"; fi
+  if [ ! -d "$sweeps/code/$sha" ]; then  # trials keep their code, whatever the work tree does
+    mkdir -p "$sweeps/code/$sha"
+    git -C "$repo" archive "$sha" stlc grammars examples specs | tar -x -C "$sweeps/code/$sha"
+  fi
+  echo "$sweeps/code/$sha"
 }
 
 running() { pgrep -f "stlc.cli.main sweep .*--out $sweeps/" >/dev/null; }
@@ -37,16 +38,11 @@ running() { pgrep -f "stlc.cli.main sweep .*--out $sweeps/" >/dev/null; }
 case ${1:-} in
   start)
     if running; then echo "a sweep is already running (examples/long_sweeps.sh status)"; exit 1; fi
-    sha=$(git -C "$repo" rev-parse --short HEAD)
-    code=$sweeps/code/$sha
-    if [ ! -d "$code" ]; then   # trials keep the code they started with, whatever the work tree does
-      mkdir -p "$code"
-      git -C "$repo" archive HEAD stlc grammars examples specs | tar -x -C "$code"
-    fi
-    for entry in "${chain[@]}"; do
+    for entry in "${sweep_table[@]}"; do
       read -r file dir results <<<"$entry"
       if [ ! -d "$sweeps/$dir" ]; then  # a new machine: the committed finished trials count as finished
         mkdir -p "$sweeps/$dir"
+        code=$(frozen_code "$dir")
         PYTHONPATH=$code "$python" -m stlc.cli.main sweep "$code/examples/$file" --dry-run --out "$sweeps/$dir" |
           while read -r trial _; do   # this sweep's own trials only (two sweeps share a results folder)
             if [ -d "$repo/examples/$results/$trial" ]; then
@@ -55,23 +51,36 @@ case ${1:-} in
           done
       fi
     done
-    (setsid nohup "$0" _chain "$code" >>"$sweeps/chain.log" 2>&1 </dev/null &)
-    echo "started from $code; log: $sweeps/chain.log"
+    # One local Ray cluster for all the sweeps, so that a sweep's last lone trial leaves no core
+    # idle: every sweep's driver joins it, and Ray gives each free core to the next waiting trial.
+    if ! "$ray" status >/dev/null 2>&1; then
+      nice -n 10 "$ray" start --head --num-cpus "$(nproc)" --include-dashboard=false \
+        --disable-usage-stats >"$sweeps/ray-start.log" 2>&1 && touch "$sweeps/.ray-ours"
+    fi
+    for entry in "${sweep_table[@]}"; do
+      read -r file dir results <<<"$entry"
+      code=$(frozen_code "$dir")
+      (cd "$sweeps" && PYTHONPATH=$code setsid nohup nice -n 10 "$python" -m stlc.cli.main sweep \
+        "$code/examples/$file" --out "$sweeps/$dir" --resume --address auto \
+        >>"$sweeps/chain.log" 2>&1 </dev/null &)
+      echo "$file: from $code"
+    done
+    echo "log: $sweeps/chain.log"
     ;;
-  _chain) run_chain "$2" ;;
   status) tail -n "${2:-6}" "$sweeps/chain.log"; running && echo "(running)" || echo "(not running)" ;;
   stop)
-    for entry in "${chain[@]}"; do
+    for entry in "${sweep_table[@]}"; do
       read -r file dir results <<<"$entry"
       [ -d "$sweeps/$dir" ] && touch "$sweeps/$dir/.stop"
     done
     echo "stop requested; trials stop at their next episode boundary with a checkpoint"
     while running; do sleep 5; done
+    if [ -f "$sweeps/.ray-ours" ]; then "$ray" stop >/dev/null 2>&1; rm -f "$sweeps/.ray-ours"; fi
     echo "stopped"
     ;;
   collect)
     cd "$repo"
-    for entry in "${chain[@]}"; do
+    for entry in "${sweep_table[@]}"; do
       read -r file dir results <<<"$entry"
       [ -d "$sweeps/$dir" ] && "$python" -m stlc.cli.main sweep --collect "$sweeps/$dir" "examples/$results"
     done

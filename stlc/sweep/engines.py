@@ -13,10 +13,11 @@ The same command with ``--resume`` carries on and skips the finished trials.
 """
 from __future__ import annotations
 
+import os
 import signal
 import threading
 from pathlib import Path
-from typing import Any, Callable, Iterator, Sequence
+from typing import Any, Callable, Iterator, Mapping, Sequence
 
 from stlc.errors import UsageError
 from stlc.sweep.trial import STOP_FILE, TrialResult, finished_step, run_trial
@@ -115,6 +116,20 @@ def _ray_task(trial: Any, out: str, command: str) -> TrialResult:
     return run_trial(trial, out, command=command, threads=trial.config.threads or 1)
 
 
+def worker_env(driver_env: Mapping[str, str]) -> dict[str, str]:
+    """The environment variables every trial's Ray worker gets.
+
+    Workers of a cluster started by ``ray start`` inherit that command's environment, not the
+    driver's: the driver's ``PYTHONPATH`` is passed on so that its trials run the code the driver
+    runs (a frozen snapshot of the repository, say) and not whatever stlc the cluster started with.
+    On a multi-node cluster the path must exist on every node (or stlc be installed there).
+    """
+    env = {"OMP_WAIT_POLICY": "PASSIVE", "OMP_NUM_THREADS": "1"}
+    if driver_env.get("PYTHONPATH"):
+        env["PYTHONPATH"] = driver_env["PYTHONPATH"]
+    return env
+
+
 def init_ray(address: str | None, say: Say) -> Any:
     """Start a local Ray sized to this machine, or connect to ``address``."""
     import logging
@@ -123,7 +138,7 @@ def init_ray(address: str | None, say: Say) -> Any:
 
     from stlc.training.threads import available_cores
 
-    env = {"env_vars": {"OMP_WAIT_POLICY": "PASSIVE", "OMP_NUM_THREADS": "1"}}
+    env = {"env_vars": worker_env(os.environ)}
     try:
         if address is None:
             ray.init(address="local", num_cpus=available_cores(), include_dashboard=False,

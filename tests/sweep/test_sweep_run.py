@@ -189,3 +189,13 @@ def test_collected_results_copied_back_count_as_finished(reference: tuple[Path, 
     assert main(["sweep", "--collect", str(path.parent / "out"), str(tmp_path / "again")]) == 0
     assert main(["sweep", str(path), "--out", str(tmp_path / "again"), "--resume"]) == 0
     assert "all 4 trials are finished; nothing to do" in capsys.readouterr().err
+
+
+def test_a_cluster_worker_gets_the_drivers_python_path() -> None:
+    """Workers of a ``ray start`` cluster inherit that command's environment, not the driver's."""
+    from stlc.sweep.engines import worker_env
+
+    assert worker_env({"PYTHONPATH": "/frozen/code", "HOME": "/h"}) == {
+        "OMP_WAIT_POLICY": "PASSIVE", "OMP_NUM_THREADS": "1", "PYTHONPATH": "/frozen/code"}
+    assert "PYTHONPATH" not in worker_env({"PYTHONPATH": ""})
+    assert "PYTHONPATH" not in worker_env({})
