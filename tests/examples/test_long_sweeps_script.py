@@ -1,4 +1,4 @@
-"""``examples/long_sweeps.sh``: its chain names sweep files and results folders that exist, and
+"""``examples/long_sweeps.sh``: its table names sweep files and results folders that exist, and
 the script is valid bash (it runs unattended for hours: a typo would only show at the next start)."""
 from __future__ import annotations
 
@@ -13,14 +13,14 @@ ROOT = Path(__file__).resolve().parents[2]
 SCRIPT = ROOT / "examples/long_sweeps.sh"
 
 
-def chain() -> list[list[str]]:
-    body = re.search(r"^chain=\(\n(.*?)^\)", SCRIPT.read_text(), re.S | re.M)
+def sweep_table() -> list[list[str]]:
+    body = re.search(r"^sweep_table=\(\n(.*?)^\)", SCRIPT.read_text(), re.S | re.M)
     assert body is not None
     return [line.strip().strip('"').split() for line in body.group(1).splitlines() if line.strip()]
 
 
-def test_every_sweep_of_the_chain_exists_with_its_results_folder() -> None:
-    entries = chain()
+def test_every_sweep_of_the_table_exists_with_its_results_folder() -> None:
+    entries = sweep_table()
     assert [e[1] for e in entries] == ["s5", "beyond", "screen"]
     for file, _, results in entries:
         assert (ROOT / "examples" / file).is_file(), file
@@ -34,9 +34,9 @@ def test_the_script_parses_and_prints_its_usage() -> None:
     assert out.returncode == 2 and "long_sweeps.sh start" in out.stdout
 
 
-@pytest.mark.parametrize("entry", chain(), ids=lambda e: e[1])
-def test_every_sweep_of_the_chain_loads_with_the_trials_its_results_folder_expects(entry: list[str]) -> None:
-    """A broken sweep file would only fail hours into an unattended chain; the committed trials must
+@pytest.mark.parametrize("entry", sweep_table(), ids=lambda e: e[1])
+def test_every_sweep_of_the_table_loads_with_the_trials_its_results_folder_expects(entry: list[str]) -> None:
+    """A broken sweep file would only fail hours into an unattended run; the committed trials must
     be trials of their sweep (else a new machine's seeding would not count them as finished)."""
     from stlc.sweep.sweep_file import load
 
