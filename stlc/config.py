@@ -189,9 +189,21 @@ PRESETS: dict[str, dict[str, Any]] = {
     "authors": {"delay_model": "fixed", "learning_starts": 10_000, "update_order": "sequential",
                 "alpha_loss": "log_alpha", "env_options": {"wrap_angle": True}},
 }
-"""Named starting points.  ``paper``: the text of Sections IV–V (Algorithm 2, Eq. (example)).
-``authors``: what their published code runs (pondbooks/STL_SAC_NCSs_Ver2): a 10,000-step random
-warm-up, the heading wrapped to [−π, π), the sequential SB3-style update with the loss on log α."""
+"""Named starting points.  ``paper``: the text of Sections IV–V (Algorithm 2, Eq. (example)); it
+pins every field of the algorithm (all but :data:`RUN_SETTINGS`), so it stays the paper's whatever
+stlc's defaults become.  ``authors``: what their published code runs (pondbooks/STL_SAC_NCSs_Ver2),
+on top of ``paper`` (:data:`PRESET_BASES`): a 10,000-step random warm-up, the heading wrapped to
+[−π, π), the sequential SB3-style update with the loss on log α."""
+PRESET_BASES: dict[str, str] = {"authors": "paper"}
+"""The preset each preset is laid over (none: stlc's defaults)."""
+RUN_SETTINGS = frozenset({
+    "steps", "eval_every", "eval_episodes", "eval_seed", "checkpoint_every", "keep_checkpoints",
+    "d_sc", "d_ca", "d_sc_max", "d_ca_max", "preprocess", "past_actions", "device", "threads",
+    "flush_denormal", "tensorboard", "reset_options", "learner", "shaping_scale",
+    "shaping_rho_scale", "preset"})
+"""The fields a preset leaves to the user: the run's length, evaluation and checkpoints, the task
+(delays, state variant, initial states), the execution (device, threads, the learner: both run the
+same update) and the shaping's sizes (inert while a preset's ``reward_shaping`` is ``none``)."""
 _CHOICES = {"update_order": ("joint", "sequential"), "alpha_loss": ("alpha", "log_alpha"),
             "delay_model": ("fixed", "episode", "step"), "reward_shaping": ("none", "robustness"),
             "learner": ("fast", "plain"), "critic_input": ("observation", "plant")}
@@ -259,7 +271,11 @@ def preset(name: str) -> TrainConfig:
     """The config of a named preset (see :data:`PRESETS`)."""
     if name not in PRESETS:
         raise UsageError(f"unknown preset {name!r}; known presets: {', '.join(PRESETS)}")
-    return _overlay({**PRESETS[name], "preset": name}, TrainConfig())
+    if name in PRESET_BASES:
+        base = preset(PRESET_BASES[name])
+    else:  # a preset's own tables are whole: the defaults' keys do not leak into them
+        base = dataclasses.replace(TrainConfig(), **{t: {} for t in TABLE_FIELDS if t in PRESETS[name]})
+    return _overlay({**PRESETS[name], "preset": name}, base)
 
 
 def from_mapping(values: Mapping[str, Any], base: TrainConfig | None = None) -> TrainConfig:

@@ -1,0 +1,49 @@
+"""The presets keep the paper's algorithm exactly, whatever stlc's own defaults are or become."""
+from __future__ import annotations
+
+import dataclasses
+
+import pytest
+
+from stlc import config
+from stlc.config import PRESETS, RUN_SETTINGS, TrainConfig, preset
+
+ALGORITHM = {f.name for f in dataclasses.fields(TrainConfig)} - RUN_SETTINGS
+
+OTHER_DEFAULTS = dict(
+    hidden=64, buffer_size=5000, batch_size=128, lr=1e-3, tau_soft=0.005, gamma=0.9,
+    target_entropy=-1.0, alpha_init=0.5, alpha_min=0.01, beta=10.0, reward_shaping="robustness",
+    learning_starts=500, update_order="sequential", alpha_loss="log_alpha", updates_per_step=2,
+    critic_layernorm=True, learner="plain", actor_average=0.001, critic_input="plant", n_step=4,
+    delay_model="step", env_options={"wrap_angle": True, "other": 1})
+"""A different value of every algorithm field: what a future default might be."""
+
+
+def test_every_algorithm_field_is_pinned_by_the_paper_preset() -> None:
+    """A new switch must be given its paper value here, or changing its default would change
+    the paper preset."""
+    assert ALGORITHM - {"critic_privileged"} <= set(OTHER_DEFAULTS)  # (privileged needs "plain" + no plant critic)
+    assert set(PRESETS["paper"]) == ALGORITHM
+
+
+@pytest.mark.parametrize("name", sorted(PRESETS))
+def test_a_preset_does_not_depend_on_the_defaults(name: str, monkeypatch: pytest.MonkeyPatch) -> None:
+    wanted = preset(name)
+    other_defaults = dataclasses.make_dataclass(
+        "OtherDefaults", [(k, type(v), dataclasses.field(default_factory=lambda v=v: v))
+                          for k, v in OTHER_DEFAULTS.items()], bases=(TrainConfig,), frozen=True)
+    assert {k: getattr(other_defaults(), k) for k in OTHER_DEFAULTS} == OTHER_DEFAULTS
+    monkeypatch.setattr(config, "TrainConfig", other_defaults)
+    got = preset(name)
+    assert type(got) is other_defaults
+    assert {k: getattr(got, k) for k in ALGORITHM} == {k: getattr(wanted, k) for k in ALGORITHM}
+
+
+def test_the_authors_preset_is_the_paper_s_with_their_code_s_differences() -> None:
+    paper, authors = preset("paper"), preset("authors")
+    differ = {k for k in ALGORITHM if getattr(paper, k) != getattr(authors, k)}
+    assert differ == {"learning_starts", "update_order", "alpha_loss", "env_options"}
+    assert (authors.learning_starts, authors.update_order, authors.alpha_loss) == (
+        10_000, "sequential", "log_alpha")
+    assert dict(authors.env_options) == {"wrap_angle": True}
+    assert authors.preset == "authors" and paper.preset == "paper"
