@@ -5,7 +5,8 @@
 
 DIR holds ``<candidate>/seed<k>/progress.csv`` (what ``stlc sweep`` writes for ``screen.toml``, or
 the committed ``results/``).  Per candidate: mean and worst-seed success at 50k … 300k, the first
-evaluation at which every seed is ≥ 0.8 (and whether all stay there), env-steps/s and wall time
+evaluation at which every seed is ≥ 0.8 (and whether all stay there), each seed's first evaluation
+≥ 0.8, env-steps/s and wall time
 per trial, the cost of a step relative to the baseline arm, and the issue's target — mean ≥ 0.95
 with every seed ≥ 0.8 at an evaluation ≤ 150k, every seed ≥ 0.8 at every later one up to 300k.
 ``--readme`` rewrites the part of this folder's README between the ``results`` markers.
@@ -51,6 +52,20 @@ def first_all_above(c: Curves, floor: float = FLOOR) -> tuple[int | None, bool]:
     return first, worst_after(c, first) >= floor
 
 
+def first_per_seed(c: Curves, floor: float = FLOOR) -> list[int | None]:
+    """Each seed's first evaluation with success ≥ ``floor`` (None: not yet): where the seeds of a
+    candidate learn, seed by seed, which a mean over five seeds hides."""
+    out: list[int | None] = []
+    for row in c.success:
+        hit = np.flatnonzero(row >= floor)   # NaN compares False: evaluations not yet made
+        out.append(int(c.steps[hit[0]]) if hit.size else None)
+    return out
+
+
+def per_seed_cell(c: Curves) -> str:
+    return " · ".join("–" if s is None else f"{s // 1000}" for s in first_per_seed(c))
+
+
 def target(c: Curves) -> str:
     """Whether the issue's target is met, and where; "open" while the seeds have not reached 300k."""
     idx = complete(c)
@@ -76,7 +91,7 @@ def ablation_table(curves: list[Curves]) -> str:
     base = next((c for c in curves if c.name == BASELINE), None)
     base_rate = float(np.nanmean(base.rate)) if base is not None and base.rate.size else float("nan")
     head = ["candidate", "seeds"] + [f"{s // 1000}k" for s in COLUMNS] + [
-        f"every seed ≥ {FLOOR} from", "env-steps/s", "wall / trial", "cost per step", "target"]
+        f"every seed ≥ {FLOOR} from", f"each seed's first ≥ {FLOOR} (k)", "env-steps/s", "wall / trial", "cost per step", "target"]
     lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     for c in curves:
         first, stays = first_all_above(c)
@@ -84,6 +99,7 @@ def ablation_table(curves: list[Curves]) -> str:
         wall = float(np.nanmean(c.wall)) if c.wall.size else float("nan")
         row = [c.name, f"{c.done()}/{len(c.seeds)}", *(cell(c, s) for s in COLUMNS),
                "never" if first is None else f"{first // 1000}k" + ("" if stays else " (not kept)"),
+               per_seed_cell(c),
                f"{rate:.0f}" if rate == rate else "–", f"{wall / 60:.0f} min" if wall == wall else "–",
                f"{base_rate / rate:.2f}×" if rate == rate and base_rate == base_rate else "–", target(c)]
         lines.append("| " + " | ".join(row) + " |")

@@ -50,6 +50,13 @@ def test_every_seed_above_the_floor_from() -> None:
                                    [0.0, 1.0, 1.0, 0.5, 1.0, 1.0]])) == "no (met at 100k, a seed fell below 0.8 later)"
 
 
+def test_each_seed_s_first_evaluation_above_the_floor() -> None:
+    c = curves([[0.0, 0.9, 0.7], [0.0, 0.5, 0.8], [0.1, 0.2, np.nan], [0.8, 0.0, 0.0]])
+    assert analysis.first_per_seed(c) == [100_000, 150_000, None, 50_000]
+    assert analysis.per_seed_cell(c) == "100 · 150 · – · 50"
+    assert "100 · 150 · – · 50" in analysis.ablation_table([c])
+
+
 def test_results_block_is_replaced_between_the_markers(tmp_path: Path) -> None:
     readme = tmp_path / "README.md"
     readme.write_text("head\n<!-- results:start -->\nold\n<!-- results:end -->\ntail\n", encoding="utf-8")
