@@ -185,8 +185,9 @@ PRESETS: dict[str, dict[str, Any]] = {
               "learning_starts": 0, "updates_per_step": 1, "update_order": "joint",
               "alpha_loss": "alpha", "env_options": {}, "delay_model": "fixed",
               "n_step": 1, "alpha_min": 0.0, "reward_shaping": "none", "critic_privileged": False,
-              "critic_layernorm": False, "critic_input": "observation", "actor_average": 0.0},
-    "authors": {"delay_model": "fixed", "learning_starts": 10_000, "update_order": "sequential",
+              "critic_layernorm": False, "critic_input": "observation", "actor_average": 0.0,
+              "preprocess": True, "past_actions": True},
+    "authors": {"learning_starts": 10_000, "update_order": "sequential",
                 "alpha_loss": "log_alpha", "env_options": {"wrap_angle": True}},
 }
 """Named starting points.  ``paper``: the text of Sections IV–V (Algorithm 2, Eq. (example)); it
@@ -198,12 +199,13 @@ PRESET_BASES: dict[str, str] = {"authors": "paper"}
 """The preset each preset is laid over (none: stlc's defaults)."""
 RUN_SETTINGS = frozenset({
     "steps", "eval_every", "eval_episodes", "eval_seed", "checkpoint_every", "keep_checkpoints",
-    "d_sc", "d_ca", "d_sc_max", "d_ca_max", "preprocess", "past_actions", "device", "threads",
+    "d_sc", "d_ca", "d_sc_max", "d_ca_max", "device", "threads",
     "flush_denormal", "tensorboard", "reset_options", "learner", "shaping_scale",
     "shaping_rho_scale", "preset"})
 """The fields a preset leaves to the user: the run's length, evaluation and checkpoints, the task
-(delays, state variant, initial states), the execution (device, threads, the learner: both run the
-same update) and the shaping's sizes (inert while a preset's ``reward_shaping`` is ``none``)."""
+(the delays and their bounds, the initial states), the execution (device, threads, the learner:
+both run the same update) and the shaping's sizes (inert while a preset's ``reward_shaping`` is
+``none``)."""
 _CHOICES = {"update_order": ("joint", "sequential"), "alpha_loss": ("alpha", "log_alpha"),
             "delay_model": ("fixed", "episode", "step"), "reward_shaping": ("none", "robustness"),
             "learner": ("fast", "plain"), "critic_input": ("observation", "plant")}

@@ -6,9 +6,9 @@
 DIR holds ``<candidate>/seed<k>/progress.csv`` (what ``stlc sweep`` writes for ``screen.toml``, or
 the committed ``results/``).  Per candidate: mean and worst-seed success at 50k … 300k, the first
 evaluation at which every seed is ≥ 0.8 (and whether all stay there), each seed's first evaluation
-≥ 0.8, env-steps/s and wall time
-per trial, the cost of a step relative to the baseline arm, and the issue's target — mean ≥ 0.95
-with every seed ≥ 0.8 at an evaluation ≤ 150k, every seed ≥ 0.8 at every later one up to 300k.
+≥ 0.8, env-steps/s and wall time per trial, the cost of a step relative to the baseline arm, and
+the issue's target — mean ≥ 0.95 with every seed ≥ 0.8 at an evaluation ≤ 150k, every seed ≥ 0.8
+at every later one up to 300k.
 ``--readme`` rewrites the part of this folder's README between the ``results`` markers.
 """
 from __future__ import annotations
@@ -63,7 +63,15 @@ def first_per_seed(c: Curves, floor: float = FLOOR) -> list[int | None]:
 
 
 def per_seed_cell(c: Curves) -> str:
-    return " · ".join("–" if s is None else f"{s // 1000}" for s in first_per_seed(c))
+    """``seed:step in k`` for each seed; ``never`` once a seed has reached its last step without,
+    ``…`` while it is still training."""
+    def ended(row: np.ndarray) -> bool:
+        last = c.steps[np.flatnonzero(~np.isnan(row))].max(initial=0)
+        return c.target is None or last >= c.target
+
+    return " ".join(f"{seed}:" + (f"{step / 1000:g}" if step is not None else
+                                  "never" if ended(row) else "…")
+                    for seed, row, step in zip(c.seeds, c.success, first_per_seed(c)))
 
 
 def target(c: Curves) -> str:
@@ -91,7 +99,7 @@ def ablation_table(curves: list[Curves]) -> str:
     base = next((c for c in curves if c.name == BASELINE), None)
     base_rate = float(np.nanmean(base.rate)) if base is not None and base.rate.size else float("nan")
     head = ["candidate", "seeds"] + [f"{s // 1000}k" for s in COLUMNS] + [
-        f"every seed ≥ {FLOOR} from", f"each seed's first ≥ {FLOOR} (k)", "env-steps/s", "wall / trial", "cost per step", "target"]
+        f"every seed ≥ {FLOOR} from", f"seed: first ≥ {FLOOR} (k steps)", "env-steps/s", "wall / trial", "cost per step", "target"]
     lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     for c in curves:
         first, stays = first_all_above(c)

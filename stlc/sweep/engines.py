@@ -78,7 +78,7 @@ def _ended(result: TrialResult, say: Say) -> TrialResult:
     minutes = result.wall_s / 60
     text = {"done": f"finished at step {result.step:,} ({minutes:.1f} min)",
             "skipped": f"already finished (step {result.step:,}); skipped",
-            "interrupted": f"stopped at step {result.step:,} with a checkpoint",
+            "interrupted": result.message or f"stopped at step {result.step:,} with a checkpoint",
             "failed": f"FAILED at step {result.step:,}: {result.message}"}[result.status]
     say(f"{result.name}: {text}")
     return result

@@ -121,6 +121,9 @@ def run_trial(trial: Any, out: str | Path, *, command: str, progress: str = "non
     config = trial.config if threads is None else trial.config.replace(threads=threads)
     if is_finished(folder, config.steps):
         return TrialResult(trial.name, "skipped", finished_step(folder) or 0)
+    if (out / STOP_FILE).exists():  # queued behind the stop: do not load a buffer to save it again
+        return TrialResult(trial.name, "interrupted", finished_step(folder) or 0,
+                           "not started: the sweep is stopping")
     _clear_stale_start(folder)
     resume = (folder / "run.json").is_file()
     try:

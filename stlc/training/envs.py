@@ -13,7 +13,7 @@ import numpy as np
 from gymnasium import spaces
 
 from stlc.errors import UsageError
-from stlc.config import PRESETS, TrainConfig
+from stlc.config import PRESETS, TrainConfig, preset
 from stlc.training.env_batch import BatchFactory, EnvBatch, SerialEnvs
 
 ROBOT_ID = "stlc/TwoWheeledRobot-v0"
@@ -69,7 +69,7 @@ def plant_options(env_id: str, config: TrainConfig) -> dict[str, Any]:
     """
     options = dict(config.env_options)
     if env_id != ROBOT_ID and config.preset in PRESETS:
-        for key, value in PRESETS[config.preset].get("env_options", {}).items():
+        for key, value in preset(config.preset).env_options.items():  # its bases' options too
             if key in options and options[key] == value:
                 del options[key]
     return options

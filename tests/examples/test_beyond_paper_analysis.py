@@ -51,10 +51,12 @@ def test_every_seed_above_the_floor_from() -> None:
 
 
 def test_each_seed_s_first_evaluation_above_the_floor() -> None:
-    c = curves([[0.0, 0.9, 0.7], [0.0, 0.5, 0.8], [0.1, 0.2, np.nan], [0.8, 0.0, 0.0]])
-    assert analysis.first_per_seed(c) == [100_000, 150_000, None, 50_000]
-    assert analysis.per_seed_cell(c) == "100 · 150 · – · 50"
-    assert "100 · 150 · – · 50" in analysis.ablation_table([c])
+    c = curves([[0.0, 0.9, 0.7], [0.0, 0.5, 0.8], [0.1, 0.2, np.nan], [0.8, 0.0, 0.0],
+                [0.0, 0.0, 0.0]], every=12_500)
+    assert analysis.first_per_seed(c) == [25_000, 37_500, None, 12_500, None]
+    cell = "0:25 1:37.5 2:… 3:12.5 4:never"          # seed 2 is still training, seed 4 is done
+    assert analysis.per_seed_cell(c) == cell
+    assert cell in analysis.ablation_table([c])
 
 
 def test_results_block_is_replaced_between_the_markers(tmp_path: Path) -> None:

@@ -199,3 +199,24 @@ def test_a_cluster_worker_gets_the_drivers_python_path() -> None:
         "OMP_WAIT_POLICY": "PASSIVE", "OMP_NUM_THREADS": "1", "PYTHONPATH": "/frozen/code"}
     assert "PYTHONPATH" not in worker_env({"PYTHONPATH": ""})
     assert "PYTHONPATH" not in worker_env({})
+
+
+def test_a_trial_queued_behind_a_stop_does_not_start(two_by_two: Path, tmp_path: Path,
+                                                     capsys: pytest.CaptureFixture[str]) -> None:
+    """A stop reaches the trials that Ray has not started yet too: they end at once, no folder
+    made, no buffer loaded and saved again (the next --resume starts them)."""
+    from stlc.sweep.engines import run_serial
+    from stlc.sweep.sweep_file import load
+    from stlc.sweep.trial import STOP_FILE, run_trial
+
+    out = tmp_path / "out"
+    out.mkdir()
+    (out / STOP_FILE).touch()
+    trials = load(two_by_two).trials
+    result = run_trial(trials[0], out, command="test")
+    assert (result.status, result.step, result.message) == (
+        "interrupted", 0, "not started: the sweep is stopping")
+    assert not trials[0].folder(out).exists()
+    run_serial(trials, out, command="test", say=print)
+    assert "proposed/seed0: not started: the sweep is stopping" in capsys.readouterr().out
+    assert not any(t.folder(out).exists() for t in trials)

@@ -14,16 +14,30 @@ OTHER_DEFAULTS = dict(
     hidden=64, buffer_size=5000, batch_size=128, lr=1e-3, tau_soft=0.005, gamma=0.9,
     target_entropy=-1.0, alpha_init=0.5, alpha_min=0.01, beta=10.0, reward_shaping="robustness",
     learning_starts=500, update_order="sequential", alpha_loss="log_alpha", updates_per_step=2,
-    critic_layernorm=True, learner="plain", actor_average=0.001, critic_input="plant", n_step=4,
-    delay_model="step", env_options={"wrap_angle": True, "other": 1})
+    critic_layernorm=True, actor_average=0.001, critic_input="plant", n_step=4,
+    delay_model="step", env_options={"wrap_angle": True, "other": 1}, critic_privileged=True,
+    preprocess=False, past_actions=False)
 """A different value of every algorithm field: what a future default might be."""
 
 
 def test_every_algorithm_field_is_pinned_by_the_paper_preset() -> None:
     """A new switch must be given its paper value here, or changing its default would change
     the paper preset."""
-    assert ALGORITHM - {"critic_privileged"} <= set(OTHER_DEFAULTS)  # (privileged needs "plain" + no plant critic)
-    assert set(PRESETS["paper"]) == ALGORITHM
+    assert RUN_SETTINGS <= {f.name for f in dataclasses.fields(TrainConfig)}
+    assert set(PRESETS["paper"]) == ALGORITHM == set(OTHER_DEFAULTS)
+
+
+def test_the_paper_preset_is_the_paper_s_text() -> None:
+    """Sections IV–V and Algorithm 2, written out again here (a typo in PRESETS must fail)."""
+    paper = preset("paper")
+    assert {k: getattr(paper, k) for k in ALGORITHM} == dict(
+        hidden=256, buffer_size=100_000, batch_size=64, lr=3e-4, tau_soft=0.01, gamma=0.99,
+        target_entropy=None, alpha_init=1.0, alpha_min=0.0, beta=100.0, reward_shaping="none",
+        learning_starts=0, update_order="joint", alpha_loss="alpha", updates_per_step=1,
+        critic_layernorm=False, critic_privileged=False, actor_average=0.0,
+        critic_input="observation", n_step=1, delay_model="fixed", env_options={},
+        preprocess=True, past_actions=True)
+    assert all(getattr(paper, k) != v for k, v in OTHER_DEFAULTS.items())
 
 
 @pytest.mark.parametrize("name", sorted(PRESETS))
