@@ -5,16 +5,19 @@
 #
 #   examples/long_sweeps.sh start     # seed the sweep folders from the committed results if they
 #                                     # are new, freeze the code, run every sweep in the background
-#   examples/long_sweeps.sh status    # the newest progress lines
-#   examples/long_sweeps.sh stop      # every running trial stops at a checkpoint
+#   examples/long_sweeps.sh status    # the newest progress lines of each sweep
+#   examples/long_sweeps.sh stop      # every running trial stops at a checkpoint; the cluster ends
 #   examples/long_sweeps.sh collect   # finished trials' small files → results/, tables → READMEs
 #
-# SWEEPS (default ~/sweeps) holds the sweep folders, the frozen code and chain.log.
+# SWEEPS (default ~/sweeps): the sweep folders (each with .code, the sha of its frozen code),
+# code/<sha>, logs/<folder>.log, and the cluster's temp dir ray/ and ray.log.
+# RAY_PORT (default 6390): the cluster's port; only the cluster this script started is stopped.
 set -euo pipefail
+shopt -s inherit_errexit
 repo=$(cd "$(dirname "$0")/.." && pwd)
-sweeps=${SWEEPS:-$HOME/sweeps}
-python=${PYTHON:-$repo/.venv/bin/python}
-ray=$(dirname "$python")/ray
+sweeps=$(mkdir -p "${SWEEPS:-$HOME/sweeps}" && cd "${SWEEPS:-$HOME/sweeps}" && pwd)
+python=$(command -v "${PYTHON:-$repo/.venv/bin/python}")
+address=127.0.0.1:${RAY_PORT:-6390}
 # sweep file (under examples/)        folder   committed results (under examples/)
 sweep_table=(
   "paper_section5/section5.toml        s5       paper_section5/results"
@@ -22,71 +25,158 @@ sweep_table=(
   "beyond_paper/screen.toml            screen   beyond_paper/results"
 )
 
+ray_cli() { "$python" -m ray.scripts.scripts "$@"; }
+
 frozen_code() {  # a sweep keeps the code it started with: <folder>/.code names its snapshot
-  local dir=$1 sha
-  if [ -f "$sweeps/$dir/.code" ]; then sha=$(cat "$sweeps/$dir/.code"); else
-    sha=$(git -C "$repo" rev-parse --short HEAD); echo "$sha" >"$sweeps/$dir/.code"; fi
-  if [ ! -d "$sweeps/code/$sha" ]; then  # trials keep their code, whatever the work tree does
-    mkdir -p "$sweeps/code/$sha"
-    git -C "$repo" archive "$sha" stlc grammars examples specs | tar -x -C "$sweeps/code/$sha"
+  local dir=$1 sha code tmp
+  if [ -s "$sweeps/$dir/.code" ]; then
+    sha=$(cat "$sweeps/$dir/.code")
+  elif [ -n "$(find "$sweeps/$dir" -name run.json -print -quit)" ]; then
+    echo "$sweeps/$dir has trials but no .code: write the sha of the code they started from" \
+      "into it (or HEAD's, to move them to today's code)" >&2
+    return 1
+  else
+    sha=$(git -C "$repo" rev-parse --short HEAD)
+    echo "$sha" >"$sweeps/$dir/.code"
   fi
-  echo "$sweeps/code/$sha"
+  if ! git -C "$repo" cat-file -e "$sha^{commit}" 2>/dev/null; then
+    echo "$sweeps/$dir/.code: '$sha' is not a commit of $repo" >&2
+    return 1
+  fi
+  code=$sweeps/code/$sha
+  if [ ! -d "$code" ]; then  # extracted whole or not at all: a half copy would be used for good
+    mkdir -p "$sweeps/code"
+    tmp=$(mktemp -d "$sweeps/code/.partial.XXXXXX")
+    git -C "$repo" archive "$sha" stlc grammars examples specs | tar -x -C "$tmp"
+    mv "$tmp" "$code"
+  fi
+  echo "$code"
 }
 
-running() { pgrep -f "stlc.cli.main sweep .*--out $sweeps/" >/dev/null; }
+driver_alive() {  # the sweep's own driver: its command line names the sweep folder
+  pgrep -f -- "stlc.cli.main sweep .* --out $sweeps/$1 --resume" >/dev/null
+}
+
+running() {
+  local entry file dir results
+  for entry in "${sweep_table[@]}"; do
+    read -r file dir results <<<"$entry"
+    if driver_alive "$dir"; then return 0; fi
+  done
+  return 1
+}
+
+start_cluster() {  # this script's own cluster, on its own port and temp dir (ray stop would kill all)
+  if ray_cli status --address "$address" >/dev/null 2>&1; then
+    echo "ray: using the cluster already at $address"
+    return 0
+  fi
+  local cores
+  cores=$(cd "$repo" && "$python" -c "from stlc.training.threads import available_cores as a; print(a())")
+  (cd "$sweeps" && setsid nohup nice -n 10 "$python" -m ray.scripts.scripts start --head --block \
+    --port "${address##*:}" --num-cpus "$cores" --include-dashboard=false --disable-usage-stats \
+    --temp-dir "$sweeps/ray" >"$sweeps/ray.log" 2>&1 </dev/null &)
+  for _ in $(seq 90); do
+    if ray_cli status --address "$address" >/dev/null 2>&1; then
+      echo "ray: started a cluster at $address ($cores CPUs, nice 10; log $sweeps/ray.log)"
+      return 0
+    fi
+    sleep 1
+  done
+  echo "ray: the cluster did not come up at $address; $sweeps/ray.log says:" >&2
+  tail -n 20 "$sweeps/ray.log" >&2
+  return 1
+}
+
+ours() {  # the `ray start --block` of this script's cluster (a cluster started otherwise: none)
+  pgrep -f -- "ray.scripts.scripts start --head --block --port ${address##*:} .*--temp-dir $sweeps/ray"
+}
+
+stop_cluster() {  # only the one start_cluster began: its `ray start --block` shuts its node down
+  local pid
+  pid=$(ours | head -n 1 || true)
+  [ -n "$pid" ] || return 0
+  kill -TERM "$pid"
+  for _ in $(seq 60); do ps -p "$pid" >/dev/null 2>&1 || return 0; sleep 1; done
+  echo "ray: the cluster's 'ray start' ($pid) has not ended after 60 s" >&2
+}
+
+request_stop() {
+  local entry file dir results
+  for entry in "${sweep_table[@]}"; do
+    read -r file dir results <<<"$entry"
+    if [ -d "$sweeps/$dir" ]; then touch "$sweeps/$dir/.stop"; fi
+  done
+}
 
 case ${1:-} in
   start)
-    if running; then echo "a sweep is already running (examples/long_sweeps.sh status)"; exit 1; fi
+    mkdir -p "$sweeps/logs"
+    declare -A codes
     for entry in "${sweep_table[@]}"; do
       read -r file dir results <<<"$entry"
       if [ ! -d "$sweeps/$dir" ]; then  # a new machine: the committed finished trials count as finished
-        mkdir -p "$sweeps/$dir"
-        code=$(frozen_code "$dir")
-        PYTHONPATH=$code "$python" -m stlc.cli.main sweep "$code/examples/$file" --dry-run --out "$sweeps/$dir" |
-          while read -r trial _; do   # this sweep's own trials only (two sweeps share a results folder)
-            if [ -d "$repo/examples/$results/$trial" ]; then
-              mkdir -p "$sweeps/$dir/$trial" && cp -r "$repo/examples/$results/$trial/." "$sweeps/$dir/$trial/"
-            fi
-          done
+        new=.$dir.new                   # seeded whole or not at all (a half-seeded folder would retrain)
+        rm -rf "${sweeps:?}/$new" && mkdir -p "$sweeps/$new"
+        code=$(frozen_code "$new")
+        trials=$(cd "$sweeps" && PYTHONPATH=$code "$python" -m stlc.cli.main sweep \
+          "$code/examples/$file" --dry-run --out "$sweeps/$new")
+        while read -r trial _; do   # this sweep's own trials only (two sweeps share a results folder)
+          if [ -n "$trial" ] && [ -d "$repo/examples/$results/$trial" ]; then
+            mkdir -p "$sweeps/$new/$trial" && cp -r "$repo/examples/$results/$trial/." "$sweeps/$new/$trial/"
+          fi
+        done <<<"$trials"
+        mv "$sweeps/$new" "$sweeps/$dir"
       fi
+      codes[$dir]=$(frozen_code "$dir")  # every sweep's code checked before anything starts
     done
-    # One local Ray cluster for all the sweeps, so that a sweep's last lone trial leaves no core
-    # idle: every sweep's driver joins it, and Ray gives each free core to the next waiting trial.
-    if ! "$ray" status >/dev/null 2>&1; then
-      nice -n 10 "$ray" start --head --num-cpus "$(nproc)" --include-dashboard=false \
-        --disable-usage-stats >"$sweeps/ray-start.log" 2>&1 && touch "$sweeps/.ray-ours"
-    fi
+    start_cluster
+    # Every sweep's driver joins the one cluster, so that a sweep's last lone trial leaves no core
+    # idle: Ray gives each free core to the next waiting trial of any sweep.
     for entry in "${sweep_table[@]}"; do
       read -r file dir results <<<"$entry"
-      code=$(frozen_code "$dir")
+      if driver_alive "$dir"; then echo "$file: already running"; continue; fi
+      code=${codes[$dir]}
+      log=$sweeps/logs/$dir.log
+      echo "=== $(date -u '+%F %T') $file from $code -> $sweeps/$dir" >>"$log"
       (cd "$sweeps" && PYTHONPATH=$code setsid nohup nice -n 10 "$python" -m stlc.cli.main sweep \
-        "$code/examples/$file" --out "$sweeps/$dir" --resume --address auto \
-        >>"$sweeps/chain.log" 2>&1 </dev/null &)
-      echo "$file: from $code"
+        "$code/examples/$file" --out "$sweeps/$dir" --resume --address "$address" \
+        >>"$log" 2>&1 </dev/null &)
+      echo "$file: from $code; log $log"
     done
-    echo "log: $sweeps/chain.log"
+    sleep 15
+    for entry in "${sweep_table[@]}"; do   # a driver that ended at once: finished, or a problem
+      read -r file dir results <<<"$entry"
+      if ! driver_alive "$dir"; then echo "$file: its driver has ended:"; tail -n 2 "$sweeps/logs/$dir.log"; fi
+    done
     ;;
-  status) tail -n "${2:-6}" "$sweeps/chain.log"; running && echo "(running)" || echo "(not running)" ;;
-  stop)
+  status)
     for entry in "${sweep_table[@]}"; do
       read -r file dir results <<<"$entry"
-      [ -d "$sweeps/$dir" ] && touch "$sweeps/$dir/.stop"
+      [ -f "$sweeps/logs/$dir.log" ] || continue
+      if driver_alive "$dir"; then state=running; else state="not running"; fi
+      echo "--- $dir ($state)"
+      tail -n "${2:-3}" "$sweeps/logs/$dir.log"
     done
+    ;;
+  stop)
+    request_stop
     echo "stop requested; trials stop at their next episode boundary with a checkpoint"
-    while running; do sleep 5; done
-    if [ -f "$sweeps/.ray-ours" ]; then "$ray" stop >/dev/null 2>&1; rm -f "$sweeps/.ray-ours"; fi
+    while running; do sleep 5; request_stop; done  # again: a driver that was still starting clears it
+    stop_cluster
     echo "stopped"
     ;;
   collect)
     cd "$repo"
     for entry in "${sweep_table[@]}"; do
       read -r file dir results <<<"$entry"
-      [ -d "$sweeps/$dir" ] && "$python" -m stlc.cli.main sweep --collect "$sweeps/$dir" "examples/$results"
+      if [ -d "$sweeps/$dir" ]; then
+        "$python" -m stlc.cli.main sweep --collect "$sweeps/$dir" "examples/$results"
+      fi
     done
     "$python" examples/paper_section5/analyse.py examples/paper_section5/results --readme >/dev/null
     "$python" examples/beyond_paper/analyse.py examples/beyond_paper/results --readme >/dev/null
     git status --short examples
     ;;
-  *) sed -n '2,12p' "$0"; exit 2 ;;
+  *) sed -n '2,14p' "$0"; exit 2 ;;
 esac
