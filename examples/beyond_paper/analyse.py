@@ -97,14 +97,14 @@ def cell(c: Curves, step: int) -> str:
 
 def ablation_table(curves: list[Curves]) -> str:
     base = next((c for c in curves if c.name == BASELINE), None)
-    base_rate = float(np.nanmean(base.rate)) if base is not None and base.rate.size else float("nan")
+    base_rate = float(np.nanmedian(base.rate)) if base is not None and base.rate.size else float("nan")
     head = ["candidate", "seeds"] + [f"{s // 1000}k" for s in COLUMNS] + [
         f"every seed ≥ {FLOOR} from", f"seed: first ≥ {FLOOR} (k steps)", "env-steps/s", "wall / trial", "cost per step", "target"]
     lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     for c in curves:
         first, stays = first_all_above(c)
-        rate = float(np.nanmean(c.rate)) if c.rate.size else float("nan")
-        wall = float(np.nanmean(c.wall)) if c.wall.size else float("nan")
+        rate = float(np.nanmedian(c.rate)) if c.rate.size else float("nan")
+        wall = float(np.nanmedian(c.wall)) if c.wall.size else float("nan")
         row = [c.name, f"{c.done()}/{len(c.seeds)}", *(cell(c, s) for s in COLUMNS),
                "never" if first is None else f"{first // 1000}k" + ("" if stays else " (not kept)"),
                per_seed_cell(c),
@@ -150,8 +150,9 @@ def ordered(curves: list[Curves]) -> list[Curves]:
 
 def report(folder: Path) -> str:
     curves = ordered(read_sweep(folder))
-    return ("Success rate at each evaluation: mean over seeds [worst seed]; \"cost per step\" is the "
-            f"baseline's env-steps/s over the candidate's (trials side by side on the same machine).\n\n"
+    return ("Success rate at each evaluation: mean over seeds [worst seed]; env-steps/s and wall time "
+            "are the median trial's (the machine is shared and noisy); \"cost per step\" is the "
+            "baseline's env-steps/s over the candidate's (trials side by side on the same machine).\n\n"
             f"{ablation_table(curves)}\n\n![success of each candidate](figures/screen_success.png)\n")
 
 
