@@ -143,6 +143,46 @@ def figure(curves: list[Curves], path: Path) -> Path:
     return path
 
 
+def seeds_figure(curves: list[Curves], path: Path) -> Path:
+    """One panel per candidate, one line per seed, the baseline's mean in grey behind each: where
+    a five-seed mean hides whether one seed lags or every seed is slow."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    base = next((c for c in curves if c.name == BASELINE), None)
+    cols = min(4, max(1, len(curves)))
+    rows = -(-len(curves) // cols)
+    fig, axes = plt.subplots(rows, cols, figsize=(3.0 * cols, 2.3 * rows), sharex=True, sharey=True,
+                             squeeze=False)
+    for ax, c in zip(axes.flat, curves):
+        if base is not None and base is not c and complete(base).size:
+            idx = complete(base)
+            ax.plot(base.steps[idx] / 1000, base.success[:, idx].mean(axis=0), color="0.7", lw=2.2,
+                    label=f"{BASELINE}: mean")
+        for k, (seed, row) in enumerate(zip(c.seeds, c.success)):
+            have = ~np.isnan(row)
+            ax.plot(c.steps[have] / 1000, row[have], color=f"C{k}", lw=1, label=f"seed {seed}")
+        ax.axhline(FLOOR, color="0.5", lw=0.6, ls=":")
+        ax.axvline(BY / 1000, color="0.5", lw=0.6, ls="--")
+        ax.set_title(c.name, fontsize=9)
+        ax.set_ylim(-0.02, 1.02)
+        ax.grid(alpha=0.3)
+    for ax in axes.flat[len(curves):]:
+        ax.axis("off")
+    for ax in axes[-1]:
+        ax.set_xlabel("env steps (×1000)", fontsize=8)
+    for ax in axes[:, 0]:
+        ax.set_ylabel("success rate", fontsize=8)
+    axes.flat[0].legend(fontsize=6, loc="upper left")
+    fig.tight_layout()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
 def ordered(curves: list[Curves]) -> list[Curves]:
     """The baseline first, then the candidates by name."""
     return sorted(curves, key=lambda c: (c.name != BASELINE, c.name))
@@ -153,7 +193,9 @@ def report(folder: Path) -> str:
     return ("Success rate at each evaluation: mean over seeds [worst seed]; env-steps/s and wall time "
             "are the median trial's (the machine is shared and noisy); \"cost per step\" is the "
             "baseline's env-steps/s over the candidate's (trials side by side on the same machine).\n\n"
-            f"{ablation_table(curves)}\n\n![success of each candidate](figures/screen_success.png)\n")
+            f"{ablation_table(curves)}\n\n![success of each candidate](figures/screen_success.png)\n\n"
+            "Each seed of each candidate (grey: the baseline's mean; dotted: 0.8; dashed: 150k):\n\n"
+            "![each seed of each candidate](figures/screen_seeds.png)\n")
 
 
 def main() -> None:
@@ -163,7 +205,9 @@ def main() -> None:
     parser.add_argument("--readme", action="store_true", help="write the table into README.md")
     args = parser.parse_args()
     text = report(args.folder)
-    print(figure(ordered(read_sweep(args.folder)), args.figure))
+    curves = ordered(read_sweep(args.folder))
+    print(figure(curves, args.figure))
+    print(seeds_figure(curves, args.figure.with_name("screen_seeds.png")))
     print(text)
     if args.readme:
         write_results_block(HERE / "README.md", text)

@@ -67,3 +67,13 @@ def test_results_block_is_replaced_between_the_markers(tmp_path: Path) -> None:
     readme.write_text("no markers\n", encoding="utf-8")
     with pytest.raises(UsageError, match="no <!-- results:start -->"):
         write_results_block(readme, "x")
+
+
+def test_the_figures_draw_partial_sweeps(tmp_path: Path) -> None:
+    """Half-done sweeps are the usual case: seeds of unequal length, a candidate with one seed."""
+    base = curves([[0.0, 0.5, 1.0], [0.0, 0.2, np.nan]])
+    other = curves([[0.0, np.nan, np.nan]])
+    base.name, other.name = analysis.BASELINE, "other"
+    for draw, name in ((analysis.figure, "a.png"), (analysis.seeds_figure, "b.png")):
+        path = draw([base, other], tmp_path / name)
+        assert path.stat().st_size > 1000
