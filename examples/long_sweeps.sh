@@ -23,6 +23,7 @@ sweep_table=(
   "paper_section5/section5.toml        s5       paper_section5/results"
   "paper_section5/beyond.toml          beyond   paper_section5/results"
   "beyond_paper/screen.toml            screen   beyond_paper/results"
+  "beyond_paper/combos.toml            combos   beyond_paper/results"
 )
 
 ray_cli() { "$python" -m ray.scripts.scripts "$@"; }
