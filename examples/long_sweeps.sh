@@ -74,9 +74,10 @@ start_cluster() {  # this script's own cluster, on its own port and temp dir (ra
   fi
   local cores
   cores=$(cd "$repo" && "$python" -c "from stlc.training.threads import available_cores as a; print(a())")
-  (cd "$sweeps" && setsid nohup nice -n 10 "$python" -m ray.scripts.scripts start --head --block \
+  # exec, and the redirections on the whole subshell: no shell is left holding the caller's stdout
+  (cd "$sweeps" && exec setsid nohup nice -n 10 "$python" -m ray.scripts.scripts start --head --block \
     --port "${address##*:}" --num-cpus "$cores" --include-dashboard=false --disable-usage-stats \
-    --temp-dir "$sweeps/ray" >"$sweeps/ray.log" 2>&1 </dev/null &)
+    --temp-dir "$sweeps/ray") >"$sweeps/ray.log" 2>&1 </dev/null &
   for _ in $(seq 90); do
     if ray_cli status --address "$address" >/dev/null 2>&1; then
       echo "ray: started a cluster at $address ($cores CPUs, nice 10; log $sweeps/ray.log)"
@@ -140,9 +141,8 @@ case ${1:-} in
       code=${codes[$dir]}
       log=$sweeps/logs/$dir.log
       echo "=== $(date -u '+%F %T') $file from $code -> $sweeps/$dir" >>"$log"
-      (cd "$sweeps" && PYTHONPATH=$code setsid nohup nice -n 10 "$python" -m stlc.cli.main sweep \
-        "$code/examples/$file" --out "$sweeps/$dir" --resume --address "$address" \
-        >>"$log" 2>&1 </dev/null &)
+      (cd "$sweeps" && PYTHONPATH=$code exec setsid nohup nice -n 10 "$python" -m stlc.cli.main sweep \
+        "$code/examples/$file" --out "$sweeps/$dir" --resume --address "$address") >>"$log" 2>&1 </dev/null &
       echo "$file: from $code; log $log"
     done
     sleep 15
