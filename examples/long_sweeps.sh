@@ -25,6 +25,11 @@ sweep_table=(
   "beyond_paper/screen.toml            screen   beyond_paper/results"
   "beyond_paper/combos.toml            combos   beyond_paper/results"
 )
+files=() dirs=() results=()   # the table's columns, index by index
+for entry in "${sweep_table[@]}"; do
+  read -r f d r <<<"$entry"
+  files+=("$f") dirs+=("$d") results+=("$r")
+done
 
 ray_cli() { "$python" -m ray.scripts.scripts "$@"; }
 
@@ -59,16 +64,15 @@ driver_alive() {  # the sweep's own driver: its command line names the sweep fol
 }
 
 running() {
-  local entry file dir results
-  for entry in "${sweep_table[@]}"; do
-    read -r file dir results <<<"$entry"
-    if driver_alive "$dir"; then return 0; fi
-  done
+  local dir
+  for dir in "${dirs[@]}"; do if driver_alive "$dir"; then return 0; fi; done
   return 1
 }
 
+cluster_up() { ray_cli status --address "$address" >/dev/null 2>&1; }
+
 start_cluster() {  # this script's own cluster, on its own port and temp dir (ray stop would kill all)
-  if ray_cli status --address "$address" >/dev/null 2>&1; then
+  if cluster_up; then
     echo "ray: using the cluster already at $address"
     return 0
   fi
@@ -79,7 +83,7 @@ start_cluster() {  # this script's own cluster, on its own port and temp dir (ra
     --port "${address##*:}" --num-cpus "$cores" --include-dashboard=false --disable-usage-stats \
     --temp-dir "$sweeps/ray") >"$sweeps/ray.log" 2>&1 </dev/null &
   for _ in $(seq 90); do
-    if ray_cli status --address "$address" >/dev/null 2>&1; then
+    if cluster_up; then
       echo "ray: started a cluster at $address ($cores CPUs, nice 10; log $sweeps/ray.log)"
       return 0
     fi
@@ -104,56 +108,52 @@ stop_cluster() {  # only the one start_cluster began: its `ray start --block` sh
 }
 
 request_stop() {
-  local entry file dir results
-  for entry in "${sweep_table[@]}"; do
-    read -r file dir results <<<"$entry"
-    if [ -d "$sweeps/$dir" ]; then touch "$sweeps/$dir/.stop"; fi
-  done
+  local dir
+  for dir in "${dirs[@]}"; do if [ -d "$sweeps/$dir" ]; then touch "$sweeps/$dir/.stop"; fi; done
+}
+
+seed_from_results() {  # a new machine: the committed finished trials of sweep $1 count as finished
+  local i=$1 new=.${dirs[$1]}.new code trials trial  # seeded whole or not at all (half would retrain)
+  rm -rf "${sweeps:?}/$new" && mkdir -p "$sweeps/$new"
+  code=$(frozen_code "$new")
+  trials=$(cd "$sweeps" && PYTHONPATH=$code "$python" -m stlc.cli.main sweep \
+    "$code/examples/${files[$i]}" --dry-run --out "$sweeps/$new")
+  while read -r trial _; do   # this sweep's own trials only (two sweeps share a results folder)
+    if [ -n "$trial" ] && [ -d "$repo/examples/${results[$i]}/$trial" ]; then
+      mkdir -p "$sweeps/$new/$trial" && cp -r "$repo/examples/${results[$i]}/$trial/." "$sweeps/$new/$trial/"
+    fi
+  done <<<"$trials"
+  mv "$sweeps/$new" "$sweeps/${dirs[$i]}"
 }
 
 case ${1:-} in
   start)
     mkdir -p "$sweeps/logs"
-    declare -A codes
-    for entry in "${sweep_table[@]}"; do
-      read -r file dir results <<<"$entry"
-      if [ ! -d "$sweeps/$dir" ]; then  # a new machine: the committed finished trials count as finished
-        new=.$dir.new                   # seeded whole or not at all (a half-seeded folder would retrain)
-        rm -rf "${sweeps:?}/$new" && mkdir -p "$sweeps/$new"
-        code=$(frozen_code "$new")
-        trials=$(cd "$sweeps" && PYTHONPATH=$code "$python" -m stlc.cli.main sweep \
-          "$code/examples/$file" --dry-run --out "$sweeps/$new")
-        while read -r trial _; do   # this sweep's own trials only (two sweeps share a results folder)
-          if [ -n "$trial" ] && [ -d "$repo/examples/$results/$trial" ]; then
-            mkdir -p "$sweeps/$new/$trial" && cp -r "$repo/examples/$results/$trial/." "$sweeps/$new/$trial/"
-          fi
-        done <<<"$trials"
-        mv "$sweeps/$new" "$sweeps/$dir"
-      fi
-      codes[$dir]=$(frozen_code "$dir")  # every sweep's code checked before anything starts
+    codes=()
+    for i in "${!dirs[@]}"; do
+      if [ ! -d "$sweeps/${dirs[$i]}" ]; then seed_from_results "$i"; fi
+      codes[$i]=$(frozen_code "${dirs[$i]}")  # every sweep's code checked before anything starts
     done
     start_cluster
     # Every sweep's driver joins the one cluster, so that a sweep's last lone trial leaves no core
     # idle: Ray gives each free core to the next waiting trial of any sweep.
-    for entry in "${sweep_table[@]}"; do
-      read -r file dir results <<<"$entry"
+    for i in "${!dirs[@]}"; do
+      file=${files[$i]} dir=${dirs[$i]} code=${codes[$i]} log=$sweeps/logs/${dirs[$i]}.log
       if driver_alive "$dir"; then echo "$file: already running"; continue; fi
-      code=${codes[$dir]}
-      log=$sweeps/logs/$dir.log
       echo "=== $(date -u '+%F %T') $file from $code -> $sweeps/$dir" >>"$log"
       (cd "$sweeps" && PYTHONPATH=$code exec setsid nohup nice -n 10 "$python" -m stlc.cli.main sweep \
         "$code/examples/$file" --out "$sweeps/$dir" --resume --address "$address") >>"$log" 2>&1 </dev/null &
       echo "$file: from $code; log $log"
     done
     sleep 15
-    for entry in "${sweep_table[@]}"; do   # a driver that ended at once: finished, or a problem
-      read -r file dir results <<<"$entry"
-      if ! driver_alive "$dir"; then echo "$file: its driver has ended:"; tail -n 2 "$sweeps/logs/$dir.log"; fi
+    for i in "${!dirs[@]}"; do   # a driver that ended at once: finished, or a problem
+      if ! driver_alive "${dirs[$i]}"; then
+        echo "${files[$i]}: its driver has ended:"; tail -n 2 "$sweeps/logs/${dirs[$i]}.log"
+      fi
     done
     ;;
   status)
-    for entry in "${sweep_table[@]}"; do
-      read -r file dir results <<<"$entry"
+    for dir in "${dirs[@]}"; do
       [ -f "$sweeps/logs/$dir.log" ] || continue
       if driver_alive "$dir"; then state=running; else state="not running"; fi
       echo "--- $dir ($state)"
@@ -169,10 +169,9 @@ case ${1:-} in
     ;;
   collect)
     cd "$repo"
-    for entry in "${sweep_table[@]}"; do
-      read -r file dir results <<<"$entry"
-      if [ -d "$sweeps/$dir" ]; then
-        "$python" -m stlc.cli.main sweep --collect "$sweeps/$dir" "examples/$results"
+    for i in "${!dirs[@]}"; do
+      if [ -d "$sweeps/${dirs[$i]}" ]; then
+        "$python" -m stlc.cli.main sweep --collect "$sweeps/${dirs[$i]}" "examples/${results[$i]}"
       fi
     done
     "$python" examples/paper_section5/analyse.py examples/paper_section5/results --readme >/dev/null

@@ -65,13 +65,8 @@ def first_per_seed(c: Curves, floor: float = FLOOR) -> list[int | None]:
 def per_seed_cell(c: Curves) -> str:
     """``seed:step in k`` for each seed; ``never`` once a seed has reached its last step without,
     ``…`` while it is still training."""
-    def ended(row: np.ndarray) -> bool:
-        last = c.steps[np.flatnonzero(~np.isnan(row))].max(initial=0)
-        return c.target is None or last >= c.target
-
-    return " ".join(f"{seed}:" + (f"{step / 1000:g}" if step is not None else
-                                  "never" if ended(row) else "…")
-                    for seed, row, step in zip(c.seeds, c.success, first_per_seed(c)))
+    return " ".join(f"{seed}:" + (f"{step / 1000:g}" if step is not None else "never" if ended else "…")
+                    for seed, ended, step in zip(c.seeds, c.finished(), first_per_seed(c)))
 
 
 def target(c: Curves) -> str:

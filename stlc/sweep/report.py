@@ -41,11 +41,15 @@ class Curves:
     target: int | None = None          # the steps each trial is to reach (None: unknown)
     reference: bool = False
 
-    def done(self) -> int:
+    def finished(self) -> list[bool]:
+        """Per seed: whether it has reached the steps its trial is to reach (unknown target: yes)."""
         if self.target is None:
-            return len(self.seeds)
-        last = [self.steps[np.flatnonzero(~np.isnan(row))].max(initial=0) for row in self.success]
-        return sum(int(s >= self.target) for s in last)
+            return [True] * len(self.seeds)
+        return [bool(self.steps[np.flatnonzero(~np.isnan(row))].max(initial=0) >= self.target)
+                for row in self.success]
+
+    def done(self) -> int:
+        return sum(self.finished())
 
 
 def _grid(per_seed: dict[int, dict[int, tuple[float, float]]]) -> tuple[list[int], np.ndarray,
