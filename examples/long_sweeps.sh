@@ -5,6 +5,9 @@
 #
 #   examples/long_sweeps.sh start     # seed the sweep folders from the committed results if they
 #                                     # are new, freeze the code, run every sweep in the background
+#   examples/long_sweeps.sh start combos margin   # only these sweeps (by folder): the cluster gives
+#                                     # cores in the order trials were queued, so this is how to put
+#                                     # the sweeps that decide the next step first
 #   examples/long_sweeps.sh status    # the newest progress lines of each sweep
 #   examples/long_sweeps.sh stop      # every running trial stops at a checkpoint; the cluster ends
 #   examples/long_sweeps.sh collect   # finished trials' small files → results/, tables → READMEs
@@ -24,6 +27,7 @@ sweep_table=(
   "paper_section5/beyond.toml          beyond   paper_section5/results"
   "beyond_paper/screen.toml            screen   beyond_paper/results"
   "beyond_paper/combos.toml            combos   beyond_paper/results"
+  "beyond_paper/margin.toml            margin   beyond_paper/results"
 )
 files=() dirs=() results=()   # the table's columns, index by index
 for entry in "${sweep_table[@]}"; do
@@ -126,8 +130,21 @@ seed_from_results() {  # a new machine: the committed finished trials of sweep $
   mv "$sweeps/$new" "$sweeps/${dirs[$i]}"
 }
 
+chosen() {  # whether sweep folder $1 is among start's arguments (none: every sweep)
+  [ ${#only[@]} -eq 0 ] && return 0
+  local want
+  for want in "${only[@]}"; do [ "$want" = "$1" ] && return 0; done
+  return 1
+}
+
 case ${1:-} in
   start)
+    only=("${@:2}")
+    for want in "${only[@]}"; do
+      if [[ " ${dirs[*]} " != *" $want "* ]]; then
+        echo "no sweep folder '$want'; the sweeps are: ${dirs[*]}" >&2; exit 2
+      fi
+    done
     mkdir -p "$sweeps/logs"
     codes=()
     for i in "${!dirs[@]}"; do
@@ -139,6 +156,7 @@ case ${1:-} in
     # idle: Ray gives each free core to the next waiting trial of any sweep.
     for i in "${!dirs[@]}"; do
       file=${files[$i]} dir=${dirs[$i]} code=${codes[$i]} log=$sweeps/logs/${dirs[$i]}.log
+      chosen "$dir" || continue
       if driver_alive "$dir"; then echo "$file: already running"; continue; fi
       echo "=== $(date -u '+%F %T') $file from $code -> $sweeps/$dir" >>"$log"
       (cd "$sweeps" && PYTHONPATH=$code exec setsid nohup nice -n 10 "$python" -m stlc.cli.main sweep \
@@ -147,6 +165,7 @@ case ${1:-} in
     done
     sleep 15
     for i in "${!dirs[@]}"; do   # a driver that ended at once: finished, or a problem
+      chosen "${dirs[$i]}" || continue
       if ! driver_alive "${dirs[$i]}"; then
         echo "${files[$i]}: its driver has ended:"; tail -n 2 "$sweeps/logs/${dirs[$i]}.log"
       fi
@@ -178,5 +197,5 @@ case ${1:-} in
     "$python" examples/beyond_paper/analyse.py examples/beyond_paper/results --readme >/dev/null
     git status --short examples
     ;;
-  *) sed -n '2,14p' "$0"; exit 2 ;;
+  *) sed -n '2,17p' "$0"; exit 2 ;;
 esac

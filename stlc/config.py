@@ -48,6 +48,12 @@ class TrainConfig:
     Haarnoja et al.'s tuned-α follow-ups and DrQ-v2-style schedules); 0: no floor (the paper)."""
     beta: float = 100.0
     """STL reward parameter β."""
+    spec_margin: float = 0.0
+    """Robustness margin m the agent learns to keep: its flags and reward R_z come from the spec
+    tightened by m (every predicate must hold with room m; ρ' = ρ − m, ``stlc.check.tighten``), in
+    training, evaluation and the exported controller alike, while success and ρ are still judged on
+    the spec as written.  The indicator reward pays nothing for room to spare, so policies trained
+    on the bare spec sit at ρ ≈ 0, where a small drift breaks a window; 0: the spec itself (the paper)."""
     reward_shaping: str = "none"
     """``none``: the STL reward R_z alone (the paper).  ``robustness``: potential-based shaping
     (Ng, Harada & Russell 1999) r + γΦ(z') − Φ(z), Φ = shaping_scale·clip(ρ(x^τ, φ)/shaping_rho_scale,
@@ -182,7 +188,7 @@ key by key instead of replacing them."""
 PRESETS: dict[str, dict[str, Any]] = {
     "paper": {"hidden": 256, "buffer_size": 100_000, "batch_size": 64, "lr": 3e-4, "tau_soft": 0.01,
               "gamma": 0.99, "target_entropy": None, "alpha_init": 1.0, "beta": 100.0,
-              "learning_starts": 0, "updates_per_step": 1, "update_order": "joint",
+              "spec_margin": 0.0, "learning_starts": 0, "updates_per_step": 1, "update_order": "joint",
               "alpha_loss": "alpha", "env_options": {}, "delay_model": "fixed",
               "n_step": 1, "alpha_min": 0.0, "reward_shaping": "none", "critic_privileged": False,
               "critic_layernorm": False, "critic_input": "observation", "actor_average": 0.0,
@@ -264,6 +270,9 @@ def validate(cfg: TrainConfig) -> TrainConfig:
     if cfg.critic_input == "plant" and cfg.critic_privileged:
         raise UsageError("config: critic_input = \"plant\" and critic_privileged are two different critics; "
                          "choose one")
+    if not (math.isfinite(cfg.spec_margin) and cfg.spec_margin >= 0):
+        raise UsageError(f"config: spec_margin must be a finite number >= 0 (0: the spec itself), "
+                         f"got {cfg.spec_margin}")
     if cfg.n_step > cfg.buffer_size:
         raise UsageError(f"config: n_step = {cfg.n_step} exceeds buffer_size = {cfg.buffer_size}")
     return cfg

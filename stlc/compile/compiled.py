@@ -170,6 +170,19 @@ class CompiledSpec:
         self.checked.require_fragment()
         return self._eval.reward(windows, beta)
 
+    def tightened(self, margin: float) -> "CompiledSpec":
+        """This spec with every predicate asked to hold with room ``margin``: ρ' = ρ − margin
+        (:mod:`stlc.check.tighten`); compiled once per margin, and 0 gives this spec back."""
+        from stlc.check.tighten import check_margin, tighten
+
+        margin = check_margin(margin)
+        if margin == 0:
+            return self
+        cache = self.__dict__.setdefault("_tightened", {})
+        if margin not in cache:
+            cache[margin] = CompiledSpec(tighten(self.checked, margin))
+        return cache[margin]
+
     def flag_tracker(self, batch_size: int, dtype: Any = np.float64) -> Any:
         """An online :class:`~stlc.compile.tracker.FlagTracker` for ``batch_size`` streams."""
         from stlc.compile.tracker import FlagTracker

@@ -35,7 +35,7 @@ class Controller:
         state = _ext.ExtendedState(1, len(SIGNALS), ACT_DIM, TAU, D_SC_MAX + D_CA_MAX, M,
                                    preprocess=PREPROCESS, past_actions=PAST_ACTIONS,
                                    shift=shift, inv_scale=inv_scale)
-        flags = _core.WindowFlags(_spec.flags, TAU, len(SIGNALS)) if PREPROCESS else None
+        flags = _core.WindowFlags(_agent_spec.flags, TAU, len(SIGNALS)) if PREPROCESS else None
         self._core = _core.ControllerCore(_ACTOR, state, flags, SIGNALS,
                                           _np.asarray(IDLE_ACTION), _spec.TraceError)
 
@@ -103,7 +103,10 @@ def _docstring(policy: Any) -> str:
             f"{cfg.d_sc_max}, d_ca_max = {cfg.d_ca_max} (d = {cfg.d_sc_max + cfg.d_ca_max})\n"
             f"state:       {'flags (preprocessed)' if cfg.preprocess else 'raw window'}, "
             f"{'with' if cfg.past_actions else 'without'} past actions; obs_scale = "
-            f"{policy.obs_scale}\n\n"
+            f"{policy.obs_scale}\n"
+            + (f"flags:       of the spec tightened by spec_margin = {cfg.spec_margin} (every predicate "
+               "with that room);\n             robustness() and satisfied() judge the spec as written\n"
+               if cfg.spec_margin else "") + "\n"
             "Use: ctrl = Controller(); ctrl.reset(x0); then a_k = ctrl.step(x_k) at every decision\n"
             "(x_k: the k-th plant sample, x_0 at k = 0); act(obs) maps a τd-MDP observation to\n"
             "its action.  Regenerate with `stlc export RUN -o MODULE.py`.\n\n"
@@ -137,6 +140,7 @@ def _constants(w: Writer, policy: Any) -> None:
         w.writeline(f"{name} = {int(value)}")
     w.writeline(f"PREPROCESS = {bool(cfg.preprocess)}")
     w.writeline(f"PAST_ACTIONS = {bool(cfg.past_actions)}")
+    w.writeline(f"SPEC_MARGIN = {float(cfg.spec_margin)!r}")
     w.writeline(f"OBS_SCALE = {_obs_scale(policy.obs_scale)}")
     w.writeline(f"ACTION_LOW = {_floats(policy.actor.low)}")
     w.writeline(f"ACTION_HIGH = {_floats(policy.actor.high)}")
@@ -167,6 +171,8 @@ def _loader(w: Writer) -> None:
     w.writeline()
     w.writeline()
     w.writeline("_spec = _module('stlc_exported_spec', _SPEC_SOURCE)")
+    w.writeline("_agent_spec = _module('stlc_exported_agent_spec', _AGENT_SPEC_SOURCE) "
+                "if SPEC_MARGIN else _spec     # the flags the agent learned on")
     w.writeline("_ext = _module('stlc_exported_extended', _EXTENDED_SOURCE)")
     w.writeline("_core = _module('stlc_exported_core', _CORE_SOURCE)")
     w.writeline("SIGNALS = _spec.SIGNALS")
@@ -189,6 +195,8 @@ def export_source(policy: Any) -> str:
     _weights(w, policy)
     w.writeline()
     embed_source(w, "_SPEC_SOURCE", emit_module(policy.spec))
+    if policy.config.spec_margin:
+        embed_source(w, "_AGENT_SPEC_SOURCE", emit_module(policy.agent_spec))
     embed_source(w, "_EXTENDED_SOURCE", (root / "env" / "extended.py").read_text(encoding="utf-8"))
     embed_source(w, "_CORE_SOURCE", (root / "policy" / "core.py").read_text(encoding="utf-8"))
     _loader(w)

@@ -48,12 +48,17 @@ class Policy:
         """Deterministic action(s) tanh(mu) in the action bounds for ẑ (obs_dim,) or (N, obs_dim)."""
         return self.actor(obs)
 
+    @property
+    def agent_spec(self) -> Any:
+        """The spec whose flags the agent reads: the run's spec tightened by its ``spec_margin``."""
+        return self.spec.tightened(self.config.spec_margin)
+
     def controller(self) -> Any:
         """A :class:`~stlc.policy.controller.Controller` that builds ẑ from plant samples itself."""
         from stlc.policy.controller import Controller
 
         cfg = self.config
-        return Controller(self.actor, self.spec, d=cfg.d_sc_max + cfg.d_ca_max,
+        return Controller(self.actor, self.agent_spec, d=cfg.d_sc_max + cfg.d_ca_max,
                           preprocess=cfg.preprocess, past_actions=cfg.past_actions,
                           obs_scale=self.obs_scale)
 

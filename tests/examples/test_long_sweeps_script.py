@@ -21,7 +21,7 @@ def sweep_table() -> list[list[str]]:
 
 def test_every_sweep_of_the_table_exists_with_its_results_folder() -> None:
     entries = sweep_table()
-    assert [e[1] for e in entries] == ["s5", "beyond", "screen", "combos"]
+    assert [e[1] for e in entries] == ["s5", "beyond", "screen", "combos", "margin"]
     for file, _, results in entries:
         assert (ROOT / "examples" / file).is_file(), file
         assert (ROOT / "examples" / results).is_dir(), results
@@ -32,6 +32,18 @@ def test_the_script_parses_and_prints_its_usage() -> None:
     subprocess.run(["bash", "-n", str(SCRIPT)], check=True)
     out = subprocess.run(["bash", str(SCRIPT)], capture_output=True, text=True)
     assert out.returncode == 2 and "long_sweeps.sh start" in out.stdout
+
+
+@pytest.mark.skipif(shutil.which("bash") is None, reason="needs bash")
+def test_start_refuses_an_unknown_sweep_before_starting_anything(tmp_path: Path) -> None:
+    import os
+    import sys
+
+    env = {**os.environ, "SWEEPS": str(tmp_path / "sweeps"), "PYTHON": sys.executable}
+    out = subprocess.run(["bash", str(SCRIPT), "start", "combos", "nosuch"], capture_output=True,
+                         text=True, env=env, timeout=60)
+    assert out.returncode == 2 and "no sweep folder 'nosuch'" in out.stderr
+    assert "combos" in out.stderr and list((tmp_path / "sweeps").iterdir()) == []
 
 
 @pytest.mark.parametrize("entry", sweep_table(), ids=lambda e: e[1])

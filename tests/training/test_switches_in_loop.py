@@ -1,5 +1,5 @@
 """Each candidate switch of the config (n_step, alpha_min, reward_shaping, critic_privileged,
-critic_layernorm, critic_input, actor_average) end to end in the real loop: it trains, and train(n) + resume(n) == train(2n).
+critic_layernorm, critic_input, actor_average, spec_margin) end to end in the real loop: it trains, and train(n) + resume(n) == train(2n).
 
 The robot runs a shrunk paper spec (T = 12 steps, lock-step vector env); BandEnv (the serial
 path, episodes of 10 steps) checks the switches that do not need a spec.
@@ -43,6 +43,7 @@ SWITCHES: dict[str, dict[str, Any]] = {
                                  "update_order": "sequential"},
     "critic_input_plant_step_delays": {"critic_input": "plant", "delay_model": "step", "n_step": 2},
     "critic_input_plant_episode_delays": {"critic_input": "plant", "delay_model": "episode"},
+    "spec_margin": {"spec_margin": 0.2, "critic_input": "plant"},
 }
 BAND_SWITCHES = ("n_step", "n_step_plain_sequential", "alpha_min", "critic_layernorm")
 
