@@ -10,6 +10,7 @@
 #                                     # the sweeps that decide the next step first
 #   examples/long_sweeps.sh status    # the newest progress lines of each sweep
 #   examples/long_sweeps.sh stop      # every running trial stops at a checkpoint; the cluster ends
+#   examples/long_sweeps.sh stop screen   # only these sweeps stop; the cluster stays for the others
 #   examples/long_sweeps.sh collect   # finished trials' small files → results/, tables → READMEs
 #
 # SWEEPS (default ~/sweeps): the sweep folders (each with .code, the sha of its frozen code),
@@ -113,7 +114,15 @@ stop_cluster() {  # only the one start_cluster began: its `ray start --block` sh
 
 request_stop() {
   local dir
-  for dir in "${dirs[@]}"; do if [ -d "$sweeps/$dir" ]; then touch "$sweeps/$dir/.stop"; fi; done
+  for dir in "${dirs[@]}"; do
+    if chosen "$dir" && [ -d "$sweeps/$dir" ]; then touch "$sweeps/$dir/.stop"; fi
+  done
+}
+
+chosen_running() {
+  local dir
+  for dir in "${dirs[@]}"; do if chosen "$dir" && driver_alive "$dir"; then return 0; fi; done
+  return 1
 }
 
 seed_from_results() {  # a new machine: the committed finished trials of sweep $1 count as finished
@@ -130,21 +139,24 @@ seed_from_results() {  # a new machine: the committed finished trials of sweep $
   mv "$sweeps/$new" "$sweeps/${dirs[$i]}"
 }
 
-chosen() {  # whether sweep folder $1 is among start's arguments (none: every sweep)
+chosen() {  # whether sweep folder $1 is among the command's arguments (none: every sweep)
   [ ${#only[@]} -eq 0 ] && return 0
   local want
   for want in "${only[@]}"; do [ "$want" = "$1" ] && return 0; done
   return 1
 }
 
+only=("${@:2}")
+if [ "${1:-}" = start ] || [ "${1:-}" = stop ]; then
+  for want in "${only[@]}"; do
+    if [[ " ${dirs[*]} " != *" $want "* ]]; then
+      echo "no sweep folder '$want'; the sweeps are: ${dirs[*]}" >&2; exit 2
+    fi
+  done
+fi
+
 case ${1:-} in
   start)
-    only=("${@:2}")
-    for want in "${only[@]}"; do
-      if [[ " ${dirs[*]} " != *" $want "* ]]; then
-        echo "no sweep folder '$want'; the sweeps are: ${dirs[*]}" >&2; exit 2
-      fi
-    done
     mkdir -p "$sweeps/logs"
     codes=()
     for i in "${!dirs[@]}"; do
@@ -182,7 +194,8 @@ case ${1:-} in
   stop)
     request_stop
     echo "stop requested; trials stop at their next episode boundary with a checkpoint"
-    while running; do sleep 5; request_stop; done  # again: a driver that was still starting clears it
+    while chosen_running; do sleep 5; request_stop; done  # again: a driver still starting clears it
+    if running; then echo "stopped ${only[*]}; the cluster stays for the sweeps still running"; exit 0; fi
     stop_cluster
     echo "stopped"
     ;;
@@ -197,5 +210,5 @@ case ${1:-} in
     "$python" examples/beyond_paper/analyse.py examples/beyond_paper/results --readme >/dev/null
     git status --short examples
     ;;
-  *) sed -n '2,17p' "$0"; exit 2 ;;
+  *) sed -n '2,18p' "$0"; exit 2 ;;
 esac

@@ -35,15 +35,16 @@ def test_the_script_parses_and_prints_its_usage() -> None:
 
 
 @pytest.mark.skipif(shutil.which("bash") is None, reason="needs bash")
-def test_start_refuses_an_unknown_sweep_before_starting_anything(tmp_path: Path) -> None:
+def test_start_and_stop_refuse_an_unknown_sweep_before_doing_anything(tmp_path: Path) -> None:
     import os
     import sys
 
     env = {**os.environ, "SWEEPS": str(tmp_path / "sweeps"), "PYTHON": sys.executable}
-    out = subprocess.run(["bash", str(SCRIPT), "start", "combos", "nosuch"], capture_output=True,
-                         text=True, env=env, timeout=60)
-    assert out.returncode == 2 and "no sweep folder 'nosuch'" in out.stderr
-    assert "combos" in out.stderr and list((tmp_path / "sweeps").iterdir()) == []
+    for command in ("start", "stop"):
+        out = subprocess.run(["bash", str(SCRIPT), command, "combos", "nosuch"], capture_output=True,
+                             text=True, env=env, timeout=60)
+        assert out.returncode == 2 and "no sweep folder 'nosuch'" in out.stderr
+        assert "combos" in out.stderr and list((tmp_path / "sweeps").iterdir()) == []
 
 
 @pytest.mark.parametrize("entry", sweep_table(), ids=lambda e: e[1])
