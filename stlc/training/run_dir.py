@@ -14,6 +14,7 @@ crash or a Ctrl-C never leaves a half-written ``run.json`` or ``config.toml``.
 from __future__ import annotations
 
 import csv
+import dataclasses
 import hashlib
 import io
 import json
@@ -23,7 +24,7 @@ from pathlib import Path
 from typing import Any, Iterable, Mapping
 
 from stlc.errors import UsageError
-from stlc.config import TrainConfig, dump_toml, load_toml
+from stlc.config import TrainConfig, dump_toml, load_toml, preset
 
 PROGRESS_COLUMNS = ("step", "seed", "return_mean", "return_std", "success_rate",
                     "robustness_mean", "alpha", "critic_loss", "actor_loss",
@@ -128,7 +129,16 @@ def read_run_json(out: Path) -> dict[str, Any]:
 
 
 def read_config(out: Path) -> TrainConfig:
-    return load_toml(out / "config.toml")
+    """A run's saved config.  It holds every field stlc had when the run was written; a field it
+    lacks is newer than the run, and every algorithm switch came in at the paper's value (the
+    behaviour before it existed), so a missing one reads as the ``paper`` preset's — not as
+    today's default, which may have moved on since."""
+    return load_toml(out / "config.toml", base=before_the_field_existed())
+
+
+def before_the_field_existed() -> TrainConfig:
+    """The paper preset's algorithm under stlc's run settings, named as no preset."""
+    return dataclasses.replace(preset("paper"), preset="")
 
 
 class ProgressLog:

@@ -61,3 +61,23 @@ def test_the_authors_preset_is_the_paper_s_with_their_code_s_differences() -> No
         10_000, "sequential", "log_alpha")
     assert dict(authors.env_options) == {"wrap_angle": True}
     assert authors.preset == "authors" and paper.preset == "paper"
+
+
+def test_a_saved_config_without_a_newer_field_reads_it_as_the_paper_s(tmp_path, monkeypatch) -> None:
+    """An old run's config.toml lacks the switches added after it: they read as the paper's values
+    (what stlc ran before they existed), not as whatever today's defaults are."""
+    from stlc.config import dump_toml
+    from stlc.training import run_dir
+
+    saved = TrainConfig(steps=1234, d_sc=2)
+    lines = [line for line in dump_toml(saved).splitlines()
+             if not line.startswith(("spec_margin", "critic_input", "n_step"))]
+    (tmp_path / "config.toml").write_text("\n".join(lines) + "\n", encoding="utf-8")
+    other_defaults = dataclasses.make_dataclass(
+        "OtherDefaults", [(k, type(v), dataclasses.field(default_factory=lambda v=v: v))
+                          for k, v in OTHER_DEFAULTS.items()], bases=(TrainConfig,), frozen=True)
+    monkeypatch.setattr(config, "TrainConfig", other_defaults)
+    got = run_dir.read_config(tmp_path)
+    assert (got.spec_margin, got.critic_input, got.n_step) == (0.0, "observation", 1)
+    assert (got.steps, got.d_sc, got.preset) == (1234, 2, "")
+    assert {k: getattr(got, k) for k in ALGORITHM} == {k: getattr(saved, k) for k in ALGORITHM}
