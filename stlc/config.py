@@ -54,6 +54,12 @@ class TrainConfig:
     training, evaluation and the exported controller alike, while success and ρ are still judged on
     the spec as written.  The indicator reward pays nothing for room to spare, so policies trained
     on the bare spec sit at ρ ≈ 0, where a small drift breaks a window; 0: the spec itself (the paper)."""
+    spec_time_margin: int = 0
+    """Slack in time, in steps, the agent learns to keep (fragment specs): each sub-formula
+    F[ts,te] ϕ of its spec becomes F[ts+k,te] ϕ, G[ts,te] ϕ becomes G[max(ts−k, 0),te] ϕ
+    (``stlc.check.tighten``), so an event may come up to k steps late and the spec as written still
+    holds — a robot that loops between regions just inside the window's period fails once its loop
+    slows.  Like ``spec_margin``: agent's flags and reward only; 0: the spec itself (the paper)."""
     reward_shaping: str = "none"
     """``none``: the STL reward R_z alone (the paper).  ``robustness``: potential-based shaping
     (Ng, Harada & Russell 1999) r + γΦ(z') − Φ(z), Φ = shaping_scale·clip(ρ(x^τ, φ)/shaping_rho_scale,
@@ -188,7 +194,7 @@ key by key instead of replacing them."""
 PRESETS: dict[str, dict[str, Any]] = {
     "paper": {"hidden": 256, "buffer_size": 100_000, "batch_size": 64, "lr": 3e-4, "tau_soft": 0.01,
               "gamma": 0.99, "target_entropy": None, "alpha_init": 1.0, "beta": 100.0,
-              "spec_margin": 0.0, "learning_starts": 0, "updates_per_step": 1, "update_order": "joint",
+              "spec_margin": 0.0, "spec_time_margin": 0, "learning_starts": 0, "updates_per_step": 1, "update_order": "joint",
               "alpha_loss": "alpha", "env_options": {}, "delay_model": "fixed",
               "n_step": 1, "alpha_min": 0.0, "reward_shaping": "none", "critic_privileged": False,
               "critic_layernorm": False, "critic_input": "observation", "actor_average": 0.0,
@@ -219,7 +225,8 @@ _CHOICES = {"update_order": ("joint", "sequential"), "alpha_loss": ("alpha", "lo
 
 _POSITIVE_INT = ("steps", "hidden", "buffer_size", "batch_size", "updates_per_step", "n_step",
                  "eval_every", "eval_episodes", "checkpoint_every", "keep_checkpoints")
-_NONNEG_INT = ("learning_starts", "d_sc", "d_ca", "d_sc_max", "d_ca_max", "threads")
+_NONNEG_INT = ("learning_starts", "d_sc", "d_ca", "d_sc_max", "d_ca_max", "threads",
+               "spec_time_margin")
 
 
 def validate(cfg: TrainConfig) -> TrainConfig:

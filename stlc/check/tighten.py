@@ -1,4 +1,4 @@
-"""A spec tightened by a margin m: every predicate must hold with room m to spare.
+"""A spec tightened by a margin: every predicate must hold with room m, every event k steps early.
 
 Learning on the spec as written rewards a trajectory that satisfies it by any amount, so a
 learned policy settles at ρ ≈ 0 and a small drift breaks a window.  Tightening shifts every
@@ -10,6 +10,14 @@ negative: ρ(ψ) + m), and since min, max and negation commute with the shift,
 so ``x ⊨ tighten(Φ, m)`` asks ρ(x, Φ) ≥ m (strict predicates: > m).  The rewrite keeps the
 formula's shape, hence its horizon and its τd-MDP fragment (the same φ_1..φ_M, the same flags'
 meaning at a deeper threshold).
+
+Room in space does not help a policy that is late: a learned robot that loops between two regions
+with a period just under the window's 100 steps fails the spec once the loop slows by a few steps.
+:func:`tighten_time` gives a fragment spec slack in time instead: each sub-formula
+F[ts,te] ϕ becomes F[ts+k,te] ϕ (the event must lie within the newest te − ts − k + 1 steps of the
+window, so it may come up to k steps later and the spec still holds) and G[ts,te] ϕ becomes
+G[max(ts−k, 0),te] ϕ (held k steps longer, as far as the window reaches).  Both are
+strengthenings, so x ⊨ tighten_time(Φ, k) implies x ⊨ Φ, and hrz, τ and M stay.
 
     >>> from stlc.syntax.ast import Comparison, Number, SignalRef
     >>> from stlc.syntax.printer import to_text
@@ -24,9 +32,10 @@ import numbers
 from dataclasses import replace
 
 from stlc.check.fragment import fragment_of
-from stlc.check.spec import CheckedSpec
+from stlc.check.spec import CheckedSpec, Fragment
 from stlc.syntax.ast import (
-    Always, And, BinOp, Comparison, Eventually, Implies, Node, Not, Number, Or, Until,
+    Always, And, BinOp, Comparison, Eventually, Implies, Interval, Node, Not, Number, Or, Until,
+    interval_bounds,
 )
 
 _SIDES = {Not: ("operand",), Always: ("operand",), Eventually: ("operand",),
@@ -41,18 +50,75 @@ def check_margin(margin: object) -> float:
     return float(margin)
 
 
+def check_steps(steps: object) -> int:
+    """``steps`` as an int >= 0, or a ValueError that says what is wrong with it."""
+    if isinstance(steps, bool) or not isinstance(steps, numbers.Integral) or steps < 0:
+        raise ValueError(f"the spec's time margin must be a whole number of steps >= 0, got {steps!r}")
+    return int(steps)
+
+
 def tighten(checked: CheckedSpec, margin: float) -> CheckedSpec:
     """``checked`` with every predicate shifted by ``margin`` (module doc); 0 gives it back."""
     margin = check_margin(margin)
     if margin == 0:
         return checked
-    formula = tighten_formula(checked.formula, margin)
-    fragment = None
+    return _with_formula(checked, tighten_formula(checked.formula, margin))
+
+
+def tighten_time(checked: CheckedSpec, steps: int) -> CheckedSpec:
+    """A fragment spec whose sub-formulae leave ``steps`` of slack in time (module doc).
+
+    A ValueError names the sub-formula, and where it is written, whose interval is too short.
+    """
+    steps = check_steps(steps)
+    if steps == 0:
+        return checked
+    outer = checked.formula
+    frag = checked.require_fragment()
+    retimed: dict[int, Node] = {id(sub): _retime(sub, steps) for sub in frag.subformulas}
+    return _with_formula(checked, replace(outer, operand=_replace_leaves(frag.inner, retimed)))
+
+
+def _with_formula(checked: CheckedSpec, formula: Node) -> CheckedSpec:
+    fragment: Fragment | None = None
     if checked.fragment is not None:
         view = fragment_of(formula)
         assert not isinstance(view, list), "tightening keeps the fragment's shape"
         fragment = view
     return replace(checked, formula=formula, fragment=fragment)
+
+
+def _retime(sub: Node, steps: int) -> Node:
+    ts, te = interval_bounds(sub.interval)  # type: ignore[union-attr]
+    if isinstance(sub, Eventually):
+        if ts + steps > te:
+            from stlc.syntax.printer import to_text
+
+            where = f" (line {sub.span.line}, column {sub.span.column})" if sub.span else ""
+            raise ValueError(f"a time margin of {steps} steps is more than `{to_text(sub)}`{where} "
+                             f"allows: its interval [{ts},{te}] leaves at most {te - ts} steps of slack")
+        ts += steps
+    else:
+        ts = max(ts - steps, 0)
+    return replace(sub, interval=Interval(_integer(ts), _integer(te)))  # type: ignore[type-var]
+
+
+def _replace_leaves(inner: Node, new: dict[int, Node]) -> Node:
+    """The and/or tree ``inner`` with its leaves swapped for ``new[id(leaf)]`` (iterative)."""
+    done: dict[int, Node] = {}
+    stack: list[tuple[Node, bool]] = [(inner, False)]
+    while stack:
+        node, ready = stack.pop()
+        if id(node) in done:
+            continue
+        if not isinstance(node, (And, Or)):
+            done[id(node)] = new[id(node)]
+        elif not ready:
+            stack.append((node, True))
+            stack.extend((kid, False) for kid in (node.left, node.right) if id(kid) not in done)
+        else:
+            done[id(node)] = replace(node, left=done[id(node.left)], right=done[id(node.right)])
+    return done[id(inner)]
 
 
 def tighten_formula(formula: Node, margin: float) -> Node:
@@ -106,4 +172,8 @@ def _plus(literal: Number, amount: float) -> Number:
 
 def _number(value: float) -> Number:
     return Number(value, repr(float(value)))
+
+
+def _integer(value: int) -> Number:
+    return Number(float(value), str(value))
 

@@ -170,18 +170,19 @@ class CompiledSpec:
         self.checked.require_fragment()
         return self._eval.reward(windows, beta)
 
-    def tightened(self, margin: float) -> "CompiledSpec":
-        """This spec with every predicate asked to hold with room ``margin``: ρ' = ρ − margin
-        (:mod:`stlc.check.tighten`); compiled once per margin, and 0 gives this spec back."""
-        from stlc.check.tighten import check_margin, tighten
+    def tightened(self, margin: float = 0.0, time_margin: int = 0) -> "CompiledSpec":
+        """This spec with every predicate asked to hold with room ``margin`` (ρ' = ρ − margin) and,
+        for a fragment spec, every sub-formula with ``time_margin`` steps of slack
+        (:mod:`stlc.check.tighten`); compiled once per pair, and (0, 0) gives this spec back."""
+        from stlc.check.tighten import check_margin, check_steps, tighten, tighten_time
 
-        margin = check_margin(margin)
-        if margin == 0:
+        key = (check_margin(margin), check_steps(time_margin))
+        if key == (0, 0):
             return self
         cache = self.__dict__.setdefault("_tightened", {})
-        if margin not in cache:
-            cache[margin] = CompiledSpec(tighten(self.checked, margin))
-        return cache[margin]
+        if key not in cache:
+            cache[key] = CompiledSpec(tighten_time(tighten(self.checked, key[0]), key[1]))
+        return cache[key]
 
     def flag_tracker(self, batch_size: int, dtype: Any = np.float64) -> Any:
         """An online :class:`~stlc.compile.tracker.FlagTracker` for ``batch_size`` streams."""

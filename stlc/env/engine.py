@@ -76,7 +76,8 @@ class TauDEngine:
     def __init__(self, spec: Any, n_envs: int, n_x: int, action_space: spaces.Box,
                  d_sc: Any, d_ca: Any, d_sc_max: Any, d_ca_max: Any, *, preprocess: bool = True,
                  past_actions: bool = True, beta: float = 100.0, obs_scale: ObsScale = None,
-                 idle_action: Any = None, delay_model: Any = None, spec_margin: float = 0.0) -> None:
+                 idle_action: Any = None, delay_model: Any = None, spec_margin: float = 0.0,
+                 spec_time_margin: int = 0) -> None:
         self.spec = spec = as_compiled_spec(spec)
         fragment = spec.checked.require_fragment()          # SpecFragmentError: the checker's reasons
         self.signals: tuple[str, ...] = tuple(spec.signals)
@@ -98,9 +99,9 @@ class TauDEngine:
         self.delays = DelaySchedule(bounds, model, n_envs)
         self._per_step = model is not None
         self.line = DelayLine(n_envs, n_u, bounds.d, self.idle)
-        # The agent's flags and reward come from the spec tightened by the margin (stlc.check.tighten);
+        # The agent's flags and reward come from the spec tightened by the margins (stlc.check.tighten);
         # success and ρ in the outcome are judged on the spec as written.
-        self.agent_spec = spec.tightened(spec_margin)
+        self.agent_spec = spec.tightened(spec_margin, spec_time_margin)
         self.tracker = self.agent_spec.flag_tracker(n_envs)
         self.trajectory = np.zeros((n_envs, self.T + 1, n_x))
         low, high = self.state.bounds(self.low, self.high)

@@ -104,9 +104,10 @@ def _docstring(policy: Any) -> str:
             f"state:       {'flags (preprocessed)' if cfg.preprocess else 'raw window'}, "
             f"{'with' if cfg.past_actions else 'without'} past actions; obs_scale = "
             f"{policy.obs_scale}\n"
-            + (f"flags:       of the spec tightened by spec_margin = {cfg.spec_margin} (every predicate "
-               "with that room);\n             robustness() and satisfied() judge the spec as written\n"
-               if cfg.spec_margin else "") + "\n"
+            + (f"flags:       of the spec tightened by spec_margin = {cfg.spec_margin}, spec_time_margin = "
+               f"{cfg.spec_time_margin} (room in space and\n             in time); robustness() and "
+               "satisfied() judge the spec as written\n"
+               if cfg.spec_margin or cfg.spec_time_margin else "") + "\n"
             "Use: ctrl = Controller(); ctrl.reset(x0); then a_k = ctrl.step(x_k) at every decision\n"
             "(x_k: the k-th plant sample, x_0 at k = 0); act(obs) maps a τd-MDP observation to\n"
             "its action.  Regenerate with `stlc export RUN -o MODULE.py`.\n\n"
@@ -141,6 +142,7 @@ def _constants(w: Writer, policy: Any) -> None:
     w.writeline(f"PREPROCESS = {bool(cfg.preprocess)}")
     w.writeline(f"PAST_ACTIONS = {bool(cfg.past_actions)}")
     w.writeline(f"SPEC_MARGIN = {float(cfg.spec_margin)!r}")
+    w.writeline(f"SPEC_TIME_MARGIN = {int(cfg.spec_time_margin)}")
     w.writeline(f"OBS_SCALE = {_obs_scale(policy.obs_scale)}")
     w.writeline(f"ACTION_LOW = {_floats(policy.actor.low)}")
     w.writeline(f"ACTION_HIGH = {_floats(policy.actor.high)}")
@@ -172,7 +174,7 @@ def _loader(w: Writer) -> None:
     w.writeline()
     w.writeline("_spec = _module('stlc_exported_spec', _SPEC_SOURCE)")
     w.writeline("_agent_spec = _module('stlc_exported_agent_spec', _AGENT_SPEC_SOURCE) "
-                "if SPEC_MARGIN else _spec     # the flags the agent learned on")
+                "if SPEC_MARGIN or SPEC_TIME_MARGIN else _spec     # the flags the agent learned on")
     w.writeline("_ext = _module('stlc_exported_extended', _EXTENDED_SOURCE)")
     w.writeline("_core = _module('stlc_exported_core', _CORE_SOURCE)")
     w.writeline("SIGNALS = _spec.SIGNALS")
@@ -195,7 +197,7 @@ def export_source(policy: Any) -> str:
     _weights(w, policy)
     w.writeline()
     embed_source(w, "_SPEC_SOURCE", emit_module(policy.spec))
-    if policy.config.spec_margin:
+    if policy.agent_spec is not policy.spec:
         embed_source(w, "_AGENT_SPEC_SOURCE", emit_module(policy.agent_spec))
     embed_source(w, "_EXTENDED_SOURCE", (root / "env" / "extended.py").read_text(encoding="utf-8"))
     embed_source(w, "_CORE_SOURCE", (root / "policy" / "core.py").read_text(encoding="utf-8"))

@@ -50,8 +50,8 @@ class Policy:
 
     @property
     def agent_spec(self) -> Any:
-        """The spec whose flags the agent reads: the run's spec tightened by its ``spec_margin``."""
-        return self.spec.tightened(self.config.spec_margin)
+        """The spec whose flags the agent reads: the run's spec tightened by its margins."""
+        return self.spec.tightened(self.config.spec_margin, self.config.spec_time_margin)
 
     def controller(self) -> Any:
         """A :class:`~stlc.policy.controller.Controller` that builds ẑ from plant samples itself."""

@@ -180,7 +180,8 @@ class VectorEnvs:
                                delay_model=delays["delay_model"], preprocess=config.preprocess,
                                past_actions=config.past_actions, beta=config.beta,
                                obs_scale=obs_scale, autoreset_mode="Disabled", shaping=shaping,
-                               privileged=privileged, spec_margin=config.spec_margin)
+                               privileged=privileged, spec_margin=config.spec_margin,
+                               spec_time_margin=config.spec_time_margin)
         return cls(vec, config.reset_options)
 
     def reset(self, seeds: Sequence[int], mask: np.ndarray | None = None) -> np.ndarray:

@@ -109,7 +109,8 @@ def wrap(plant: Any, spec: Any, config: TrainConfig, obs_scale: Any) -> Any:
                    delay_model=delays["delay_model"],
                    preprocess=config.preprocess, past_actions=config.past_actions,
                    beta=config.beta, obs_scale=obs_scale, shaping=shaping_of(config),
-                   privileged=config.wants_privileged(), spec_margin=config.spec_margin)
+                   privileged=config.wants_privileged(), spec_margin=config.spec_margin,
+                   spec_time_margin=config.spec_time_margin)
 
 
 def batch_factory(env_factory: Any, spec: Any, config: TrainConfig) -> BatchFactory:

@@ -1,4 +1,5 @@
-"""Tightening a spec by m lowers its robustness by exactly m, held to the independent reference.
+"""Tightening a spec by m lowers its robustness by exactly m, held to the independent reference;
+tightening it in time by k is a strengthening that keeps hrz, τ and M.
 
 ρ(x, tighten(Φ, m)) = ρ(x, Φ) − m on hypothesis-generated full bounded STL (¬, ⇒, U, shared
 sub-trees) and traces, the Boolean semantics follows wherever ρ − m ≠ 0, the fragment keeps
@@ -18,8 +19,8 @@ from hypothesis import strategies as st
 from hypothesis.errors import NoSuchExample
 
 from stlc.check import tighten as tightening
-from stlc.check.tighten import check_margin, tighten, tighten_formula
-from stlc.syntax.ast import Comparison, Not, Number, SignalRef
+from stlc.check.tighten import check_margin, check_steps, tighten, tighten_formula, tighten_time
+from stlc.syntax.ast import Always, Comparison, Eventually, Not, Number, SignalRef, interval_bounds
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # tests/ → `reference`
 
@@ -127,3 +128,61 @@ def test_a_tightening_that_ignores_polarity_is_caught(monkeypatch):
         find(st.tuples(cases(), MARGINS), caught, settings=search)
     except NoSuchExample:  # pragma: no cover - this is the failure being tested for
         pytest.fail("the tightening checks never noticed a polarity-blind shift")
+
+
+# --------------------------------------------------------------------------- in time
+def time_slack(fragment) -> int:
+    """The largest time margin every F sub-formula allows (3 where there is none)."""
+    return min((hi - lo for lo, hi in (interval_bounds(s.interval) for s in fragment.subformulas
+                                       if isinstance(s, Eventually))), default=3)
+
+
+@REFERENCE
+@given(case=cases(fragment=True), data=st.data())
+def test_time_tightening_is_a_strengthening_that_keeps_the_fragment(case, data):
+    spec = checked_spec(case.formula, case.signals, case.fragment)
+    k = data.draw(st.integers(0, time_slack(case.fragment)))
+    tight = tighten_time(spec, k)
+    assert ref.hrz(tight.formula) == ref.hrz(case.formula)
+    assert (tight.fragment.tau, tight.fragment.M, tight.fragment.kind) == (
+        case.fragment.tau, case.fragment.M, case.fragment.kind)
+    looser = tighten_time(spec, max(k - 1, 0))
+    for trace in case.traces:
+        if ref.sat(tight.formula, trace, 0):
+            assert ref.sat(looser.formula, trace, 0) and ref.sat(case.formula, trace, 0)
+        assert ref.rho(tight.formula, trace, 0) <= ref.rho(case.formula, trace, 0)
+
+
+@REFERENCE
+@given(case=cases(fragment=True), data=st.data())
+def test_time_tightened_intervals_move_as_documented(case, data):
+    spec = checked_spec(case.formula, case.signals, case.fragment)
+    k = data.draw(st.integers(1, time_slack(case.fragment) + 1))
+    if k > time_slack(case.fragment) and any(isinstance(s, Eventually) for s in case.fragment.subformulas):
+        with pytest.raises(ValueError, match=f"a time margin of {k} steps is more than"):
+            tighten_time(spec, k)
+        return
+    for old, new in zip(case.fragment.subformulas, tighten_time(spec, k).fragment.subformulas):
+        (ts, te), (ts2, te2) = interval_bounds(old.interval), interval_bounds(new.interval)
+        assert type(new) is type(old) and new.operand == old.operand and te2 == te
+        assert ts2 == (ts + k if isinstance(old, Eventually) else max(ts - k, 0))
+
+
+def test_time_margin_errors_name_the_sub_formula_and_where_it_is():
+    from stlc.compile import api
+
+    spec = api.loads("signal x\nspec G[0,9] (F[2,5] x >= 1 and G[0,3] x <= 4)")
+    with pytest.raises(ValueError, match=r"`F\[2,5\] x >= 1` \(line 2, column 14\).*at most 3 steps"):
+        spec.tightened(0, 4)
+    tight = spec.tightened(0.5, 3)
+    from stlc.syntax.printer import to_text
+
+    assert to_text(tight.checked.formula) == "G[0,9] (F[5,5] x >= 1.5 and G[0,3] x <= 3.5)"
+    assert spec.tightened(0, 0) is spec and spec.tightened(0.5, 3) is tight
+    for bad in (-1, 1.5, True, "2"):
+        with pytest.raises(ValueError, match="whole number of steps >= 0"):
+            check_steps(bad)
+    from stlc.errors import SpecFragmentError
+
+    with pytest.raises(SpecFragmentError, match="no τd-MDP form"):
+        tighten_time(api.loads("signal x\nspec F[0,3] x >= 1 until[0,2] x <= 0").checked, 1)

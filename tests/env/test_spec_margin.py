@@ -1,4 +1,5 @@
-"""``spec_margin``: the agent's reward and flags ask for room m, success is still the spec's own.
+"""``spec_margin``/``spec_time_margin``: the agent's reward and flags ask for room m and k steps of
+slack, success is still the spec's own.
 
 Held to the reference semantics (tests/reference) on the recorded windows: the reward is
 −exp(−β·1(ρ(x^τ, φ) > m)) and each flag of φ_i that of its state formula holding with room m,
@@ -13,7 +14,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 from conftest import REACHABLE_ROBOT
-from plants import RecordStates, window
+from plants import Integrator, RecordStates, window
 
 import stlc
 from stlc.env.robot import TwoWheeledRobot, TwoWheeledRobotBatch
@@ -97,3 +98,28 @@ def test_the_config_refuses_a_negative_or_non_finite_margin(bad):
     with pytest.raises(UsageError, match="spec_margin must be a finite number >= 0"):
         TrainConfig().replace(spec_margin=bad)
     assert TrainConfig().replace(spec_margin=0.1).spec_margin == 0.1
+
+
+def test_time_margin_reward_and_flags_against_a_hand_reading_of_the_spec():
+    """φ = F[0,4] x >= 1.3 ∧ G[0,2] y <= 0.2 with k = 2: x >= 1.3 within window positions 2..4,
+    y <= 0.2 at 0..2 (G starts at 0 already); the flags over those positions (Definition 2)."""
+    spec = stlc.loads("signal x, y\nspec G[0,15] (F[0,4] x >= 1.3 and G[0,2] y <= 0.2)")
+    rec = RecordStates(Integrator(n=2, x0=1.3))
+    env = TauDMDP(rec, spec, d_sc=1, d_ca=1, d_sc_max=1, d_ca_max=1, beta=2.0, spec_time_margin=2)
+    late = 0
+    for seed in range(6):
+        obs, _ = env.reset(seed=seed)
+        rng = np.random.default_rng(seed)
+        for k in range(spec.horizon):
+            obs, r, *_ = env.step(rng.uniform(-0.6, 0.6, 2))
+            w = window(rec.states, k + 1, spec.tau)
+            right = [w[l, 0] >= 1.3 for l in range(5)]
+            low = [w[l, 1] <= 0.2 for l in range(5)]
+            sat = any(right[2:5]) and all(low[0:3])
+            assert r == -math.exp(-2.0 * sat)
+            f_right = max(((l - 2 + 1) / 3 for l in range(2, 5) if right[l]), default=None)
+            f_low = max(((2 - l + 1) / 3 for l in range(0, 3) if all(low[l:3])), default=None)
+            want = [-0.5 if f is None else f - 0.5 for f in (f_right, f_low)]
+            np.testing.assert_allclose(obs[2:4], want, atol=1e-7)
+            late += (any(right[0:2]) and not any(right[2:5]))     # on time as written, late for k = 2
+    assert late > 0

@@ -16,7 +16,7 @@ from stlc.cli.main import main
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from tiny_run import make_tiny_run  # noqa: E402
 
-MARGIN = 0.25
+MARGIN, TIME_MARGIN = 0.25, 3
 
 
 @pytest.fixture(scope="module")
@@ -24,7 +24,8 @@ def run(tmp_path_factory):
     import torch
 
     torch.set_num_threads(1)
-    return make_tiny_run(tmp_path_factory.mktemp("margin"), seeds=(0,), steps=200, spec_margin=MARGIN)
+    return make_tiny_run(tmp_path_factory.mktemp("margin"), seeds=(0,), steps=200, spec_margin=MARGIN,
+                         spec_time_margin=TIME_MARGIN)
 
 
 def samples(n: int) -> np.ndarray:
@@ -35,15 +36,16 @@ def samples(n: int) -> np.ndarray:
 
 def test_controller_and_export_read_the_tightened_flags(run, tmp_path):
     policy = stlc.load_policy(run.folder, "latest", seed=0)
-    assert policy.config.spec_margin == MARGIN
+    assert (policy.config.spec_margin, policy.config.spec_time_margin) == (MARGIN, TIME_MARGIN)
     spec, tight = policy.spec, policy.agent_spec
-    assert tight is spec.tightened(MARGIN) and tight is not spec
+    assert tight is spec.tightened(MARGIN, TIME_MARGIN) and tight is not spec
     out = tmp_path / "controller.py"
     assert main(["export", str(run.folder), "-o", str(out), "--checkpoint", "latest", "--seed", "0"]) == 0
     loader = importlib.util.spec_from_file_location("exported_margin", out)
     module = importlib.util.module_from_spec(loader)
     loader.loader.exec_module(module)
-    assert module.SPEC_MARGIN == MARGIN and "spec_margin = 0.25" in module.__doc__
+    assert (module.SPEC_MARGIN, module.SPEC_TIME_MARGIN) == (MARGIN, TIME_MARGIN)
+    assert "spec_margin = 0.25, spec_time_margin = 3" in module.__doc__
 
     xs = samples(spec.horizon + 1)
     ours, theirs = policy.controller(), module.Controller()

@@ -16,7 +16,7 @@ OTHER_DEFAULTS = dict(
     learning_starts=500, update_order="sequential", alpha_loss="log_alpha", updates_per_step=2,
     critic_layernorm=True, actor_average=0.001, critic_input="plant", n_step=4,
     delay_model="step", env_options={"wrap_angle": True, "other": 1}, critic_privileged=True,
-    preprocess=False, past_actions=False, spec_margin=0.2)
+    preprocess=False, past_actions=False, spec_margin=0.2, spec_time_margin=3)
 """A different value of every algorithm field: what a future default might be."""
 
 
@@ -36,7 +36,7 @@ def test_the_paper_preset_is_the_paper_s_text() -> None:
         learning_starts=0, update_order="joint", alpha_loss="alpha", updates_per_step=1,
         critic_layernorm=False, critic_privileged=False, actor_average=0.0,
         critic_input="observation", n_step=1, delay_model="fixed", env_options={},
-        preprocess=True, past_actions=True, spec_margin=0.0)
+        preprocess=True, past_actions=True, spec_margin=0.0, spec_time_margin=0)
     assert all(getattr(paper, k) != v for k, v in OTHER_DEFAULTS.items())
 
 

@@ -43,7 +43,7 @@ SWITCHES: dict[str, dict[str, Any]] = {
                                  "update_order": "sequential"},
     "critic_input_plant_step_delays": {"critic_input": "plant", "delay_model": "step", "n_step": 2},
     "critic_input_plant_episode_delays": {"critic_input": "plant", "delay_model": "episode"},
-    "spec_margin": {"spec_margin": 0.2, "critic_input": "plant"},
+    "spec_margin": {"spec_margin": 0.2, "spec_time_margin": 1, "critic_input": "plant"},
 }
 BAND_SWITCHES = ("n_step", "n_step_plain_sequential", "alpha_min", "critic_layernorm")
 
