@@ -57,19 +57,21 @@ def robot_obs_scale(n_signals: int) -> tuple[list[float], float]:
 
 
 def plant_options(env_id: str, config: TrainConfig) -> dict[str, Any]:
-    """The plant's keyword arguments: the config's ``env_options``, less the preset's own for any
-    plant but the robot.  A preset's env options are the robot's (the authors' wrapped heading):
-    on Pendulum-v1 ``wrap_angle`` would be an unknown keyword, and a user cannot remove a key that
-    a preset put into a table that merges key by key.  (So such a key, set by the user to the
-    preset's value, is dropped too; config.toml keeps the resolved table as the preset gave it.)
+    """The plant's keyword arguments: the config's ``env_options``, less the preset's own (or, with
+    no preset, stlc's defaults' own) for any plant but the robot.  A preset's env options are the
+    robot's (the authors' wrapped heading): on Pendulum-v1 ``wrap_angle`` would be an unknown
+    keyword, and a user cannot remove a key that a preset put into a table that merges key by key.
+    (So such a key, set by the user to the preset's value, is dropped too; config.toml keeps the
+    resolved table as the preset gave it.)
 
     >>> from stlc.config import preset
     >>> plant_options("Pendulum-v1", preset("authors")), plant_options(ROBOT_ID, preset("authors"))
     ({}, {'wrap_angle': True})
     """
     options = dict(config.env_options)
-    if env_id != ROBOT_ID and config.preset in PRESETS:
-        for key, value in preset(config.preset).env_options.items():  # its bases' options too
+    if env_id != ROBOT_ID:
+        own = preset(config.preset) if config.preset in PRESETS else TrainConfig()  # its bases' too
+        for key, value in own.env_options.items():
             if key in options and options[key] == value:
                 del options[key]
     return options

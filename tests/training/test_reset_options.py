@@ -196,6 +196,23 @@ def test_the_authors_preset_runs_on_another_plant_without_the_robot_s_options() 
     assert plant_options("Pendulum-v1", own) == {"g": 4.0}     # the user's own options stay
 
 
+def test_robot_options_among_stlc_s_defaults_reach_no_other_plant(monkeypatch) -> None:
+    """Should stlc's own defaults wrap the robot's heading, Pendulum-v1 must not get wrap_angle."""
+    import dataclasses
+
+    from stlc import config as config_module
+    from stlc.training import envs
+
+    robotic = dataclasses.make_dataclass(
+        "RoboticDefaults", [("env_options", dict, dataclasses.field(
+            default_factory=lambda: {"wrap_angle": True}))], bases=(TrainConfig,), frozen=True)
+    monkeypatch.setattr(envs, "TrainConfig", robotic)
+    monkeypatch.setattr(config_module, "TrainConfig", robotic)
+    cfg = robotic().replace(env_options={"wrap_angle": True, "g": 4.0})
+    assert plant_options("Pendulum-v1", cfg) == {"g": 4.0}
+    assert plant_options(ROBOT_ID, cfg) == {"wrap_angle": True, "g": 4.0}
+
+
 def test_a_list_valued_option_in_a_sweep_file_is_checked_like_any_other(tmp_path: Path) -> None:
     path = _sweep_file(tmp_path, SHORT_ROBOT_SPEC, 'seeds = "0-1"\n',
                        "[variants.pinned]\nreset_options = {state = [1.0, 2.0, 0.5]}\n"
