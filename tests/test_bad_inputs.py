@@ -637,7 +637,7 @@ def tiny(steps: int, eval_every: int = 12) -> list[str]:
     return ["--steps", str(steps), "--d-sc", "1", "--d-ca", "1", "--d-sc-max", "1", "--d-ca-max", "1",
             "--set", "hidden=16", "--set", "batch_size=8", "--set", "eval_episodes=2",
             "--set", "checkpoint_every=12", "--set", "threads=1", "--eval-every", str(eval_every),
-            "--progress", "none"]
+            "--progress", "none", "--preset", "paper"]   # updates from step 0 (no warm-up)
 
 
 @pytest.fixture(scope="module")

@@ -18,7 +18,7 @@ from stlc.errors import UsageError
 from stlc.training import checkpoint
 from stlc.training.control import NonFiniteError
 from stlc.training.loop_state import LoopState
-from stlc.training.run_dir import read_run_json
+from stlc.training.run_dir import before_the_field_existed, read_run_json
 
 RESUMABLE = frozenset({"steps", "device", "threads", "flush_denormal", "eval_every", "checkpoint_every",
                        "keep_checkpoints", "tensorboard"})
@@ -63,10 +63,9 @@ def save_checkpoint(s: Any, name: str, *, with_buffer: bool) -> Path:
 
 def _check_config(saved: Mapping[str, Any], now: Mapping[str, Any], name: str) -> None:
     """Refuse a resume whose algorithm differs.  A field the checkpoint lacks was added to stlc
-    after the run started: the run has been running with that field's default all along."""
-    from stlc.config import TrainConfig
-
-    saved = {**TrainConfig().to_dict(), **saved}
+    after the run started: the run has been running with the value it came in at (the paper's,
+    :func:`~stlc.training.run_dir.before_the_field_existed`) all along."""
+    saved = {**before_the_field_existed().to_dict(), **saved}
     keys = (set(saved) | set(now)) - RESUMABLE
     diffs = [f"  {k}: {name} has {saved.get(k)!r}, now {now.get(k)!r}"
              for k in sorted(keys) if saved.get(k) != now.get(k)]

@@ -25,7 +25,7 @@ import torch.nn.functional as F
 from torch import nn
 
 from stlc.sac.buffer import Batch, FullBatch, ReplayBuffer
-from stlc.config import TrainConfig
+from tests.paper_config import paper_config
 from stlc.sac.agent import SACAgent
 
 OBS, ACT, BATCH, HIDDEN = 25, 2, 64, 256
@@ -186,7 +186,7 @@ def test_a_update_naive_baseline(benchmark, threads: int) -> None:
 
 
 def test_b_update_stlc(benchmark, threads: int) -> None:
-    agent, batch = SACAgent(OBS, ACT, -1.0, 1.0, TrainConfig(), seeds=(0,)), fixed_batch(1)
+    agent, batch = SACAgent(OBS, ACT, -1.0, 1.0, paper_config(), seeds=(0,)), fixed_batch(1)
     benchmark.pedantic(agent.update, args=(batch,), rounds=30, iterations=10, warmup_rounds=2)
 
 
@@ -197,13 +197,13 @@ def test_c_env_steps_naive_baseline(benchmark, threads: int) -> None:
 
 
 def test_c_env_steps_stlc(benchmark, threads: int) -> None:
-    agent = SACAgent(OBS, ACT, -1.0, 1.0, TrainConfig(), seeds=(0,))
+    agent = SACAgent(OBS, ACT, -1.0, 1.0, paper_config(), seeds=(0,))
     benchmark.pedantic(make_loop(agent.act, agent.update, 1, loop_steps(benchmark)), rounds=5, warmup_rounds=1)
     report_rate(benchmark, LOOP_STEPS)
 
 
 def test_d_env_steps_stlc_8_seeds(benchmark, threads: int) -> None:
-    agent = SACAgent(OBS, ACT, -1.0, 1.0, TrainConfig(), seeds=range(8))
+    agent = SACAgent(OBS, ACT, -1.0, 1.0, paper_config(), seeds=range(8))
     benchmark.pedantic(make_loop(agent.act, agent.update, 8, loop_steps(benchmark)), rounds=3, warmup_rounds=1)
     report_rate(benchmark, 8 * LOOP_STEPS)
 
@@ -220,7 +220,7 @@ def test_e_update_learner_order(benchmark, learner: str, order: str, n_seeds: in
     torch.set_num_threads(1)
     try:
         make = SACAgent if learner == "fast" else PlainSAC
-        agent = make(OBS, ACT, -1.0, 1.0, TrainConfig(update_order=order), seeds=range(n_seeds))
+        agent = make(OBS, ACT, -1.0, 1.0, paper_config(update_order=order), seeds=range(n_seeds))
         batch = fixed_batch(n_seeds)
         rounds = 20 if learner == "fast" else 8
         benchmark.pedantic(agent.update, args=(batch,), rounds=rounds, iterations=5, warmup_rounds=2)
@@ -239,7 +239,7 @@ def test_f_update_critic_input(benchmark, critic_input: str, order: str) -> None
     try:
         plant = critic_input == "plant"
         P = 5 if plant else 0
-        cfg = TrainConfig(update_order=order, critic_input=critic_input)
+        cfg = paper_config(update_order=order, critic_input=critic_input)
         agent = SACAgent(OBS, ACT, -1.0, 1.0, cfg, seeds=(0,), priv_dim=P)
         b = fixed_batch(1)
         if plant:
@@ -282,7 +282,7 @@ def test_g_update_with_dead_units(benchmark, flush: bool) -> None:
     torch.set_num_threads(1)
     try:
         with denormals_flushed(False):      # built with gradual underflow, so the subnormals stay
-            agent = SACAgent(OBS, ACT, -1.0, 1.0, TrainConfig(update_order="sequential"), seeds=(0,))
+            agent = SACAgent(OBS, ACT, -1.0, 1.0, paper_config(update_order="sequential"), seeds=(0,))
             _kill_units(agent, 0.3, torch.Generator().manual_seed(0))
         with denormals_flushed(flush):      # no warm-up: dead units' moments stay subnormal anyway
             benchmark.pedantic(agent.update, args=(fixed_batch(1),), rounds=20, iterations=5, warmup_rounds=0)

@@ -130,11 +130,11 @@ def test_raw_window_and_tau_mdp_variants(run, preprocess, past_actions):
 
 
 def test_actor_rescales_to_other_bounds():
-    from stlc.config import TrainConfig
+    from tests.paper_config import paper_config
     from stlc.sac.agent import SACAgent
 
     low, high = np.array([-2.0, 0.0]), np.array([3.0, 0.5])
-    agent = SACAgent(5, 2, low, high, TrainConfig(hidden=8), seeds=[3])
+    agent = SACAgent(5, 2, low, high, paper_config(hidden=8), seeds=[3])
     sd = agent.state_dict()
     actor = Actor([(sd[f"actor.w{i}"][0].numpy(), sd[f"actor.b{i}"][0].numpy()) for i in range(3)],
                   low, high)

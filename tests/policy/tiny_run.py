@@ -11,7 +11,7 @@ spec G[0,30] (F[0,9] x >= 1.25 and F[0,9] y <= 1.5)
 """
 
 CONFIG = dict(hidden=16, eval_every=200, eval_episodes=8, checkpoint_every=200, threads=1,
-              batch_size=16)
+              batch_size=16, preset="paper")   # the paper's SAC: it learns from step 0 (no warm-up)
 
 
 def make_tiny_run(root: Path, seeds: tuple[int, ...] = (0, 1), steps: int = 400, **extra):

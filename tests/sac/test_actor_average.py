@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 import torch
 
-from stlc.config import TrainConfig
+from tests.paper_config import paper_config
 from stlc.errors import UsageError
 from stlc.sac.agent import SACAgent
 from stlc.sac.plain import PlainSAC
@@ -28,7 +28,7 @@ def actor_weights(state: dict[str, torch.Tensor], net: str) -> dict[str, torch.T
 @pytest.mark.parametrize("order", ["joint", "sequential"])
 def test_the_average_follows_its_recurrence(make: type, order: str) -> None:
     rate = 0.3
-    cfg = TrainConfig(hidden=H, lr=1e-2, update_order=order, actor_average=rate)
+    cfg = paper_config(hidden=H, lr=1e-2, update_order=order, actor_average=rate)
     agent = make(D, A, -1.0, 1.0, cfg, seeds=(0, 1), dtype=torch.float64)
     state = agent.state_dict()
     want = actor_weights(state, "actor")
@@ -49,7 +49,7 @@ def test_the_average_follows_its_recurrence(make: type, order: str) -> None:
 @pytest.mark.parametrize("make", [SACAgent, PlainSAC], ids=["fast", "plain"])
 def test_deterministic_actions_run_the_average_and_exploration_the_live_actor(make: type) -> None:
     low, high = np.array([-2.0, 0.0]), np.array([1.0, 3.0])
-    cfg = TrainConfig(hidden=H, lr=1e-2, actor_average=0.5)
+    cfg = paper_config(hidden=H, lr=1e-2, actor_average=0.5)
     agent = make(D, A, low, high, cfg, seeds=(0, 1), dtype=torch.float64)
     gen = torch.Generator().manual_seed(1)
     for _ in range(3):
@@ -78,7 +78,7 @@ def test_deterministic_actions_run_the_average_and_exploration_the_live_actor(ma
 
 @pytest.mark.parametrize("order", ["joint", "sequential"])
 def test_fast_equals_plain_with_an_averaged_actor(order: str) -> None:
-    cfg = TrainConfig(hidden=H, lr=1e-2, update_order=order, actor_average=0.05)
+    cfg = paper_config(hidden=H, lr=1e-2, update_order=order, actor_average=0.05)
     fast = SACAgent(D, A, -1.0, 1.0, cfg, seeds=(3, 4), dtype=torch.float64)
     plain = PlainSAC(D, A, -1.0, 1.0, cfg, seeds=(3, 4), dtype=torch.float64)
     plain.load_state_dict(fast.state_dict())
@@ -97,4 +97,4 @@ def test_fast_equals_plain_with_an_averaged_actor(order: str) -> None:
 def test_the_rate_is_checked() -> None:
     for bad in (-0.1, 1.0, float("nan")):
         with pytest.raises(UsageError, match="actor_average must be in"):
-            TrainConfig().replace(actor_average=bad)
+            paper_config().replace(actor_average=bad)

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 import torch
 
-from stlc.config import TrainConfig
+from tests.paper_config import paper_config
 from stlc.errors import UsageError
 from stlc.sac.agent import SACAgent
 from stlc.sac.buffer import Batch
@@ -25,7 +25,7 @@ def batches(n: int, S: int = 2, B: int = 8, D: int = 3, A: int = 2) -> list[Batc
 @pytest.mark.parametrize("alpha_loss", ["alpha", "log_alpha"])
 def test_alpha_never_falls_below_the_floor_and_the_learners_agree(order: str, alpha_loss: str) -> None:
     """A very low entropy target drives α down fast (lr 0.05); the floor holds it at alpha_min."""
-    cfg = TrainConfig(hidden=8, lr=0.05, target_entropy=-50.0, alpha_init=0.5, alpha_min=0.3,
+    cfg = paper_config(hidden=8, lr=0.05, target_entropy=-50.0, alpha_init=0.5, alpha_min=0.3,
                       update_order=order, alpha_loss=alpha_loss)
     fast = SACAgent(3, 2, -1.0, 1.0, cfg, seeds=(0, 1), dtype=torch.float64)
     plain = PlainSAC(3, 2, -1.0, 1.0, cfg, seeds=(0, 1), dtype=torch.float64)
@@ -42,17 +42,17 @@ def test_alpha_never_falls_below_the_floor_and_the_learners_agree(order: str, al
 
 
 def test_no_floor_by_default() -> None:
-    assert TrainConfig().alpha_min == 0.0
-    assert SACAgent(2, 1, -1.0, 1.0, TrainConfig(hidden=4)).log_alpha_min is None
+    assert paper_config().alpha_min == 0.0
+    assert SACAgent(2, 1, -1.0, 1.0, paper_config(hidden=4)).log_alpha_min is None
 
 
 @pytest.mark.parametrize("value", [-0.1, 2.0, float("nan")])
 def test_bad_floors_are_refused(value: float) -> None:
     with pytest.raises(UsageError, match="alpha_min must be in"):
-        TrainConfig().replace(alpha_min=value)
+        paper_config().replace(alpha_min=value)
 
 
 def test_a_floor_above_the_start_is_refused_and_equal_is_fine() -> None:
-    assert TrainConfig().replace(alpha_init=0.1, alpha_min=0.1).alpha_min == 0.1
+    assert paper_config().replace(alpha_init=0.1, alpha_min=0.1).alpha_min == 0.1
     with pytest.raises(UsageError, match=r"alpha_init = 0.1\]"):
-        TrainConfig().replace(alpha_init=0.1, alpha_min=np.float64(0.2).item())
+        paper_config().replace(alpha_init=0.1, alpha_min=np.float64(0.2).item())

@@ -5,12 +5,12 @@ import numpy as np
 import pytest
 import torch
 
-from stlc.config import TrainConfig
+from tests.paper_config import paper_config
 from stlc.sac.agent import SACAgent
 from stlc.sac.buffer import Batch
 from stlc.sac.plain import PlainSAC
 
-CFG = TrainConfig(hidden=6, critic_layernorm=True, lr=1e-2)
+CFG = paper_config(hidden=6, critic_layernorm=True, lr=1e-2)
 
 
 def layer_norm(h: torch.Tensor, w: torch.Tensor, b: torch.Tensor) -> torch.Tensor:
@@ -62,13 +62,13 @@ def test_state_has_the_norms_of_critics_targets_and_adam_and_restores_exactly() 
 
 
 def test_without_the_switch_the_critics_are_unchanged() -> None:
-    plain = PlainSAC(3, 2, -1.0, 1.0, TrainConfig(hidden=6), seeds=(0,))
-    fast = SACAgent(3, 2, -1.0, 1.0, TrainConfig(hidden=6), seeds=(0,))
+    plain = PlainSAC(3, 2, -1.0, 1.0, paper_config(hidden=6), seeds=(0,))
+    fast = SACAgent(3, 2, -1.0, 1.0, paper_config(hidden=6), seeds=(0,))
     assert plain.state_dict().keys() == fast.state_dict().keys()
 
 
 def test_the_fast_learner_refuses_the_plain_only_switches() -> None:
     for switch in ("critic_layernorm", "critic_privileged"):
         with pytest.raises(ValueError, match="built on PlainSAC only"):
-            SACAgent(3, 2, -1.0, 1.0, TrainConfig(hidden=4, **{switch: True}))
+            SACAgent(3, 2, -1.0, 1.0, paper_config(hidden=4, **{switch: True}))
     assert np.isfinite(PlainSAC(3, 2, -1.0, 1.0, CFG).act(np.zeros((1, 3), np.float32))).all()

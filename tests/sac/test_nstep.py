@@ -11,7 +11,7 @@ import torch
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from stlc.config import TrainConfig
+from tests.paper_config import paper_config
 from stlc.sac.agent import STATS, SACAgent
 from stlc.sac.buffer import Batch, FullBatch, ReplayBuffer
 from stlc.sac.plain import PlainSAC
@@ -151,7 +151,7 @@ def nstep_batch(gen: torch.Generator, S: int, B: int, D: int, A: int, n: int, ga
 
 @pytest.mark.parametrize("order", ["joint", "sequential"])
 def test_fast_equals_plain_with_n_step_discounts(order: str) -> None:
-    cfg = TrainConfig(hidden=16, lr=1e-2, gamma=0.9, tau_soft=0.1, update_order=order, n_step=3)
+    cfg = paper_config(hidden=16, lr=1e-2, gamma=0.9, tau_soft=0.1, update_order=order, n_step=3)
     fast = SACAgent(4, 2, -1.0, 1.0, cfg, seeds=(0, 1), dtype=torch.float64)
     plain = PlainSAC(4, 2, -1.0, 1.0, cfg, seeds=(0, 1), dtype=torch.float64)
     plain.load_state_dict(fast.state_dict())
@@ -168,7 +168,7 @@ def test_fast_equals_plain_with_n_step_discounts(order: str) -> None:
 
 def test_the_discount_replaces_gamma_in_the_target() -> None:
     """A batch whose discount is γ everywhere trains as the one-step batch; γ² differs."""
-    cfg = TrainConfig(hidden=8, gamma=0.9)
+    cfg = paper_config(hidden=8, gamma=0.9)
     gen = torch.Generator().manual_seed(2)
     base = nstep_batch(gen, 1, 6, 3, 1, 1, 0.9, torch.float64)._replace(discount=None)
     noise = torch.randn(1, 12, 1, generator=gen, dtype=torch.float64)

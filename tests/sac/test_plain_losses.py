@@ -13,6 +13,7 @@ import pytest
 import torch
 
 from stlc.config import TrainConfig
+from tests.paper_config import paper_config
 from stlc.sac.buffer import Batch
 from stlc.sac.plain import PlainSAC
 
@@ -89,7 +90,7 @@ def fixed_case(cfg: TrainConfig) -> tuple[PlainSAC, Batch, torch.Tensor]:
 @pytest.mark.parametrize("order", ["joint", "sequential"])
 @pytest.mark.parametrize("alpha_loss", ["alpha", "log_alpha"])
 def test_losses_equal_the_written_out_equations(order: str, alpha_loss: str) -> None:
-    cfg = TrainConfig(hidden=H, gamma=0.9, tau_soft=0.05, lr=1e-2, update_order=order, alpha_loss=alpha_loss)
+    cfg = paper_config(hidden=H, gamma=0.9, tau_soft=0.05, lr=1e-2, update_order=order, alpha_loss=alpha_loss)
     agent, batch, noise = fixed_case(cfg)
     before = {k: v.numpy() for k, v in agent.state_dict().items()}
     stats = agent.update(batch, noise=noise if order == "sequential" else noise[:, :2 * B])
@@ -103,7 +104,7 @@ def test_losses_equal_the_written_out_equations(order: str, alpha_loss: str) -> 
 def test_each_group_takes_one_adam_step_and_the_target_follows(order: str) -> None:
     """First Adam step: Δθ = −lr·g/(|g| + ε), so every parameter with a gradient moves by ≈ lr;
     the target moves by ξ(θ_Q,t+1 − θ⁻); α grows when the entropy is below H_0 (here H_0 = 5)."""
-    cfg = TrainConfig(hidden=H, lr=1e-2, tau_soft=0.05, update_order=order, target_entropy=5.0)
+    cfg = paper_config(hidden=H, lr=1e-2, tau_soft=0.05, update_order=order, target_entropy=5.0)
     agent, batch, noise = fixed_case(cfg)
     before = agent.state_dict()
     agent.update(batch, noise=noise if order == "sequential" else noise[:, :2 * B])
@@ -125,7 +126,7 @@ def test_sequential_actor_sees_the_updated_critic() -> None:
     """Same start, same noise: the orders agree on the critic loss and differ on the actor loss."""
     got = {}
     for order in ("joint", "sequential"):
-        agent, batch, noise = fixed_case(TrainConfig(hidden=H, lr=1e-1, update_order=order))
+        agent, batch, noise = fixed_case(paper_config(hidden=H, lr=1e-1, update_order=order))
         got[order] = agent.update(batch, noise=noise if order == "sequential" else noise[:, :2 * B])
     torch.testing.assert_close(got["joint"]["critic_loss"], got["sequential"]["critic_loss"])
     assert not torch.allclose(got["joint"]["actor_loss"], got["sequential"]["actor_loss"])

@@ -13,6 +13,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from stlc.config import TrainConfig
+from tests.paper_config import paper_config
 from stlc.sac.agent import STATS, SACAgent
 from stlc.sac.buffer import Batch
 from stlc.sac.plain import PlainSAC
@@ -79,7 +80,7 @@ def test_fast_equals_plain_float64(D: int, A: int, B: int, H: int, S: int, order
     else:
         low = np.array(data.draw(st.lists(st.floats(-3, 2), min_size=A, max_size=A)))
         high = low + np.array(data.draw(st.lists(st.floats(0.1, 4), min_size=A, max_size=A)))
-    cfg = TrainConfig(hidden=H, lr=1e-2, gamma=0.9, tau_soft=0.1, update_order=order,
+    cfg = paper_config(hidden=H, lr=1e-2, gamma=0.9, tau_soft=0.1, update_order=order,
                       alpha_loss=alpha_loss, target_entropy=data.draw(st.sampled_from([None, 0.5])))
     # not tighter: where |u| > 10 softplus takes its linear branch, and autograd's derivative
     # of that differs from the fast path's exact ∂log π/∂u = 2·tanh u by ~e⁻²⁰
@@ -92,7 +93,7 @@ def test_fast_equals_plain_float64(D: int, A: int, B: int, H: int, S: int, order
 @pytest.mark.parametrize("alpha_loss", ALPHA_LOSSES)
 def test_fast_equals_plain_float32(S: int, order: str, alpha_loss: str) -> None:
     """Larger networks, non-unit bounds, the default lr, several updates, noise from the generators."""
-    cfg = TrainConfig(hidden=32, update_order=order, alpha_loss=alpha_loss)
+    cfg = paper_config(hidden=32, update_order=order, alpha_loss=alpha_loss)
     low, high = np.array([-2.0, 0.0]), np.array([1.0, 0.5])
     run_both(5, 2, 16, 32, S, low, high, cfg, torch.float32, updates=6, seed=4, given_noise=False,
              rtol=1e-5, atol=1e-5)
@@ -100,7 +101,7 @@ def test_fast_equals_plain_float32(S: int, order: str, alpha_loss: str) -> None:
 
 def test_same_seeds_start_equal_and_act_equal() -> None:
     """A fresh PlainSAC and SACAgent of the same seeds hold the same weights and draw the same noise."""
-    cfg = TrainConfig(hidden=8)
+    cfg = paper_config(hidden=8)
     fast = SACAgent(3, 2, [-1.0, 0.0], [1.0, 2.0], cfg, seeds=(4, 5))
     plain = PlainSAC(3, 2, [-1.0, 0.0], [1.0, 2.0], cfg, seeds=(4, 5))
     assert_same(fast, plain, rtol=0, atol=0)
@@ -114,7 +115,7 @@ def test_same_seeds_start_equal_and_act_equal() -> None:
 
 
 def test_noise_of_the_wrong_shape_is_refused() -> None:
-    cfg = TrainConfig(hidden=4, update_order="sequential")
+    cfg = paper_config(hidden=4, update_order="sequential")
     agent = SACAgent(2, 1, -1.0, 1.0, cfg)
     batch = random_batch(torch.Generator().manual_seed(0), 1, 3, 2, -np.ones(1), np.ones(1), torch.float32)
     with pytest.raises(ValueError, match=r"noise must have shape \(1, 9, 1\)"):

@@ -15,7 +15,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import stlc
-from stlc.config import TrainConfig
+from tests.paper_config import paper_config
 from stlc.errors import UsageError
 from stlc.sac.agent import STATS, SACAgent
 from stlc.sac.buffer import FullBatch
@@ -241,7 +241,7 @@ def test_the_critic_loss_is_the_formula_on_the_plant_state() -> None:
     """J_Q = Σ_j mean(Q_j([s, a]) − y)², y = r + γ(1 − d)(min_j Q⁻_j([s', a']) − α log π(a'|ẑ')),
     a' drawn from the actor at ẑ' (next_obs): written out with the learner's own modules."""
     D, P, A, B = 4, 3, 2, 6
-    cfg = TrainConfig(hidden=8, gamma=0.9, critic_input="plant")
+    cfg = paper_config(hidden=8, gamma=0.9, critic_input="plant")
     agent = PlainSAC(D, A, -1.0, 1.0, cfg, seeds=(0,), dtype=torch.float64, priv_dim=P)
     learner = agent.learners[0]
     assert learner.critics[0][0].in_features == P + A              # no ẑ in the critic
@@ -268,7 +268,7 @@ def test_the_critic_loss_is_the_formula_on_the_plant_state() -> None:
        alpha_loss=st.sampled_from(["alpha", "log_alpha"]), seed=st.integers(0, 1000))
 def test_fast_equals_plain_with_a_plant_critic(D: int, P: int, A: int, B: int, S: int, order: str,
                                                alpha_loss: str, seed: int) -> None:
-    cfg = TrainConfig(hidden=6, lr=1e-2, gamma=0.9, tau_soft=0.2, update_order=order, alpha_loss=alpha_loss,
+    cfg = paper_config(hidden=6, lr=1e-2, gamma=0.9, tau_soft=0.2, update_order=order, alpha_loss=alpha_loss,
                       critic_input="plant")
     seeds = tuple(range(seed, seed + S))
     fast = SACAgent(D, A, -1.0, 1.0, cfg, seeds=seeds, dtype=torch.float64, priv_dim=P)
@@ -290,7 +290,7 @@ def test_the_critic_ignores_the_agents_observation() -> None:
     """The same batch but for ẑ (obs), which only the actor reads: the critic loss, computed
     before any step, is the same to the last bit — the critic reads s, not ẑ."""
     D, P, A, B = 3, 2, 1, 5
-    cfg = TrainConfig(hidden=6, critic_input="plant")
+    cfg = paper_config(hidden=6, critic_input="plant")
     gen = torch.Generator().manual_seed(0)
     b = plant_batch(gen, 1, B, D, P, A)
     noise = torch.zeros(1, 2 * B, A, dtype=torch.float64)
@@ -305,11 +305,11 @@ def test_mismatched_batches_and_configs_are_refused() -> None:
     gen = torch.Generator().manual_seed(0)
     b = plant_batch(gen, 1, 4, 3, 2, 1)
     with pytest.raises(ValueError, match="needs batches with priv"):
-        SACAgent(3, 1, -1.0, 1.0, TrainConfig(hidden=4, critic_input="plant"), priv_dim=2).update(
+        SACAgent(3, 1, -1.0, 1.0, paper_config(hidden=4, critic_input="plant"), priv_dim=2).update(
             FullBatch(*b[:5]))
     with pytest.raises(ValueError, match="needs priv_dim > 0"):
-        SACAgent(3, 1, -1.0, 1.0, TrainConfig(hidden=4, critic_input="plant"))
+        SACAgent(3, 1, -1.0, 1.0, paper_config(hidden=4, critic_input="plant"))
     with pytest.raises(UsageError, match="two different critics"):
-        TrainConfig(learner="plain").replace(critic_input="plant", critic_privileged=True)
+        paper_config(learner="plain").replace(critic_input="plant", critic_privileged=True)
     with pytest.raises(UsageError, match="critic_input must be one of"):
-        TrainConfig().replace(critic_input="state")
+        paper_config().replace(critic_input="state")

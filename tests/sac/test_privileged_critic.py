@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 import torch
 
-from stlc.config import TrainConfig
+from tests.paper_config import paper_config
 from stlc.sac.agent import SACAgent
 from stlc.sac.buffer import Batch, FullBatch, ReplayBuffer
 from stlc.sac.plain import PlainSAC
@@ -26,7 +26,7 @@ def batch(gen: torch.Generator) -> FullBatch:
 
 @pytest.mark.parametrize("order", ["joint", "sequential"])
 def test_privileged_critic_equals_a_wide_observation_with_a_blind_actor(order: str) -> None:
-    cfg = TrainConfig(hidden=8, lr=1e-2, gamma=0.9, tau_soft=0.1, update_order=order)
+    cfg = paper_config(hidden=8, lr=1e-2, gamma=0.9, tau_soft=0.1, update_order=order)
     priv = PlainSAC(D, A, -1.0, 1.0, cfg, seeds=(0, 1), dtype=torch.float64, priv_dim=P)
     wide = PlainSAC(D + P, A, -1.0, 1.0, cfg, seeds=(0, 1), dtype=torch.float64)
     state = priv.state_dict()
@@ -63,7 +63,7 @@ def test_privileged_critic_equals_a_wide_observation_with_a_blind_actor(order: s
 
 
 def test_the_actor_does_not_see_the_privileged_input() -> None:
-    agent = PlainSAC(D, A, -1.0, 1.0, TrainConfig(hidden=8), seeds=(0, 1), priv_dim=P)
+    agent = PlainSAC(D, A, -1.0, 1.0, paper_config(hidden=8), seeds=(0, 1), priv_dim=P)
     obs = np.random.default_rng(0).normal(size=(S, D)).astype(np.float32)
     assert agent.act(obs, deterministic=True).shape == (S, A)
 
@@ -72,11 +72,11 @@ def test_batches_must_match_the_critic() -> None:
     gen = torch.Generator().manual_seed(0)
     b = batch(gen)
     with pytest.raises(ValueError, match="takes 2 privileged inputs; the batch has none"):
-        PlainSAC(D, A, -1.0, 1.0, TrainConfig(hidden=4), seeds=(0, 1), priv_dim=P).update(Batch(*b[:5]))
+        PlainSAC(D, A, -1.0, 1.0, paper_config(hidden=4), seeds=(0, 1), priv_dim=P).update(Batch(*b[:5]))
     with pytest.raises(ValueError, match="takes 0 privileged inputs; the batch has some"):
-        PlainSAC(D, A, -1.0, 1.0, TrainConfig(hidden=4), seeds=(0, 1)).update(b)
+        PlainSAC(D, A, -1.0, 1.0, paper_config(hidden=4), seeds=(0, 1)).update(b)
     with pytest.raises(ValueError, match="plain learner only"):
-        SACAgent(D, A, -1.0, 1.0, TrainConfig(hidden=4), seeds=(0, 1)).update(b)
+        SACAgent(D, A, -1.0, 1.0, paper_config(hidden=4), seeds=(0, 1)).update(b)
 
 
 def test_the_buffer_stores_privileged_vectors_of_s_and_s_next() -> None:

@@ -13,11 +13,12 @@ import torch
 
 from stlc.sac.buffer import Batch, ReplayBuffer
 from stlc.config import TrainConfig
+from tests.paper_config import paper_config
 from stlc.sac.agent import STATS, SACAgent
 
 S, D, A, B, H = 2, 2, 1, 5, 3
 LOW, HIGH = np.array([-2.0]), np.array([1.0])
-CFG = TrainConfig(hidden=H, gamma=0.9, tau_soft=0.05, lr=1e-2)
+CFG = paper_config(hidden=H, gamma=0.9, tau_soft=0.05, lr=1e-2)
 
 
 @pytest.fixture(autouse=True)
@@ -204,7 +205,7 @@ def test_truncation_bootstraps_termination_does_not() -> None:
 
 
 def test_act_shapes_bounds_and_determinism() -> None:
-    agent = SACAgent(4, 2, [-2.0, 0.0], [2.0, 0.5], TrainConfig(hidden=16), seeds=(0, 1, 2))
+    agent = SACAgent(4, 2, [-2.0, 0.0], [2.0, 0.5], paper_config(hidden=16), seeds=(0, 1, 2))
     obs = np.random.default_rng(0).normal(size=(3, 4)).astype(np.float32)
     a = agent.act(obs)
     assert a.shape == (3, 2) and np.all(a >= [-2, 0]) and np.all(a <= [2, 0.5])
@@ -218,7 +219,7 @@ def test_act_shapes_bounds_and_determinism() -> None:
 
 def test_bad_action_bounds_are_refused() -> None:
     with pytest.raises(ValueError, match="finite with high > low"):
-        SACAgent(2, 1, -np.inf, 1.0, TrainConfig(hidden=4))
+        SACAgent(2, 1, -np.inf, 1.0, paper_config(hidden=4))
 
 
 # ---------------------------------------------------------------- seeds and state
@@ -240,7 +241,7 @@ def _train(agent: SACAgent, buf: ReplayBuffer, updates: int, obs: np.ndarray) ->
 
 
 def test_batched_seeds_equal_solo_runs() -> None:
-    cfg = TrainConfig(hidden=32)
+    cfg = paper_config(hidden=32)
     seeds = [5, 9]
     batched = SACAgent(3, 2, [-1, -1], [2, 2], cfg, seeds=seeds)
     obs = np.random.default_rng(0).normal(size=(2, 3)).astype(np.float32)
@@ -260,7 +261,7 @@ def _seed_slice(params, i: int) -> torch.Tensor:
 
 
 def test_state_dict_round_trip_gives_identical_updates() -> None:
-    cfg = TrainConfig(hidden=16)
+    cfg = paper_config(hidden=16)
     obs = np.zeros((2, 3), np.float32)
     a = SACAgent(3, 2, -1.0, 1.0, cfg, seeds=(1, 2))
     buf = _filled_buffer([1, 2], [1, 2])
@@ -279,7 +280,7 @@ def test_state_dict_round_trip_gives_identical_updates() -> None:
 
 
 def test_load_state_dict_refuses_a_mismatch() -> None:
-    cfg = TrainConfig(hidden=8)
+    cfg = paper_config(hidden=8)
     state = SACAgent(3, 2, -1.0, 1.0, cfg, seeds=(1, 2)).state_dict()
     with pytest.raises(ValueError, match=r"'actor.w0' has shape \(2, 8, 3\)"):
         SACAgent(3, 2, -1.0, 1.0, cfg, seeds=(1,)).load_state_dict(state)

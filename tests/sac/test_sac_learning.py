@@ -11,7 +11,7 @@ import pytest
 import torch
 
 from stlc.sac.buffer import ReplayBuffer
-from stlc.config import TrainConfig
+from tests.paper_config import paper_config
 from stlc.sac.agent import SACAgent
 
 T = 50
@@ -41,7 +41,7 @@ def one_thread():
 def test_sac_learns_to_reach_the_band(one_thread: None) -> None:
     torch.manual_seed(0)
     S = 2
-    agent = SACAgent(1, 1, -1.0, 1.0, TrainConfig(hidden=64), seeds=(10, 11))
+    agent = SACAgent(1, 1, -1.0, 1.0, paper_config(hidden=64), seeds=(10, 11))
     buf = ReplayBuffer(10_000, 1, 1, n_seeds=S, seed=(10, 11))
     before, _ = rollout(agent)
     rng = np.random.default_rng(0)

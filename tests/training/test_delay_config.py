@@ -5,7 +5,8 @@ import numpy as np
 import pytest
 
 import stlc
-from stlc.config import TrainConfig, from_mapping
+from stlc.config import from_mapping
+from tests.paper_config import paper_config
 from stlc.errors import UsageError
 from stlc.training.envs import EnvFactory, batch_factory
 from tests.short_spec import SHORT_ROBOT_SPEC
@@ -14,12 +15,12 @@ SPEC = SHORT_ROBOT_SPEC
 
 
 def test_fixed_delays_are_the_paper_s() -> None:
-    assert TrainConfig().delays() == {"d_sc": 3, "d_ca": 4, "delay_model": None}
+    assert paper_config().delays() == {"d_sc": 3, "d_ca": 4, "delay_model": None}
 
 
 @pytest.mark.parametrize("model, per_step", [("episode", None), ("step", "step")])
 def test_random_delays_span_zero_to_the_bounds(model: str, per_step: str | None) -> None:
-    cfg = TrainConfig(d_sc_max=2, d_ca_max=5, delay_model=model)
+    cfg = paper_config(d_sc_max=2, d_ca_max=5, delay_model=model)
     assert cfg.delays() == {"d_sc": (0, 2), "d_ca": (0, 5), "delay_model": per_step}
 
 
@@ -32,7 +33,7 @@ def test_an_unknown_delay_model_is_refused() -> None:
 def test_per_episode_delays_vary_over_resets(env_id: str) -> None:
     spec = stlc.loads(SPEC if env_id.startswith("stlc") else
                       "signal c, s, w\nspec F[0,5] G[0,2] c >= 0.9\n")
-    cfg = TrainConfig(d_sc=0, d_ca=0, d_sc_max=3, d_ca_max=3, delay_model="episode")
+    cfg = paper_config(d_sc=0, d_ca=0, d_sc_max=3, d_ca_max=3, delay_model="episode")
     factory = EnvFactory(env_id, obs_scale=None)
     batch = batch_factory(factory, spec, cfg)(8)
     batch.reset(list(range(8)))
@@ -47,7 +48,7 @@ def test_a_run_trains_and_resumes_under_per_step_delays(tmp_path) -> None:
     from stlc.training.loop import train
 
     spec = stlc.loads(SPEC)
-    cfg = TrainConfig(steps=24, hidden=16, batch_size=8, buffer_size=100, eval_every=12,
+    cfg = paper_config(steps=24, hidden=16, batch_size=8, buffer_size=100, eval_every=12,
                       eval_episodes=2, checkpoint_every=12, threads=1, d_sc=0, d_ca=0,
                       d_sc_max=2, d_ca_max=2, delay_model="step")
     full = train(EnvFactory(), spec, cfg, tmp_path / "full", progress="none")

@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from stlc.config import TrainConfig
+from tests.paper_config import paper_config
 from stlc.training.denormals import denormals_flushed, flushing
 from stlc.training.loop import train
 from test_loop_fakes import BandEnv
@@ -35,7 +35,7 @@ def test_a_run_flushes_while_it_trains_and_records_it(tmp_path: Path, flush: boo
         seen.append(flushing())
         return False
 
-    cfg = TrainConfig(steps=2000, hidden=8, batch_size=8, buffer_size=100, learning_starts=10, eval_every=1000,
+    cfg = paper_config(steps=2000, hidden=8, batch_size=8, buffer_size=100, learning_starts=10, eval_every=1000,
                       eval_episodes=2, checkpoint_every=1000, threads=1, flush_denormal=flush)
     train(BandEnv, None, cfg, tmp_path / "run", progress="none", stop_when=stop_when)  # type: ignore[arg-type]
     assert seen and all(s == flush for s in seen)

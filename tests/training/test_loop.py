@@ -13,12 +13,13 @@ import torch
 from stlc.errors import UsageError
 from stlc.training import checkpoint
 from stlc.config import TrainConfig
+from tests.paper_config import paper_config
 from stlc.training.control import NonFiniteError, StopFlag
 from stlc.training.loop import train
 from stlc.training.run_dir import PROGRESS_COLUMNS
 from test_loop_fakes import BandEnv, FakeAgent
 
-CFG = TrainConfig(steps=60, hidden=32, buffer_size=200, batch_size=8, learning_starts=20,
+CFG = paper_config(steps=60, hidden=32, buffer_size=200, batch_size=8, learning_starts=20,
                   eval_every=20, eval_episodes=5, checkpoint_every=20, keep_checkpoints=2,
                   threads=1)
 
@@ -135,11 +136,12 @@ def test_interrupt_finishes_the_episode_then_saves(tmp_path: Path, monkeypatch: 
     np.testing.assert_equal(_final_weights(tmp_path / "r")["w"].shape, (1, 2, 1))
 
 
-def test_a_field_added_after_the_run_started_resumes_at_its_default() -> None:
-    """A checkpoint written before a config field existed has been running at its default."""
+def test_a_field_added_after_the_run_started_resumes_at_the_paper_s_value() -> None:
+    """A checkpoint written before a config field existed has been running at the value the field
+    came in at — the paper's — whatever today's default is."""
     from stlc.training.session_io import _check_config
 
-    now = TrainConfig().to_dict()
+    now = paper_config().to_dict()
     older = {k: v for k, v in now.items() if k not in ("update_order", "alpha_loss", "env_options")}
     _check_config(older, now, "ckpt_10")  # no difference: the defaults are what it ran
     changed = {**now, "update_order": "sequential"}

@@ -7,11 +7,11 @@ import pytest
 import torch
 
 from stlc.training import checkpoint
-from stlc.config import TrainConfig
+from tests.paper_config import paper_config
 from stlc.training.loop import train
 from test_loop_fakes import BandEnv
 
-CFG = TrainConfig(steps=40, hidden=32, buffer_size=100, batch_size=8, learning_starts=10,
+CFG = paper_config(steps=40, hidden=32, buffer_size=100, batch_size=8, learning_starts=10,
                   eval_every=20, eval_episodes=3, checkpoint_every=20, threads=1)
 # threads=1: tiny GEMMs on a shared 2-core machine are 100x slower with 2 OpenMP threads
 

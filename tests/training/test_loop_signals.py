@@ -19,7 +19,8 @@ SCRIPT = """
 import sys, time
 sys.path.insert(0, {here!r})
 from test_loop_fakes import BandEnv, FakeAgent
-from stlc.config import TrainConfig
+import dataclasses
+from stlc.config import preset
 from stlc.training.loop import train
 
 
@@ -35,8 +36,8 @@ class Announcing(BandEnv):
         return super().step(action)
 
 
-cfg = TrainConfig(steps=10**7, buffer_size=1000, batch_size=8, eval_every={eval_every},
-                  eval_episodes=2, checkpoint_every={horizon})
+cfg = dataclasses.replace(preset("paper"), steps=10**7, buffer_size=1000, batch_size=8,
+                          eval_every={eval_every}, eval_episodes=2, checkpoint_every={horizon})
 try:
     r = train(lambda: Announcing(horizon={horizon}), None, cfg, {out!r}, make_agent=FakeAgent,
               progress="log")

@@ -69,9 +69,8 @@ def test_a_saved_config_without_a_newer_field_reads_it_as_the_paper_s(tmp_path, 
     from stlc.config import dump_toml
     from stlc.training import run_dir
 
-    saved = TrainConfig(steps=1234, d_sc=2)
-    lines = [line for line in dump_toml(saved).splitlines()
-             if not line.startswith(("spec_margin", "critic_input", "n_step"))]
+    saved, missing = TrainConfig(steps=1234, d_sc=2), ("spec_margin", "critic_input", "n_step")
+    lines = [line for line in dump_toml(saved).splitlines() if not line.startswith(missing)]
     (tmp_path / "config.toml").write_text("\n".join(lines) + "\n", encoding="utf-8")
     other_defaults = dataclasses.make_dataclass(
         "OtherDefaults", [(k, type(v), dataclasses.field(default_factory=lambda v=v: v))
@@ -80,4 +79,5 @@ def test_a_saved_config_without_a_newer_field_reads_it_as_the_paper_s(tmp_path, 
     got = run_dir.read_config(tmp_path)
     assert (got.spec_margin, got.critic_input, got.n_step) == (0.0, "observation", 1)
     assert (got.steps, got.d_sc, got.preset) == (1234, 2, "")
-    assert {k: getattr(got, k) for k in ALGORITHM} == {k: getattr(saved, k) for k in ALGORITHM}
+    kept = ALGORITHM - set(missing)
+    assert {k: getattr(got, k) for k in kept} == {k: getattr(saved, k) for k in kept}

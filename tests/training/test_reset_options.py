@@ -18,6 +18,7 @@ import stlc
 from stlc.cli.main import main
 from stlc.cli.train_cmd import _overrides
 from stlc.config import TrainConfig, dump_toml, from_mapping
+from tests.paper_config import paper_config
 from stlc.errors import UsageError
 from stlc.sweep import sweep_file
 from stlc.training.envs import ROBOT_ID, EnvFactory, batch_factory, for_evaluation, plant_options
@@ -46,7 +47,7 @@ def _first_states(batch) -> np.ndarray:
 def test_pendulum_starts_where_its_own_reset_with_those_options_puts_it(
         x_init: float, y_init: float, seeds: list[int]) -> None:
     options = {"x_init": x_init, "y_init": y_init}
-    cfg = TrainConfig(d_sc=1, d_ca=1, d_sc_max=1, d_ca_max=1, reset_options=options)
+    cfg = paper_config(d_sc=1, d_ca=1, d_sc_max=1, d_ca_max=1, reset_options=options)
     batch = batch_factory(EnvFactory("Pendulum-v1"), stlc.loads(PENDULUM_SPEC), cfg)(len(seeds))
     batch.reset(seeds)
     reference = gym.make("Pendulum-v1")
@@ -58,7 +59,7 @@ def test_pendulum_starts_where_its_own_reset_with_those_options_puts_it(
 
 def test_without_options_the_plant_s_default_initial_states_are_kept() -> None:
     batch = batch_factory(EnvFactory("Pendulum-v1"), stlc.loads(PENDULUM_SPEC),
-                          TrainConfig(d_sc=1, d_ca=1, d_sc_max=1, d_ca_max=1))(16)
+                          paper_config(d_sc=1, d_ca=1, d_sc_max=1, d_ca_max=1))(16)
     batch.reset(list(range(16)))
     reference = gym.make("Pendulum-v1")
     expected = np.stack([reference.reset(seed=s)[0] for s in range(16)])
@@ -67,7 +68,7 @@ def test_without_options_the_plant_s_default_initial_states_are_kept() -> None:
 
 def test_the_lock_step_robot_takes_them_too() -> None:
     x0 = [1.0, 2.0, 0.5]
-    cfg = TrainConfig(d_sc=1, d_ca=1, d_sc_max=1, d_ca_max=1, reset_options={"state": x0})
+    cfg = paper_config(d_sc=1, d_ca=1, d_sc_max=1, d_ca_max=1, reset_options={"state": x0})
     batch = batch_factory(EnvFactory(), stlc.loads(SHORT_ROBOT_SPEC), cfg)(5)
     batch.reset(list(range(5)))
     np.testing.assert_allclose(_first_states(batch), np.tile(x0, (5, 1)))
@@ -77,7 +78,7 @@ def test_evaluation_starts_from_the_same_task() -> None:
     from stlc.training.env_batch import EVAL_STREAM, episode_seed
 
     options = {"x_init": 0.2, "y_init": 0.1}
-    cfg = TrainConfig(d_sc=1, d_ca=1, d_sc_max=1, d_ca_max=1, reward_shaping="robustness",
+    cfg = paper_config(d_sc=1, d_ca=1, d_sc_max=1, d_ca_max=1, reward_shaping="robustness",
                       critic_input="plant", reset_options=options)
     evaluation = for_evaluation(cfg)
     assert evaluation.reward_shaping == "none" and evaluation.reset_options == options
@@ -116,7 +117,7 @@ def test_a_reset_options_value_that_is_not_a_table_is_named() -> None:
 
 
 def test_a_value_the_plant_cannot_use_is_found_before_training() -> None:
-    cfg = TrainConfig(d_sc=1, d_ca=1, d_sc_max=1, d_ca_max=1, reset_options={"x_init": "far"})
+    cfg = paper_config(d_sc=1, d_ca=1, d_sc_max=1, d_ca_max=1, reset_options={"x_init": "far"})
     with pytest.raises(UsageError, match=r'--env Pendulum-v1: bad reset_options \{x_init = "far"\}'):
         check_env(EnvFactory("Pendulum-v1"), stlc.loads(PENDULUM_SPEC), cfg)
 
@@ -141,7 +142,7 @@ def test_a_table_set_to_a_plain_value_is_a_message(capsys: pytest.CaptureFixture
 
 
 def test_a_misspelt_option_the_plant_ignores_gets_a_warning(capsys: pytest.CaptureFixture[str]) -> None:
-    cfg = TrainConfig(d_sc=1, d_ca=1, d_sc_max=1, d_ca_max=1, reset_options={"x_int": 0.1})
+    cfg = paper_config(d_sc=1, d_ca=1, d_sc_max=1, d_ca_max=1, reset_options={"x_int": 0.1})
     check_env(EnvFactory("Pendulum-v1"), stlc.loads(PENDULUM_SPEC), cfg)
     assert "reset_options {x_int = 0.1} left Pendulum-v1's initial states as they are" in capsys.readouterr().err
     check_env(EnvFactory("Pendulum-v1"), stlc.loads(PENDULUM_SPEC), cfg.replace(reset_options={"x_init": 0.1}))
@@ -149,7 +150,7 @@ def test_a_misspelt_option_the_plant_ignores_gets_a_warning(capsys: pytest.Captu
 
 
 def test_the_robot_refuses_an_option_it_does_not_know() -> None:
-    cfg = TrainConfig(d_sc=1, d_ca=1, d_sc_max=1, d_ca_max=1, reset_options={"states": [1.0, 2.0, 0.5]})
+    cfg = paper_config(d_sc=1, d_ca=1, d_sc_max=1, d_ca_max=1, reset_options={"states": [1.0, 2.0, 0.5]})
     with pytest.raises(UsageError, match="unknown reset option\\(s\\) 'states'; the robot takes only 'state'"):
         check_env(EnvFactory(), stlc.loads(SHORT_ROBOT_SPEC), cfg)
 

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 import stlc
-from stlc.config import TrainConfig
+from tests.paper_config import paper_config
 from stlc.errors import UsageError
 from stlc.training import checkpoint
 from stlc.training.envs import EnvFactory, batch_factory, for_evaluation
@@ -17,7 +17,7 @@ from test_loop_fakes import BandEnv
 from tests.short_spec import SHORT_ROBOT_SPEC
 
 SPEC = SHORT_ROBOT_SPEC
-SHAPED = TrainConfig(reward_shaping="robustness", shaping_scale=2.0, shaping_rho_scale=5.0, d_sc=1, d_ca=1,
+SHAPED = paper_config(reward_shaping="robustness", shaping_scale=2.0, shaping_rho_scale=5.0, d_sc=1, d_ca=1,
                      d_sc_max=2, d_ca_max=2)
 
 
@@ -42,11 +42,11 @@ def test_the_serial_path_shapes_too() -> None:
     batch.reset([0, 1])
     res = batch.step(np.zeros((2, 1)))
     assert res.spec_reward is not None and res.spec_reward.shape == (2,)
-    assert for_evaluation(SHAPED).reward_shaping == "none" and for_evaluation(TrainConfig()) == TrainConfig()
+    assert for_evaluation(SHAPED).reward_shaping == "none" and for_evaluation(paper_config()) == paper_config()
 
 
 def test_shaping_without_a_spec_is_refused(tmp_path: Path) -> None:
-    cfg = TrainConfig(steps=10, hidden=8, batch_size=4, threads=1, reward_shaping="robustness")
+    cfg = paper_config(steps=10, hidden=8, batch_size=4, threads=1, reward_shaping="robustness")
     with pytest.raises(UsageError, match="reward_shaping = 'robustness' needs a plant and a spec"):
         train(BandEnv, None, cfg, tmp_path / "run", progress="none")  # type: ignore[arg-type]
 

@@ -15,7 +15,7 @@ import pytest
 import torch
 
 import stlc
-from stlc.config import TrainConfig
+from tests.paper_config import paper_config
 from stlc.training import checkpoint
 from stlc.training.envs import EnvFactory
 from stlc.training.loop import train
@@ -23,7 +23,7 @@ from test_loop_fakes import BandEnv
 from tests.short_spec import SHORT_ROBOT_SPEC
 
 SPEC = SHORT_ROBOT_SPEC
-CFG = TrainConfig(steps=48, hidden=16, buffer_size=100, batch_size=8, learning_starts=6,
+CFG = paper_config(steps=48, hidden=16, buffer_size=100, batch_size=8, learning_starts=6,
                   eval_every=24, eval_episodes=2, checkpoint_every=24, threads=1, d_sc=1, d_ca=1,
                   d_sc_max=2, d_ca_max=2)
 
@@ -105,7 +105,7 @@ def test_serial_envs_carry_the_privileged_vectors() -> None:
     from stlc.training.envs import batch_factory
 
     spec = stlc.loads("signal c, s, w\nspec F[0,5] G[0,2] c >= 0.9\n")
-    cfg = TrainConfig(critic_privileged=True, learner="plain", d_sc=1, d_ca=1, d_sc_max=2, d_ca_max=2)
+    cfg = paper_config(critic_privileged=True, learner="plain", d_sc=1, d_ca=1, d_sc_max=2, d_ca_max=2)
     batch = batch_factory(EnvFactory("Pendulum-v1", obs_scale=None), spec, cfg)(2)
     assert batch.privileged_dim == 3 + 1 + 2
     batch.reset([0, 1])
