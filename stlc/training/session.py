@@ -115,8 +115,10 @@ class Session:
         dim = int(getattr(envs, "privileged_dim", 0))
         if dim == 0:
             switch = "critic_privileged" if self.cfg.critic_privileged else "critic_input = \"plant\""
+            off = "critic_privileged = false" if self.cfg.critic_privileged else "critic_input = \"observation\""
             raise UsageError(f"{switch} needs the τd-MDP built by stlc (a plant and a spec); "
-                             "these envs report no privileged vector")
+                             f"these envs report no privileged vector\nhint: give train() the plant "
+                             f"and the spec, or set {off} (the critic on the agent's observation)")
         return dim
 
     def _choose_threads(self, resume: bool = False) -> dict[str, Any]:

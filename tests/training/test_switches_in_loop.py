@@ -90,6 +90,9 @@ def test_a_privileged_critic_is_refused_on_the_fast_learner(tmp_path: Path) -> N
         _run(tmp_path / "fast_ln", True, "band", {"critic_layernorm": True})
     with pytest.raises(UsageError, match="critic_privileged needs the τd-MDP built by stlc"):
         _run(tmp_path / "band", True, "band", {"critic_privileged": True, "learner": "plain"})
+    with pytest.raises(UsageError, match='(?s)critic_input = "plant" needs the τd-MDP built by stlc.*'
+                                         'hint: .*set critic_input = "observation"'):
+        _run(tmp_path / "band_plant", True, "band", {"critic_input": "plant"})
 
 
 def test_a_privileged_run_widens_the_critic_only(tmp_path: Path) -> None:
