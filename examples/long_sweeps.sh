@@ -29,6 +29,7 @@ sweep_table=(
   "beyond_paper/screen.toml            screen   beyond_paper/results"
   "beyond_paper/combos.toml            combos   beyond_paper/results"
   "beyond_paper/margin.toml            margin   beyond_paper/results"
+  "beyond_paper/margin_small.toml      margin_small beyond_paper/results"
   "beyond_paper/timing.toml            timing   beyond_paper/results"
 )
 files=() dirs=() results=()   # the table's columns, index by index
