@@ -1,4 +1,5 @@
-"""``stlc eval DIR``: success rate, robustness distribution and paths of a checkpoint.
+"""``stlc eval DIR``: success rate, robustness distribution and paths of a checkpoint, and why the
+failing episodes fail (which sub-formula broke first, by how much: :mod:`stlc.training.failures`).
 
 Writes ``DIR/eval/<checkpoint>/``: ``summary.json``, ``robustness.png`` (histogram of
 ρ over the episodes) and ``trajectories.png`` (paths in the plane of the first two
@@ -65,14 +66,30 @@ def run(args: argparse.Namespace) -> int:
     summary = {"checkpoint": ev.checkpoint, "step": ev.step, "episodes": int(res.success.shape[1]),
                "success_rate": float(res.success.mean()), "per_seed": per_seed,
                "robustness": robustness_summary(res.robustness.ravel())}
+    why = _failures(ev)
+    if why is not None:
+        summary["failures"] = why.to_dict()
     out = Path(args.out_dir) if args.out_dir else Path(args.run) / "eval" / ev.checkpoint
     out.mkdir(parents=True, exist_ok=True)
     (out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n", encoding="utf-8")
     _figures(ev, args, out)
     _print(summary, ev.seeds, out)
+    if why is not None:
+        print("\n".join(why.lines()), file=sys.stdout)
     if args.gif:
         print(f"wrote {_gif(ev, args)}", file=sys.stdout)
     return 0
+
+
+def _failures(ev: Any) -> Any:
+    """Which sub-formula each failing episode broke first, and by how much (fragment specs with
+    recorded paths; None otherwise)."""
+    from stlc.training.failures import explain_failures
+
+    res = ev.result
+    if res.trajectories is None or not ev.spec.checked.in_fragment:
+        return None
+    return explain_failures(ev.spec, res.trajectories, res.success.reshape(-1).tolist())
 
 
 def _gif(ev: Any, args: argparse.Namespace) -> Path:

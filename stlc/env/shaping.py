@@ -16,27 +16,17 @@ without the exact invariance.  Shaping is for learning only: stlc's evaluation n
 from __future__ import annotations
 
 import math
-import weakref
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
-_INNER: "weakref.WeakKeyDictionary[Any, Any]" = weakref.WeakKeyDictionary()
-
 
 def inner_spec(spec: Any) -> Any:
     """The inner formula φ of a fragment spec Φ = G/F[0,T_e] φ, compiled once per spec."""
-    if spec not in _INNER:
-        from stlc.check.spec import CheckedSpec
-        from stlc.compile.api import compile_spec
-        from stlc.compile.plan import horizon
+    from stlc.compile.parts import compiled_part
 
-        checked = spec.checked
-        inner = checked.require_fragment().inner
-        _INNER[spec] = compile_spec(CheckedSpec(checked.module, checked.signals, checked.constants,
-                                                inner, horizon(inner), None))
-    return _INNER[spec]
+    return compiled_part(spec, spec.checked.require_fragment().inner)
 
 
 @dataclass(frozen=True)

@@ -126,6 +126,12 @@ def test_eval_and_plot(capsys: pytest.CaptureFixture[str], trained: Path, tmp_pa
     assert rc == 0 and "success rate" in out and "robustness: mean" in out
     for name in ("summary.json", "robustness.png", "trajectories.png"):
         assert (tmp_path / "ev" / name).stat().st_size > 0
+    import json
+
+    summary = json.loads((tmp_path / "ev" / "summary.json").read_text())
+    failed = round((1 - summary["success_rate"]) * 4 * len(summary["per_seed"]))
+    assert summary["failures"]["failed"] == failed          # every failing episode explained
+    assert (f"why {failed} episode(s) failed" in out) == (failed > 0)
     rc, _ = stlc(capsys, "eval", trained, "--checkpoint", "best", "--out-dir", tmp_path / "ev2")
     assert rc == 0
     rc, err = stlc(capsys, "eval", trained, "--checkpoint", "13")
