@@ -6,7 +6,7 @@
 DIR holds ``<candidate>/seed<k>/progress.csv`` (what ``stlc sweep`` writes for ``screen.toml``, or
 the committed ``results/``).  Per candidate: mean and worst-seed success at 50k … 300k, the first
 evaluation at which every seed is ≥ 0.8 (and whether all stay there), each seed's first evaluation
-≥ 0.8, env-steps/s and wall time per trial, the cost of a step relative to the baseline arm, and
+≥ 0.8, how often a seed falls below 0.8 after it, env-steps/s and wall time per trial, the cost of a step relative to the baseline arm, and
 the issue's target — mean ≥ 0.95 with every seed ≥ 0.8 at an evaluation ≤ 150k, every seed ≥ 0.8
 at every later one up to 300k.
 ``--readme`` rewrites the part of this folder's README between the ``results`` markers.
@@ -62,6 +62,18 @@ def first_per_seed(c: Curves, floor: float = FLOOR) -> list[int | None]:
     return out
 
 
+def falls(c: Curves, floor: float = FLOOR) -> tuple[int, int]:
+    """(evaluations below ``floor`` after a seed's first one at or above it, seeds with any): how
+    often learned seeds fall, the instability the target's "stays ≥ 0.8" asks to remove."""
+    count, seeds = 0, 0
+    for row, first in zip(c.success, first_per_seed(c, floor)):
+        if first is None:
+            continue
+        below = int(np.sum(row[c.steps > first] < floor))   # NaN: not evaluated yet, not counted
+        count, seeds = count + below, seeds + (below > 0)
+    return count, seeds
+
+
 def per_seed_cell(c: Curves) -> str:
     """``seed:step in k`` for each seed; ``never`` once a seed has reached its last step without,
     ``…`` while it is still training."""
@@ -94,7 +106,8 @@ def ablation_table(curves: list[Curves]) -> str:
     base = next((c for c in curves if c.name == BASELINE), None)
     base_rate = float(np.nanmedian(base.rate)) if base is not None and base.rate.size else float("nan")
     head = ["candidate", "seeds"] + [f"{s // 1000}k" for s in COLUMNS] + [
-        f"every seed ≥ {FLOOR} from", f"seed: first ≥ {FLOOR} (k steps)", "env-steps/s", "wall / trial", "cost per step", "target"]
+        f"every seed ≥ {FLOOR} from", f"seed: first ≥ {FLOOR} (k steps)",
+        f"falls below {FLOOR} after (evaluations, seeds)", "env-steps/s", "wall / trial", "cost per step", "target"]
     lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     for c in curves:
         first, stays = first_all_above(c)
@@ -102,7 +115,7 @@ def ablation_table(curves: list[Curves]) -> str:
         wall = float(np.nanmedian(c.wall)) if c.wall.size else float("nan")
         row = [c.name, f"{c.done()}/{len(c.seeds)}", *(cell(c, s) for s in COLUMNS),
                "never" if first is None else f"{first // 1000}k" + ("" if stays else " (not kept)"),
-               per_seed_cell(c),
+               per_seed_cell(c), "{} ({})".format(*falls(c)),
                f"{rate:.0f}" if rate == rate else "–", f"{wall / 60:.0f} min" if wall == wall else "–",
                f"{base_rate / rate:.2f}×" if rate == rate and base_rate == base_rate else "–", target(c)]
         lines.append("| " + " | ".join(row) + " |")
@@ -187,7 +200,9 @@ def report(folder: Path) -> str:
     curves = ordered(read_sweep(folder))
     return ("Success rate at each evaluation: mean over seeds [worst seed]; env-steps/s and wall time "
             "are the median trial's (the machine is shared and noisy); \"cost per step\" is the "
-            "baseline's env-steps/s over the candidate's (trials side by side on the same machine).\n\n"
+            "baseline's env-steps/s over the candidate's (trials side by side on the same machine); "
+            "\"falls\" counts the evaluations below 0.8 after a seed's first ≥ 0.8, and the seeds "
+            "that had any.\n\n"
             f"{ablation_table(curves)}\n\n![success of each candidate](figures/screen_success.png)\n\n"
             "Each seed of each candidate (grey: the baseline's mean; dotted: 0.8; dashed: 150k):\n\n"
             "![each seed of each candidate](figures/screen_seeds.png)\n")

@@ -57,6 +57,8 @@ def test_each_seed_s_first_evaluation_above_the_floor() -> None:
     cell = "0:25 1:37.5 2:… 3:12.5 4:never"          # seed 2 is still training, seed 4 is done
     assert analysis.per_seed_cell(c) == cell
     assert cell in analysis.ablation_table([c])
+    assert analysis.falls(c) == (3, 2)        # seed 0 once (0.7), seed 3 twice; seed 1 never fell
+    assert "| 3 (2) |" in analysis.ablation_table([c])
 
 
 def test_results_block_is_replaced_between_the_markers(tmp_path: Path) -> None:
