@@ -8,7 +8,7 @@
 #   examples/long_sweeps.sh start combos margin   # only these sweeps (by folder): the cluster gives
 #                                     # cores in the order trials were queued, so this is how to put
 #                                     # the sweeps that decide the next step first
-#   examples/long_sweeps.sh status    # the newest progress lines of each sweep
+#   examples/long_sweeps.sh status    # the newest progress lines of each sweep (or of those named)
 #   examples/long_sweeps.sh stop      # every running trial stops at a checkpoint; the cluster ends
 #   examples/long_sweeps.sh stop screen   # only these sweeps stop; the cluster stays for the others
 #   examples/long_sweeps.sh collect   # finished trials' small files → results/, tables → READMEs
@@ -144,13 +144,16 @@ seed_from_results() {  # a new machine: the committed finished trials of sweep $
 chosen() {  # whether sweep folder $1 is among the command's arguments (none: every sweep)
   [ ${#only[@]} -eq 0 ] && return 0
   local want
-  for want in "${only[@]}"; do [ "$want" = "$1" ] && return 0; done
+  for want in ${only[@]+"${only[@]}"}; do [ "$want" = "$1" ] && return 0; done
   return 1
 }
 
 only=("${@:2}")
-if [ "${1:-}" = start ] || [ "${1:-}" = stop ]; then
-  for want in "${only[@]}"; do
+if [ "${1:-}" = collect ] && [ ${#only[@]} -gt 0 ]; then
+  echo "collect takes no sweep names: it collects every sweep of the table" >&2; exit 2
+fi
+if [ "${1:-}" = start ] || [ "${1:-}" = stop ] || [ "${1:-}" = status ]; then
+  for want in ${only[@]+"${only[@]}"}; do
     if [[ " ${dirs[*]} " != *" $want "* ]]; then
       echo "no sweep folder '$want'; the sweeps are: ${dirs[*]}" >&2; exit 2
     fi
@@ -161,7 +164,8 @@ case ${1:-} in
   start)
     mkdir -p "$sweeps/logs"
     codes=()
-    for i in "${!dirs[@]}"; do
+    for i in "${!dirs[@]}"; do   # a sweep not named is left as it is (not frozen to today's code)
+      chosen "${dirs[$i]}" || continue
       if [ ! -d "$sweeps/${dirs[$i]}" ]; then seed_from_results "$i"; fi
       codes[$i]=$(frozen_code "${dirs[$i]}")  # every sweep's code checked before anything starts
     done
@@ -187,17 +191,17 @@ case ${1:-} in
     ;;
   status)
     for dir in "${dirs[@]}"; do
-      [ -f "$sweeps/logs/$dir.log" ] || continue
+      chosen "$dir" && [ -f "$sweeps/logs/$dir.log" ] || continue
       if driver_alive "$dir"; then state=running; else state="not running"; fi
       echo "--- $dir ($state)"
-      tail -n "${2:-3}" "$sweeps/logs/$dir.log"
+      tail -n 3 "$sweeps/logs/$dir.log"
     done
     ;;
   stop)
     request_stop
     echo "stop requested; trials stop at their next episode boundary with a checkpoint"
     while chosen_running; do sleep 5; request_stop; done  # again: a driver still starting clears it
-    if running; then echo "stopped ${only[*]}; the cluster stays for the sweeps still running"; exit 0; fi
+    if running; then echo "stopped ${only[*]-}; the cluster stays for the sweeps still running"; exit 0; fi
     stop_cluster
     echo "stopped"
     ;;

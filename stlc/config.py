@@ -194,7 +194,8 @@ key by key instead of replacing them."""
 PRESETS: dict[str, dict[str, Any]] = {
     "paper": {"hidden": 256, "buffer_size": 100_000, "batch_size": 64, "lr": 3e-4, "tau_soft": 0.01,
               "gamma": 0.99, "target_entropy": None, "alpha_init": 1.0, "beta": 100.0,
-              "spec_margin": 0.0, "spec_time_margin": 0, "learning_starts": 0, "updates_per_step": 1, "update_order": "joint",
+              "spec_margin": 0.0, "spec_time_margin": 0, "learning_starts": 0, "updates_per_step": 1,
+              "update_order": "joint",
               "alpha_loss": "alpha", "env_options": {}, "delay_model": "fixed",
               "n_step": 1, "alpha_min": 0.0, "reward_shaping": "none", "critic_privileged": False,
               "critic_layernorm": False, "critic_input": "observation", "actor_average": 0.0,

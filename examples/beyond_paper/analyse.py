@@ -6,7 +6,8 @@
 DIR holds ``<candidate>/seed<k>/progress.csv`` (what ``stlc sweep`` writes for ``screen.toml``, or
 the committed ``results/``).  Per candidate: mean and worst-seed success at 50k … 300k, the first
 evaluation at which every seed is ≥ 0.8 (and whether all stay there), each seed's first evaluation
-≥ 0.8, how often a seed falls below 0.8 after it, env-steps/s and wall time per trial, the cost of a step relative to the baseline arm, and
+≥ 0.8, how often a seed falls below 0.8 after it, env-steps/s and wall time per trial, the cost of
+a step relative to the baseline arm, and
 the issue's target — mean ≥ 0.95 with every seed ≥ 0.8 at an evaluation ≤ 150k, every seed ≥ 0.8
 at every later one up to 300k.
 ``--readme`` rewrites the part of this folder's README between the ``results`` markers.

@@ -16,7 +16,7 @@ with a period just under the window's 100 steps fails the spec once the loop slo
 :func:`tighten_time` gives a fragment spec slack in time instead: each sub-formula
 F[ts,te] ϕ becomes F[ts+k,te] ϕ (the event must lie within the newest te − ts − k + 1 steps of the
 window, so it may come up to k steps later and the spec still holds) and G[ts,te] ϕ becomes
-G[max(ts−k, 0),te] ϕ (held k steps longer, as far as the window reaches).  Both are
+G[max(ts−k, 0),te] ϕ (held k steps longer, as far as the window reaches: G[0,te] stays as it is).  Both are
 strengthenings, so x ⊨ tighten_time(Φ, k) implies x ⊨ Φ, and hrz, τ and M stay.
 
     >>> from stlc.syntax.ast import Comparison, Number, SignalRef

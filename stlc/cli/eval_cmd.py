@@ -12,9 +12,12 @@ import argparse
 import json
 import sys
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
+
+if TYPE_CHECKING:
+    from stlc.training.failures import FailureReport
 
 QUANTILES = (0.0, 0.05, 0.25, 0.5, 0.75, 0.95, 1.0)
 
@@ -74,14 +77,14 @@ def run(args: argparse.Namespace) -> int:
     (out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n", encoding="utf-8")
     _figures(ev, args, out)
     _print(summary, ev.seeds, out)
-    if why is not None:
+    if why is not None and why.lines():
         print("\n".join(why.lines()), file=sys.stdout)
     if args.gif:
         print(f"wrote {_gif(ev, args)}", file=sys.stdout)
     return 0
 
 
-def _failures(ev: Any) -> Any:
+def _failures(ev: Any) -> FailureReport | None:
     """Which sub-formula each failing episode broke first, and by how much (fragment specs with
     recorded paths; None otherwise)."""
     from stlc.training.failures import explain_failures
@@ -107,8 +110,9 @@ def _gif(ev: Any, args: argparse.Namespace) -> Path:
         raise UsageError("--gif: this env does not record its plant trajectory")
     i = ev.seeds.index(args.seed) if args.seed is not None else 0
     cfg = read_config(Path(args.run))
-    ep = episode_of(res.trajectories[i * episodes + args.episode], ev.spec, cfg.d_sc, cfg.d_ca,
-                    bool(res.success[i, args.episode]))
+    ep = episode_of(res.trajectories[i * episodes + args.episode],
+                    ev.spec.tightened(cfg.spec_margin, cfg.spec_time_margin),   # the agent's flags
+                    cfg.d_sc, cfg.d_ca, bool(res.success[i, args.episode]))
     robot = ev.env_id == ROBOT_ID and len(ev.spec.signals) >= 2
     return animate_episode(ep, Path(args.gif), regions=regions_of(ev.spec.checked.formula) if robot else (),
                            path_view=robot, arena=(0.0, 5.0, 0.0, 5.0) if robot else None,

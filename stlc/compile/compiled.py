@@ -112,6 +112,7 @@ class CompiledSpec:
         if own != checked.horizon:
             raise ValueError(f"checker horizon {checked.horizon} differs from hrz = {own}")
         self.checked = checked
+        self._tightened: dict[tuple[float, int], CompiledSpec] = {}
         self.signals: tuple[str, ...] = tuple(checked.signals)
         self.horizon: int = int(checked.horizon)
         self.jobs, self.fragment = plan_jobs(checked)
@@ -179,10 +180,9 @@ class CompiledSpec:
         key = (check_margin(margin), check_steps(time_margin))
         if key == (0, 0):
             return self
-        cache = self.__dict__.setdefault("_tightened", {})
-        if key not in cache:
-            cache[key] = CompiledSpec(tighten_time(tighten(self.checked, key[0]), key[1]))
-        return cache[key]
+        if key not in self._tightened:
+            self._tightened[key] = CompiledSpec(tighten_time(tighten(self.checked, key[0]), key[1]))
+        return self._tightened[key]
 
     def flag_tracker(self, batch_size: int, dtype: Any = np.float64) -> Any:
         """An online :class:`~stlc.compile.tracker.FlagTracker` for ``batch_size`` streams."""

@@ -54,7 +54,7 @@ class Potential:
 
     def __init__(self, shaping: RobustnessShaping, engine: Any) -> None:
         self.shaping, self.engine = shaping, engine
-        self.inner = inner_spec(engine.spec)
+        self.inner = inner_spec(engine.agent_spec)   # the spec the agent's reward is of (margins)
         self.tau = int(engine.spec.tau)
         self.phi = np.zeros(engine.n)
 

@@ -175,6 +175,7 @@ def _loader(w: Writer) -> None:
     w.writeline("_spec = _module('stlc_exported_spec', _SPEC_SOURCE)")
     w.writeline("_agent_spec = _module('stlc_exported_agent_spec', _AGENT_SPEC_SOURCE) "
                 "if SPEC_MARGIN or SPEC_TIME_MARGIN else _spec     # the flags the agent learned on")
+    w.writeline("_agent_spec.TraceError = _spec.TraceError   # one error class for the whole module")
     w.writeline("_ext = _module('stlc_exported_extended', _EXTENDED_SOURCE)")
     w.writeline("_core = _module('stlc_exported_core', _CORE_SOURCE)")
     w.writeline("SIGNALS = _spec.SIGNALS")

@@ -16,7 +16,7 @@ when no window holds φ: the window nearest to holding it (largest ρ(φ)) is th
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import asdict, dataclass
 from typing import Any, Sequence
 
 import numpy as np
@@ -35,15 +35,21 @@ class Miss:
 
 @dataclass(frozen=True)
 class FailureReport:
+    """The misses of every failing episode that ran to the horizon (``failed`` of them), and the
+    number of episodes whose plant ended early (nothing to judge them by)."""
+
     subformulas: tuple[str, ...]
-    failed: int                      # failing episodes explained
+    failed: int
     misses: tuple[Miss, ...]
+    ended_early: int = 0
 
     def lines(self) -> list[str]:
         """One line per sub-formula to blame: in how many failing episodes, and by how much."""
+        out = [f"{self.ended_early} episode(s) ended before the horizon: not judged"
+               ] if self.ended_early else []
         if not self.failed:
-            return []
-        out = [f"why {self.failed} episode(s) failed (the first window that breaks the spec):"]
+            return out
+        out.append(f"why {self.failed} episode(s) failed (the first window that breaks the spec):")
         for i, text in enumerate(self.subformulas):
             by = np.array([m.by for m in self.misses if m.subformula == i])
             if len(by):
@@ -52,8 +58,8 @@ class FailureReport:
         return out
 
     def to_dict(self) -> dict[str, Any]:
-        return {"failed": self.failed, "subformulas": list(self.subformulas),
-                "misses": [m.__dict__ for m in self.misses]}
+        return {"failed": self.failed, "ended_early": self.ended_early,
+                "subformulas": list(self.subformulas), "misses": [asdict(m) for m in self.misses]}
 
 
 def explain_failures(spec: Any, paths: Sequence[np.ndarray], success: Sequence[bool]) -> FailureReport:
@@ -65,9 +71,12 @@ def explain_failures(spec: Any, paths: Sequence[np.ndarray], success: Sequence[b
     inner = compiled_part(spec, frag.inner)
     parts = [compiled_part(spec, sub) for sub in frag.subformulas]
     misses: list[Miss] = []
-    failed = 0
+    failed = early = 0
     for j, (path, ok) in enumerate(zip(paths, success)):
-        if ok or len(path) < spec.horizon + 1:        # a plant that ended early: nothing to judge
+        if ok:
+            continue
+        if len(path) < spec.horizon + 1:               # the plant ended early: nothing to judge
+            early += 1
             continue
         failed += 1
         starts = slice(0, frag.outer_end + 1)
@@ -80,4 +89,4 @@ def explain_failures(spec: Any, paths: Sequence[np.ndarray], success: Sequence[b
             window = path[t:t + part.horizon + 1]
             if not bool(part.satisfied(window)):
                 misses.append(Miss(j, t, i, max(-float(part.robustness(window)), 0.0)))
-    return FailureReport(tuple(to_text(s) for s in frag.subformulas), failed, tuple(misses))
+    return FailureReport(tuple(to_text(s) for s in frag.subformulas), failed, tuple(misses), early)

@@ -24,7 +24,7 @@ from pathlib import Path
 from typing import Any, Iterable, Mapping
 
 from stlc.errors import UsageError
-from stlc.config import TrainConfig, dump_toml, load_toml, preset
+from stlc.config import TrainConfig, dump_toml, from_mapping, preset, read_toml
 
 PROGRESS_COLUMNS = ("step", "seed", "return_mean", "return_std", "success_rate",
                     "robustness_mean", "alpha", "critic_loss", "actor_loss",
@@ -132,8 +132,12 @@ def read_config(out: Path) -> TrainConfig:
     """A run's saved config.  It holds every field stlc had when the run was written; a field it
     lacks is newer than the run, and every algorithm switch came in at the paper's value (the
     behaviour before it existed), so a missing one reads as the ``paper`` preset's — not as
-    today's default, which may have moved on since."""
-    return load_toml(out / "config.toml", base=before_the_field_existed())
+    today's default, which may have moved on since — nor as its preset's, which names a newer
+    field only to pin it."""
+    data = read_toml(out / "config.toml")
+    saved = dict(data.get("train", data))
+    name = saved.pop("preset", "")            # its values are all saved, resolved: none re-applied
+    return from_mapping(saved, base=before_the_field_existed()).replace(preset=name)
 
 
 def before_the_field_existed() -> TrainConfig:

@@ -114,8 +114,8 @@ class Session:
             return 0
         dim = int(getattr(envs, "privileged_dim", 0))
         if dim == 0:
-            switch = "critic_privileged" if self.cfg.critic_privileged else "critic_input = \"plant\""
-            off = "critic_privileged = false" if self.cfg.critic_privileged else "critic_input = \"observation\""
+            switch, off = (("critic_privileged", "critic_privileged = false") if self.cfg.critic_privileged
+                           else ("critic_input = \"plant\"", "critic_input = \"observation\""))
             raise UsageError(f"{switch} needs the τd-MDP built by stlc (a plant and a spec); "
                              f"these envs report no privileged vector\nhint: give train() the plant "
                              f"and the spec, or set {off} (the critic on the agent's observation)")

@@ -123,3 +123,18 @@ def test_time_margin_reward_and_flags_against_a_hand_reading_of_the_spec():
             np.testing.assert_allclose(obs[2:4], want, atol=1e-7)
             late += (any(right[0:2]) and not any(right[2:5]))     # on time as written, late for k = 2
     assert late > 0
+
+
+def test_a_time_margin_the_spec_cannot_take_is_a_config_error_naming_the_key():
+    from stlc.config import TrainConfig
+    from stlc.errors import UsageError
+    from stlc.training.envs import EnvFactory
+    from stlc.training.run_setup import check_env
+
+    spec = stlc.loads(REACHABLE_ROBOT)                 # F[0,4] x >= 1.3: at most 4 steps of slack
+    cfg = TrainConfig(d_sc=1, d_ca=1, d_sc_max=1, d_ca_max=1, spec_time_margin=5)
+    with pytest.raises(UsageError, match=r"config: spec_time_margin = 5: a time margin of 5 steps is "
+                                         r"more than `F\[0,4\] x >= 1.3` \(line 2, column \d+\) allows: "
+                                         r"its interval \[0,4\] leaves at most 4 steps of slack"):
+        check_env(EnvFactory(), spec, cfg)
+    check_env(EnvFactory(), spec, cfg.replace(spec_time_margin=4))

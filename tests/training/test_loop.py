@@ -136,12 +136,15 @@ def test_interrupt_finishes_the_episode_then_saves(tmp_path: Path, monkeypatch: 
     np.testing.assert_equal(_final_weights(tmp_path / "r")["w"].shape, (1, 2, 1))
 
 
-def test_a_field_added_after_the_run_started_resumes_at_the_paper_s_value() -> None:
+def test_a_field_added_after_the_run_started_resumes_at_the_paper_s_value(monkeypatch) -> None:
     """A checkpoint written before a config field existed has been running at the value the field
-    came in at — the paper's — whatever today's default is."""
+    came in at — the paper's — whatever today's default is (here: other defaults patched in)."""
+    from stlc import config
     from stlc.training.session_io import _check_config
+    from tests.paper_config import other_defaults
 
     now = paper_config().to_dict()
+    monkeypatch.setattr(config, "TrainConfig", other_defaults())
     older = {k: v for k, v in now.items() if k not in ("update_order", "alpha_loss", "env_options")}
     _check_config(older, now, "ckpt_10")  # no difference: the defaults are what it ran
     changed = {**now, "update_order": "sequential"}

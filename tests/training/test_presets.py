@@ -7,17 +7,11 @@ import pytest
 
 from stlc import config
 from stlc.config import PRESETS, RUN_SETTINGS, TrainConfig, preset
+from tests.paper_config import OTHER_DEFAULTS, other_defaults
 
 ALGORITHM = {f.name for f in dataclasses.fields(TrainConfig)} - RUN_SETTINGS
 
-OTHER_DEFAULTS = dict(
-    hidden=64, buffer_size=5000, batch_size=128, lr=1e-3, tau_soft=0.005, gamma=0.9,
-    target_entropy=-1.0, alpha_init=0.5, alpha_min=0.01, beta=10.0, reward_shaping="robustness",
-    learning_starts=500, update_order="sequential", alpha_loss="log_alpha", updates_per_step=2,
-    critic_layernorm=True, actor_average=0.001, critic_input="plant", n_step=4,
-    delay_model="step", env_options={"wrap_angle": True, "other": 1}, critic_privileged=True,
-    preprocess=False, past_actions=False, spec_margin=0.2, spec_time_margin=3)
-"""A different value of every algorithm field: what a future default might be."""
+
 
 
 def test_every_algorithm_field_is_pinned_by_the_paper_preset() -> None:
@@ -43,13 +37,11 @@ def test_the_paper_preset_is_the_paper_s_text() -> None:
 @pytest.mark.parametrize("name", sorted(PRESETS))
 def test_a_preset_does_not_depend_on_the_defaults(name: str, monkeypatch: pytest.MonkeyPatch) -> None:
     wanted = preset(name)
-    other_defaults = dataclasses.make_dataclass(
-        "OtherDefaults", [(k, type(v), dataclasses.field(default_factory=lambda v=v: v))
-                          for k, v in OTHER_DEFAULTS.items()], bases=(TrainConfig,), frozen=True)
-    assert {k: getattr(other_defaults(), k) for k in OTHER_DEFAULTS} == OTHER_DEFAULTS
-    monkeypatch.setattr(config, "TrainConfig", other_defaults)
+    other = other_defaults()
+    assert {k: getattr(other(), k) for k in OTHER_DEFAULTS} == OTHER_DEFAULTS
+    monkeypatch.setattr(config, "TrainConfig", other)
     got = preset(name)
-    assert type(got) is other_defaults
+    assert type(got) is other
     assert {k: getattr(got, k) for k in ALGORITHM} == {k: getattr(wanted, k) for k in ALGORITHM}
 
 
@@ -72,12 +64,24 @@ def test_a_saved_config_without_a_newer_field_reads_it_as_the_paper_s(tmp_path, 
     saved, missing = TrainConfig(steps=1234, d_sc=2), ("spec_margin", "critic_input", "n_step")
     lines = [line for line in dump_toml(saved).splitlines() if not line.startswith(missing)]
     (tmp_path / "config.toml").write_text("\n".join(lines) + "\n", encoding="utf-8")
-    other_defaults = dataclasses.make_dataclass(
-        "OtherDefaults", [(k, type(v), dataclasses.field(default_factory=lambda v=v: v))
-                          for k, v in OTHER_DEFAULTS.items()], bases=(TrainConfig,), frozen=True)
-    monkeypatch.setattr(config, "TrainConfig", other_defaults)
+    other = other_defaults()
+    monkeypatch.setattr(config, "TrainConfig", other)
     got = run_dir.read_config(tmp_path)
     assert (got.spec_margin, got.critic_input, got.n_step) == (0.0, "observation", 1)
     assert (got.steps, got.d_sc, got.preset) == (1234, 2, "")
     kept = ALGORITHM - set(missing)
     assert {k: getattr(got, k) for k in kept} == {k: getattr(saved, k) for k in kept}
+
+
+def test_a_saved_preset_run_without_a_newer_field_reads_it_as_the_paper_s_too(tmp_path, monkeypatch) -> None:
+    """Even if a preset later set that field, an old run of the preset ran without it."""
+    from stlc.config import dump_toml
+    from stlc.training import run_dir
+
+    saved = preset("authors").replace(steps=1234, critic_input="plant")
+    lines = [line for line in dump_toml(saved).splitlines() if not line.startswith("spec_margin")]
+    (tmp_path / "config.toml").write_text("\n".join(lines) + "\n", encoding="utf-8")
+    monkeypatch.setitem(PRESETS, "authors", {**PRESETS["authors"], "spec_margin": 0.1})
+    got = run_dir.read_config(tmp_path)
+    assert (got.spec_margin, got.critic_input, got.steps, got.preset) == (0.0, "plant", 1234, "authors")
+    assert got.learning_starts == 10_000 and dict(got.env_options) == {"wrap_angle": True}
