@@ -26,6 +26,16 @@ from stlc.training.run_dir import ProgressLog, read_run_json, sha256_text, write
 from stlc.training.session_io import identity_of, restore, resume_command, save_checkpoint
 
 
+
+def agent_spec_line(spec: Any, cfg: Any) -> str:
+    """What the agent learns when the margins tighten the spec (printed at the start of a run)."""
+    from stlc.syntax.printer import to_text
+
+    tight = spec.tightened(cfg.spec_margin, cfg.spec_time_margin)
+    return (f"the agent learns the spec with spec_margin = {cfg.spec_margin}, spec_time_margin = "
+            f"{cfg.spec_time_margin}: {to_text(tight.checked.formula)}; success is judged on the spec "
+            "as written")
+
 class Session:
     """Agent, buffer, envs and counters of one run, opened fresh or from a checkpoint."""
 
@@ -184,6 +194,8 @@ class Session:
         rep = Reporter(progress, cfg.steps, st.step, self.S,
                        tensorboard_dir=self.out / "tensorboard" if cfg.tensorboard else None)
         flag.note = rep.message
+        if rep.mode != "none" and self.spec is not None and (cfg.spec_margin or cfg.spec_time_margin):
+            rep.message(agent_spec_line(self.spec, cfg))
         try:
             obs = self._reset_lanes(np.ones(self.S, dtype=bool))
             while st.step < cfg.steps and not ((flag.requested or self.stop_requested)

@@ -140,3 +140,13 @@ def test_a_run_with_the_switch_evaluates_afresh_as_it_did_in_training(tmp_path: 
     got = evaluate_run(tmp_path / "run", "latest", record=False)
     assert [float(r["success_rate"]) for r in rows] == got.result.success.mean(axis=1).tolist()
     np.testing.assert_allclose([float(r["return_mean"]) for r in rows], got.result.returns.mean(axis=1), rtol=1e-5)
+
+
+def test_a_run_with_margins_says_what_the_agent_learns(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    cfg = CFG.replace(steps=24, spec_margin=0.25, spec_time_margin=1)
+    train(EnvFactory(), stlc.loads(SPEC), cfg, tmp_path / "r", seeds=[0], progress="log")
+    err = capsys.readouterr().err
+    assert "the agent learns the spec with spec_margin = 0.25, spec_time_margin = 1: G[0,10] (F[1,2]" in err
+    assert "success is judged on the spec as written" in err
+    train(EnvFactory(), stlc.loads(SPEC), cfg, tmp_path / "quiet", seeds=[0], progress="none")
+    assert "the agent learns" not in capsys.readouterr().err
