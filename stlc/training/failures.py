@@ -21,16 +21,21 @@ from typing import Any, Sequence
 
 import numpy as np
 
+from stlc.syntax.ast import Eventually
+
 
 @dataclass(frozen=True)
 class Miss:
     """Episode ``episode``'s first failing window starts at ``t``; sub-formula ``subformula``
-    (0-based φ_i) does not hold there, and ``by`` = −ρ(x_{t:}, φ_i) ≥ 0 is how far it missed."""
+    (0-based φ_i) does not hold there, and ``by`` = −ρ(x_{t:}, φ_i) ≥ 0 is how far it missed.
+    For φ_i = F[ts,te] ϕ, ``late`` is how many steps after t + te ϕ next held (None: not again in
+    the path, or φ_i is a G)."""
 
     episode: int
     t: int
     subformula: int
     by: float
+    late: int | None = None
 
 
 @dataclass(frozen=True)
@@ -53,8 +58,11 @@ class FailureReport:
         for i, text in enumerate(self.subformulas):
             by = np.array([m.by for m in self.misses if m.subformula == i])
             if len(by):
+                late = np.array([m.late for m in self.misses if m.subformula == i and m.late is not None])
+                when = (f"; held again {late.min()} – {late.max()} steps late (median {np.median(late):g})"
+                        if len(late) else "")
                 out.append(f"  φ_{i + 1} = {text}: {len(by)} of {self.failed}, missed by "
-                           f"{by.min():.3g} – {by.max():.3g} (median {np.median(by):.3g})")
+                           f"{by.min():.3g} – {by.max():.3g} (median {np.median(by):.3g}){when}")
         return out
 
     def to_dict(self) -> dict[str, Any]:
@@ -70,6 +78,8 @@ def explain_failures(spec: Any, paths: Sequence[np.ndarray], success: Sequence[b
     frag = spec.checked.require_fragment()
     inner = compiled_part(spec, frag.inner)
     parts = [compiled_part(spec, sub) for sub in frag.subformulas]
+    bodies = [compiled_part(spec, sub.operand) if isinstance(sub, Eventually) else None
+              for sub in frag.subformulas]
     misses: list[Miss] = []
     failed = early = 0
     for j, (path, ok) in enumerate(zip(paths, success)):
@@ -85,8 +95,17 @@ def explain_failures(spec: Any, paths: Sequence[np.ndarray], success: Sequence[b
             t = int(np.argmin(holds))                 # the first window that breaks φ
         else:
             t = int(np.argmax(np.asarray(inner.robustness(path, all_times=True))[starts]))
-        for i, part in enumerate(parts):
+        for i, (part, body) in enumerate(zip(parts, bodies)):
             window = path[t:t + part.horizon + 1]
             if not bool(part.satisfied(window)):
-                misses.append(Miss(j, t, i, max(-float(part.robustness(window)), 0.0)))
+                late = None if body is None else _late(body, path, t + part.horizon)
+                misses.append(Miss(j, t, i, max(-float(part.robustness(window)), 0.0), late))
     return FailureReport(tuple(to_text(s) for s in frag.subformulas), failed, tuple(misses), early)
+
+
+def _late(body: Any, path: np.ndarray, end: int) -> int | None:
+    """Steps after ``end`` until the state formula ``body`` next holds on ``path`` (None: never)."""
+    if end + 1 >= len(path):
+        return None
+    after = np.flatnonzero(np.asarray(body.satisfied(path[end + 1:], all_times=True)))
+    return int(after[0]) + 1 if after.size else None

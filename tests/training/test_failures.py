@@ -10,6 +10,7 @@ import numpy as np
 from hypothesis import given
 
 from stlc.compile.api import compile_spec
+from stlc.syntax.ast import Eventually, interval_bounds
 from stlc.training.failures import explain_failures
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # tests/ → `reference`
@@ -17,29 +18,37 @@ from reference import semantics as ref  # noqa: E402
 from reference.strategies import REFERENCE, cases, checked_spec  # noqa: E402
 
 
-def reference_misses(frag, trace) -> list[tuple[int, int, float]]:
+def reference_late(sub, trace, t) -> int | None:
+    """For F[ts,te] ϕ: the steps after t + te until ϕ next holds (None: never, or a G)."""
+    if not isinstance(sub, Eventually):
+        return None
+    end = t + interval_bounds(sub.interval)[1]
+    return next((l - end for l in range(end + 1, len(trace)) if ref.sat(sub.operand, trace, l)), None)
+
+
+def reference_misses(frag, trace) -> list[tuple[int, int, float, int | None]]:
     starts = range(frag.outer_end + 1)
     if frag.kind == "G":
         t = next(t for t in starts if not ref.sat(frag.inner, trace, t))
     else:
         rhos = [ref.rho(frag.inner, trace, t) for t in starts]
         t = rhos.index(max(rhos))
-    return [(t, i, max(-ref.rho(sub, trace, t), 0.0)) for i, sub in enumerate(frag.subformulas)
-            if not ref.sat(sub, trace, t)]
+    return [(t, i, max(-ref.rho(sub, trace, t), 0.0), reference_late(sub, trace, t))
+            for i, sub in enumerate(frag.subformulas) if not ref.sat(sub, trace, t)]
 
 
 @REFERENCE
-@given(case=cases(fragment=True, extra=0))
+@given(case=cases(fragment=True, extra=6))
 def test_the_report_names_the_reference_s_first_failing_window_and_misses(case):
     spec = compile_spec(checked_spec(case.formula, case.signals, case.fragment))
     paths = [np.asarray(tr, dtype=np.float64) for tr in case.traces]
     success = [bool(ref.sat(case.formula, tr, 0)) for tr in case.traces]
     report = explain_failures(spec, paths, success)
     assert report.failed == success.count(False)
-    want = [(j, t, i, by) for j, tr in enumerate(case.traces) if not success[j]
-            for t, i, by in reference_misses(case.fragment, tr)]
-    got = [(m.episode, m.t, m.subformula, m.by) for m in report.misses]
-    assert [g[:3] for g in got] == [w[:3] for w in want]
+    want = [(j, t, i, by, late) for j, tr in enumerate(case.traces) if not success[j]
+            for t, i, by, late in reference_misses(case.fragment, tr)]
+    got = [(m.episode, m.t, m.subformula, m.by, m.late) for m in report.misses]
+    assert [g[:3] + g[4:] for g in got] == [w[:3] + w[4:] for w in want]
     np.testing.assert_allclose([g[3] for g in got], [w[3] for w in want], rtol=1e-12, atol=1e-12)
 
 
@@ -53,6 +62,8 @@ def test_the_lines_say_which_sub_formula_missed_and_by_how_much():
     report = explain_failures(spec, [near, late, fine], [False, False, True])
     lines = report.lines()
     assert lines[0].startswith("why 2 episode(s) failed")
-    assert lines[1] == "  φ_1 = F[0,1] x >= 1: 1 of 2, missed by 0.02 – 0.02 (median 0.02)"
-    assert lines[2] == "  φ_2 = F[0,1] y >= 1: 1 of 2, missed by 1 – 1 (median 1)"
+    assert lines[1] == ("  φ_1 = F[0,1] x >= 1: 1 of 2, missed by 0.02 – 0.02 (median 0.02); "
+                        "held again 1 – 1 steps late (median 1)")
+    assert lines[2] == ("  φ_2 = F[0,1] y >= 1: 1 of 2, missed by 1 – 1 (median 1); "
+                        "held again 2 – 2 steps late (median 2)")
     assert explain_failures(spec, [fine], [True]).lines() == []
