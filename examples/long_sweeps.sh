@@ -173,15 +173,15 @@ case ${1:-} in
     # Every sweep's driver joins the one cluster, so that a sweep's last lone trial leaves no core
     # idle: Ray gives each free core to the next waiting trial of any sweep.
     for i in "${!dirs[@]}"; do
+      chosen "${dirs[$i]}" || continue   # (an unnamed sweep has no frozen code in codes)
       file=${files[$i]} dir=${dirs[$i]} code=${codes[$i]} log=$sweeps/logs/${dirs[$i]}.log
-      chosen "$dir" || continue
       if driver_alive "$dir"; then echo "$file: already running"; continue; fi
       echo "=== $(date -u '+%F %T') $file from $code -> $sweeps/$dir" >>"$log"
       (cd "$sweeps" && PYTHONPATH=$code exec setsid nohup nice -n 10 "$python" -m stlc.cli.main sweep \
         "$code/examples/$file" --out "$sweeps/$dir" --resume --address "$address") >>"$log" 2>&1 </dev/null &
       echo "$file: from $code; log $log"
     done
-    sleep 15
+    sleep "${START_WAIT:-15}"   # then look for drivers that ended at once
     for i in "${!dirs[@]}"; do   # a driver that ended at once: finished, or a problem
       chosen "${dirs[$i]}" || continue
       if ! driver_alive "${dirs[$i]}"; then

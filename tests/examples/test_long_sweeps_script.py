@@ -61,3 +61,38 @@ def test_every_sweep_of_the_table_loads_with_the_trials_its_results_folder_expec
                  for p in (ROOT / "examples" / results).rglob("run.json")}
     mine = {n for n in committed if n.split("/")[0] in {t.variant.split("/")[0] for t in sweep.trials}}
     assert mine <= names, f"committed trials that {file} does not define: {sorted(mine - names)}"
+
+
+FAKE_PYTHON = """#!/usr/bin/env bash
+# Stands in for the venv's python: the cluster is "up", a sweep's dry run lists no trials, a driver
+# exits at once; every call is logged.
+echo "$*" >> "$FAKE_LOG"
+case "$*" in
+  *"ray.scripts.scripts status"*) exit 0 ;;
+  *available_cores*) echo 2 ;;
+esac
+exit 0
+"""
+
+
+@pytest.mark.skipif(shutil.which("bash") is None or shutil.which("git") is None, reason="needs bash, git")
+def test_start_with_names_starts_and_freezes_only_those(tmp_path: Path) -> None:
+    """Regression: `start timing margin_small` stopped on an unset array entry of the sweeps it
+    was not given, and froze them to today's code."""
+    import os
+
+    fake, log, sweeps = tmp_path / "python", tmp_path / "calls.log", tmp_path / "sweeps"
+    fake.write_text(FAKE_PYTHON)
+    fake.chmod(0o755)
+    env = {**os.environ, "SWEEPS": str(sweeps), "PYTHON": str(fake), "FAKE_LOG": str(log),
+           "START_WAIT": "0"}
+    out = subprocess.run(["bash", str(SCRIPT), "start", "combos"], capture_output=True, text=True,
+                         env=env, timeout=120)
+    assert out.returncode == 0, out.stderr
+    assert "beyond_paper/combos.toml: from" in out.stdout and "screen.toml" not in out.stdout
+    assert sorted(p.name for p in sweeps.iterdir() if not p.name.startswith(".")) == [
+        "code", "combos", "logs"]                  # no other sweep folder made or frozen
+    assert (sweeps / "combos" / ".code").read_text().strip()
+    drivers = [line for line in log.read_text().splitlines() if "stlc.cli.main sweep" in line
+               and "--resume" in line]
+    assert len(drivers) == 1 and "combos.toml" in drivers[0]
