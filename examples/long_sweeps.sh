@@ -5,9 +5,10 @@
 #
 #   examples/long_sweeps.sh start     # seed the sweep folders from the committed results if they
 #                                     # are new, freeze the code, run every sweep in the background
-#   examples/long_sweeps.sh start combos margin   # only these sweeps (by folder): the cluster gives
-#                                     # cores in the order trials were queued, so this is how to put
-#                                     # the sweeps that decide the next step first
+#   examples/long_sweeps.sh start combos margin   # only these sweeps (by folder): the cluster hands
+#                                     # cores to the waiting trials of all its sweeps in no fixed
+#                                     # order, so this is how the sweeps that decide the next step
+#                                     # get the cores first
 #   examples/long_sweeps.sh status    # the newest progress lines of each sweep (or of those named)
 #   examples/long_sweeps.sh stop      # every running trial stops at a checkpoint; the cluster ends
 #   examples/long_sweeps.sh stop screen   # only these sweeps stop; the cluster stays for the others
@@ -16,6 +17,7 @@
 # SWEEPS (default ~/sweeps): the sweep folders (each with .code, the sha of its frozen code),
 # code/<sha>, logs/<folder>.log, and the cluster's temp dir ray/ and ray.log.
 # RAY_PORT (default 6390): the cluster's port; only the cluster this script started is stopped.
+# START_WAIT (default 15): seconds start waits before it looks for drivers that ended at once.
 set -euo pipefail
 shopt -s inherit_errexit
 repo=$(cd "$(dirname "$0")/.." && pwd)
@@ -216,5 +218,5 @@ case ${1:-} in
     "$python" examples/beyond_paper/analyse.py examples/beyond_paper/results --readme >/dev/null
     git status --short examples
     ;;
-  *) sed -n '2,18p' "$0"; exit 2 ;;
+  *) sed -n '2,20p' "$0"; exit 2 ;;
 esac
