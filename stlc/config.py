@@ -174,6 +174,10 @@ class TrainConfig:
         """Whether training needs the τd-MDP's privileged vectors (``info["privileged"]``)."""
         return self.critic_privileged or self.critic_input == "plant"
 
+    def agent_spec(self, spec: Any) -> Any:
+        """The spec the agent learns under this config: ``spec`` tightened by the margins."""
+        return spec.tightened(self.spec_margin, self.spec_time_margin)
+
     def resolved_target_entropy(self, act_dim: int) -> float:
         return float(-act_dim) if self.target_entropy is None else float(self.target_entropy)
 

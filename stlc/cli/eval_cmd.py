@@ -111,7 +111,7 @@ def _gif(ev: Any, args: argparse.Namespace) -> Path:
     i = ev.seeds.index(args.seed) if args.seed is not None else 0
     cfg = read_config(Path(args.run))
     ep = episode_of(res.trajectories[i * episodes + args.episode],
-                    ev.spec.tightened(cfg.spec_margin, cfg.spec_time_margin),   # the agent's flags
+                    cfg.agent_spec(ev.spec),   # the flags the agent read
                     cfg.d_sc, cfg.d_ca, bool(res.success[i, args.episode]))
     robot = ev.env_id == ROBOT_ID and len(ev.spec.signals) >= 2
     return animate_episode(ep, Path(args.gif), regions=regions_of(ev.spec.checked.formula) if robot else (),

@@ -51,7 +51,7 @@ class Policy:
     @property
     def agent_spec(self) -> Any:
         """The spec whose flags the agent reads: the run's spec tightened by its margins."""
-        return self.spec.tightened(self.config.spec_margin, self.config.spec_time_margin)
+        return self.config.agent_spec(self.spec)
 
     def controller(self) -> Any:
         """A :class:`~stlc.policy.controller.Controller` that builds ẑ from plant samples itself."""

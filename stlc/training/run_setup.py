@@ -56,7 +56,7 @@ def load_spec(path: str | Path) -> tuple[Any, str]:
 def check_env(factory: EnvFactory, spec: Any, config: TrainConfig) -> None:
     """Build one wrapped env now, so a mismatch is a message, not a crash mid-run."""
     try:   # the margins against this spec first: their message names the config key
-        spec.tightened(config.spec_margin, config.spec_time_margin)
+        config.agent_spec(spec)
     except ValueError as exc:
         raise UsageError(f"config: spec_time_margin = {config.spec_time_margin}: {exc}") from None
     plant = factory.make_plant(plant_options(factory.env_id, config))

@@ -31,7 +31,7 @@ def agent_spec_line(spec: Any, cfg: Any) -> str:
     """What the agent learns when the margins tighten the spec (printed at the start of a run)."""
     from stlc.syntax.printer import to_text
 
-    tight = spec.tightened(cfg.spec_margin, cfg.spec_time_margin)
+    tight = cfg.agent_spec(spec)
     return (f"the agent learns the spec with spec_margin = {cfg.spec_margin}, spec_time_margin = "
             f"{cfg.spec_time_margin}: {to_text(tight.checked.formula)}; success is judged on the spec "
             "as written")
