@@ -93,6 +93,21 @@ def test_start_with_names_starts_and_freezes_only_those(tmp_path: Path) -> None:
     assert sorted(p.name for p in sweeps.iterdir() if not p.name.startswith(".")) == [
         "code", "combos", "logs"]                  # no other sweep folder made or frozen
     assert (sweeps / "combos" / ".code").read_text().strip()
-    drivers = [line for line in log.read_text().splitlines() if "stlc.cli.main sweep" in line
-               and "--resume" in line]
+    drivers = driver_calls(log)
     assert len(drivers) == 1 and "combos.toml" in drivers[0]
+
+
+def driver_calls(log: Path, wait_s: float = 30.0) -> list[str]:
+    """The drivers the script started in the background; they may log their call after the script
+    has returned (START_WAIT=0), so wait for the first one (CI once read the log before it did)."""
+    import time
+
+    def calls() -> list[str]:
+        return [line for line in log.read_text().splitlines()
+                if "stlc.cli.main sweep" in line and "--resume" in line]
+
+    deadline = time.monotonic() + wait_s
+    while not calls() and time.monotonic() < deadline:
+        time.sleep(0.1)
+    time.sleep(1.0)  # a wrongly started second driver would log about as soon as the first
+    return calls()
