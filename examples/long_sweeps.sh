@@ -18,6 +18,9 @@
 # code/<sha>, logs/<folder>.log, and the cluster's temp dir ray/ and ray.log.
 # RAY_PORT (default 6390): the cluster's port; only the cluster this script started is stopped.
 # START_WAIT (default 15): seconds start waits before it looks for drivers that ended at once.
+# ONLY (default: every trial): with start, run only the trials that match these patterns of
+# `stlc sweep --only` (space-separated), e.g. ONLY='plant_avg_time/* */seed2' — the deciding trials
+# of a sweep first; the others stay as they are until a start without ONLY.
 set -euo pipefail
 shopt -s inherit_errexit
 repo=$(cd "$(dirname "$0")/.." && pwd)
@@ -179,8 +182,12 @@ case ${1:-} in
       file=${files[$i]} dir=${dirs[$i]} code=${codes[$i]} log=$sweeps/logs/${dirs[$i]}.log
       if driver_alive "$dir"; then echo "$file: already running"; continue; fi
       echo "=== $(date -u '+%F %T') $file from $code -> $sweeps/$dir" >>"$log"
+      only_args=() patterns=()
+      read -r -a patterns <<<"${ONLY:-}"   # (read: no glob expansion of the patterns)
+      for pattern in ${patterns[@]+"${patterns[@]}"}; do only_args+=(--only "$pattern"); done
       (cd "$sweeps" && PYTHONPATH=$code exec setsid nohup nice -n 10 "$python" -m stlc.cli.main sweep \
-        "$code/examples/$file" --out "$sweeps/$dir" --resume --address "$address") >>"$log" 2>&1 </dev/null &
+        "$code/examples/$file" --out "$sweeps/$dir" --resume --address "$address" \
+        ${only_args[@]+"${only_args[@]}"}) >>"$log" 2>&1 </dev/null &
       echo "$file: from $code; log $log"
     done
     sleep "${START_WAIT:-15}"   # then look for drivers that ended at once

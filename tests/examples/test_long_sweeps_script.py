@@ -111,3 +111,23 @@ def driver_calls(log: Path, wait_s: float = 30.0) -> list[str]:
         time.sleep(0.1)
     time.sleep(1.0)  # a wrongly started second driver would log about as soon as the first
     return calls()
+
+
+@pytest.mark.skipif(shutil.which("bash") is None or shutil.which("git") is None, reason="needs bash, git")
+def test_start_with_only_passes_each_pattern_unexpanded_to_the_driver(tmp_path: Path) -> None:
+    """ONLY='a/* */seed2' reaches `stlc sweep` as two --only patterns, not as the files a shell glob
+    of the current folder would give."""
+    import os
+
+    fake, log, sweeps = tmp_path / "python", tmp_path / "calls.log", tmp_path / "sweeps"
+    fake.write_text(FAKE_PYTHON)
+    fake.chmod(0o755)
+    (tmp_path / "plant_avg_time").mkdir()
+    (tmp_path / "plant_avg_time" / "seed0").mkdir()         # what an expanded glob would find
+    env = {**os.environ, "SWEEPS": str(sweeps), "PYTHON": str(fake), "FAKE_LOG": str(log),
+           "START_WAIT": "0", "ONLY": "plant_avg_time/*  */seed2"}
+    out = subprocess.run(["bash", str(SCRIPT), "start", "timing"], capture_output=True, text=True,
+                         env=env, timeout=120, cwd=tmp_path)
+    assert out.returncode == 0, out.stderr
+    drivers = driver_calls(log)
+    assert len(drivers) == 1 and drivers[0].endswith("--only plant_avg_time/* --only */seed2")
