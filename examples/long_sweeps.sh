@@ -37,6 +37,7 @@ sweep_table=(
   "beyond_paper/margin_small.toml      margin_small beyond_paper/results"
   "beyond_paper/timing.toml            timing   beyond_paper/results"
   "beyond_paper/stability.toml         stability beyond_paper/results"
+  "beyond_paper/delayed.toml           delayed  beyond_paper/results"
 )
 files=() dirs=() results=()   # the table's columns, index by index
 for entry in "${sweep_table[@]}"; do

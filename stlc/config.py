@@ -85,6 +85,13 @@ class TrainConfig:
     Both run the same update (tested equal) and write interchangeable checkpoints."""
     updates_per_step: int = 1
     """Gradient updates per environment step."""
+    policy_delay: int = 1
+    """The actor, α and the averaged actor step on every ``policy_delay``-th update only; the
+    critics and their targets on every update (TD3's delayed policy update, Fujimoto et al. 2018;
+    REDQ and DroQ update the critics G times per actor update).  With ``updates_per_step = 2``,
+    2 gives two critic steps and one actor step per env step: most of the early learning of two
+    updates at about 1.5 updates' cost.  Every group's Adam counts the updates (one step count,
+    as one Adam over all parameters).  Needs ``update_order = "sequential"``; 1: every update."""
     critic_privileged: bool = False
     """Asymmetric actor-critic (Pinto et al. 2018): the critics also read the simulator's privileged
     vector (plant state, its window's flags, the true delays; ``stlc.env.privileged``) of s and s',
@@ -199,6 +206,7 @@ PRESETS: dict[str, dict[str, Any]] = {
     "paper": {"hidden": 256, "buffer_size": 100_000, "batch_size": 64, "lr": 3e-4, "tau_soft": 0.01,
               "gamma": 0.99, "target_entropy": None, "alpha_init": 1.0, "beta": 100.0,
               "spec_margin": 0.0, "spec_time_margin": 0, "learning_starts": 0, "updates_per_step": 1,
+              "policy_delay": 1,
               "update_order": "joint",
               "alpha_loss": "alpha", "env_options": {}, "delay_model": "fixed",
               "n_step": 1, "alpha_min": 0.0, "reward_shaping": "none", "critic_privileged": False,
@@ -228,7 +236,7 @@ _CHOICES = {"update_order": ("joint", "sequential"), "alpha_loss": ("alpha", "lo
             "learner": ("fast", "plain"), "critic_input": ("observation", "plant")}
 
 
-_POSITIVE_INT = ("steps", "hidden", "buffer_size", "batch_size", "updates_per_step", "n_step",
+_POSITIVE_INT = ("steps", "hidden", "buffer_size", "batch_size", "updates_per_step", "policy_delay", "n_step",
                  "eval_every", "eval_episodes", "checkpoint_every", "keep_checkpoints")
 _NONNEG_INT = ("learning_starts", "d_sc", "d_ca", "d_sc_max", "d_ca_max", "threads",
                "spec_time_margin")
@@ -285,6 +293,9 @@ def validate(cfg: TrainConfig) -> TrainConfig:
     if not (math.isfinite(cfg.spec_margin) and cfg.spec_margin >= 0):
         raise UsageError(f"config: spec_margin must be a finite number >= 0 (0: the spec itself), "
                          f"got {cfg.spec_margin}")
+    if cfg.policy_delay > 1 and cfg.update_order != "sequential":
+        raise UsageError(f"config: policy_delay = {cfg.policy_delay} needs update_order = \"sequential\" "
+                         "(the joint update steps the actor and the critics as one)")
     if cfg.n_step > cfg.buffer_size:
         raise UsageError(f"config: n_step = {cfg.n_step} exceeds buffer_size = {cfg.buffer_size}")
     return cfg

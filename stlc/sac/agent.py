@@ -30,6 +30,8 @@ bounds and ``update`` normalises the stored env actions back.
 
 ``actor_average = r > 0`` keeps θ̄_π ← (1 − r)θ̄_π + rθ_π after each update (after the soft
 target update) and runs it for deterministic actions; exploration uses θ_π.
+``policy_delay = d > 1`` (sequential order only): the actor, α and θ̄_π step on every d-th update,
+the critics and their targets on every one; all groups keep the one Adam step count.
 ``critic_input = "plant"`` (BPQL) changes only what the critics read: their state input is the
 batch's ``priv``/``next_priv`` (the plant's state where the action is applied) instead of s/s'.
 
@@ -55,6 +57,8 @@ from stlc.sac.workspace import Workspace
 
 STATS = ("critic_loss", "actor_loss", "alpha_loss", "alpha", "entropy", "q")
 """Keys of the dict returned by :meth:`SACAgent.update`, each a ``(S,)`` tensor."""
+_POLICY_ROWS = [1, 2, 4]
+"""The rows of STATS that only an actor/α step computes (``policy_delay``)."""
 
 
 class SACAgent(SeedGenerators):
@@ -123,6 +127,12 @@ class SACAgent(SeedGenerators):
         self._workspace = SequentialWorkspace if self.sequential else Workspace
         self.spans = {net: self.params.block_span(net) for net in ("actor.", "critic.", "log_alpha")}
         self.updates = torch.zeros((), dtype=torch.int64, device=self.device)
+        self.policy_delay = config.policy_delay
+        if self.policy_delay > 1 and not self.sequential:
+            raise ValueError("SACAgent: policy_delay > 1 needs update_order = \"sequential\"")
+        self._policy_stats = torch.zeros(S, len(_POLICY_ROWS), dtype=dtype, device=self.device)
+        """actor loss, α loss, entropy of each seed's last actor step: what a critic-only update
+        reports (``policy_delay``; in the state, so a resumed run logs as an uninterrupted one)."""
 
         self.actor_layers = self.params.layers("actor")
         self.policy_layers = self.actor_layers if self.average is None else self.average.layers("actor_average")
@@ -146,6 +156,8 @@ class SACAgent(SeedGenerators):
             named[f"adam.exp_avg_sq.{name}"] = self.optimizer.exp_avg_sq[start:stop].view(shape)
         named["adam.step"] = self.optimizer.step_count
         named["updates"] = self.updates
+        if self.policy_delay > 1:
+            named["policy_stats"] = self._policy_stats
         return named
 
     def state_dict(self) -> dict[str, Tensor]:
@@ -260,24 +272,36 @@ class SACAgent(SeedGenerators):
             torch.sub(act, self.action_bias, out=w.act_n).div_(self.action_scale)
             w.zc_act.copy_(w.act_n[:, None])
         w.zc_pi.copy_(w.a_s_t_b)
+        policy_turn = self._policy_turn()
         if self.sequential:
-            update_sequential(self, w, stats)
+            update_sequential(self, w, stats, policy_turn)
         else:
             self._joint_step(w, stats)
         if self.log_alpha_min is not None:  # the α floor (config.alpha_min)
             self.params["log_alpha"].clamp_(min=self.log_alpha_min)
         self.target.flat.lerp_(self._critic_flat, self.tau)
-        if self.average is not None:
+        if self.average is not None and policy_turn:
             self.average.flat.lerp_(self._actor_flat, self.average_rate)
         self.updates.add_(1)
 
         # critic loss, actor loss, mean Q as sums, then every row scaled at once
         torch.sum(w.diff.square_(), dim=(1, 2), out=stats[0])
-        torch.minimum(w.q_pi0, w.q_pi1, out=w.v)
-        torch.sum(w.v.neg_().addcmul_(alpha_col, w.logp_s), dim=1, out=stats[1])
+        if policy_turn:
+            torch.minimum(w.q_pi0, w.q_pi1, out=w.v)
+            torch.sum(w.v.neg_().addcmul_(alpha_col, w.logp_s), dim=1, out=stats[1])
         torch.sum(w.q_data, dim=(1, 2), out=stats[5])
         stats.mul_(w.stat_scale)
+        if self.policy_delay > 1:  # a critic-only update reports the actor's last values
+            if policy_turn:
+                self._policy_stats.copy_(stats[_POLICY_ROWS].T)
+            else:
+                stats[_POLICY_ROWS] = self._policy_stats.T
         return dict(zip(STATS, stats.unbind(0)))
+
+    def _policy_turn(self) -> bool:
+        """Whether this update steps the actor and α: every ``policy_delay``-th (TD3's count: the
+        2nd, 4th, … of policy_delay = 2, so the actor sees critics that have just stepped)."""
+        return self.policy_delay == 1 or (int(self.updates) + 1) % self.policy_delay == 0
 
     def _fill_noise(self, w: Workspace, noise: Tensor | None) -> None:
         blocks = [w.eps, w.fresh.eps] if self.sequential else [w.eps]

@@ -123,6 +123,8 @@ class SeedLearner(nn.Module):
                                 "exp_avg_sq": torch.zeros_like(p)}
         self.cfg = config
         self.target_entropy = config.resolved_target_entropy(act_dim)
+        self.last_policy = torch.zeros(3, dtype=dtype, device=device)
+        """actor loss, α loss, entropy of the last actor step: what a critic-only update reports."""
 
     def q(self, nets: nn.ModuleList, obs: Tensor, act: Tensor, priv: Tensor | None = None) -> list[Tensor]:
         """Q_j(s, a) of each net; the critic input is [obs, act], [obs, priv, act], or [priv, act]
@@ -133,11 +135,12 @@ class SeedLearner(nn.Module):
 
     def update(self, obs: Tensor, act: Tensor, rew: Tensor, next_obs: Tensor, done: Tensor,
                eps: Tensor, discount: Tensor | None = None, priv: Tensor | None = None,
-               next_priv: Tensor | None = None) -> list[Tensor]:
+               next_priv: Tensor | None = None, policy_turn: bool = True) -> list[Tensor]:
         """One SAC step on this seed's batch (act normalised to [−1, 1]); the :data:`STATS` values.
 
         ``discount``: γ^k per row of n-step returns (None: one step, γ).  ``priv``/``next_priv``:
-        the privileged critic's extra inputs at s and s' (the actor never sees them)."""
+        the privileged critic's extra inputs at s and s' (the actor never sees them).
+        ``policy_turn`` False (``policy_delay``): the critics step, the actor and α do not."""
         cfg, B, sequential = self.cfg, obs.shape[0], self.cfg.update_order == "sequential"
         alpha = self.log_alpha.exp().detach()
         with torch.no_grad():
@@ -147,13 +150,19 @@ class SeedLearner(nn.Module):
             y = rew + gamma * (1.0 - done) * v_next
         q = self.q(self.critics, obs, act, priv)
         critic_loss = F.mse_loss(q[0], y) + F.mse_loss(q[1], y)
+        q_mean = (q[0].mean() + q[1].mean()) / 2
         if sequential:
             adam_step(self.opts["critic"], critic_loss)
+        if not policy_turn:  # policy_delay: the critics' step only, the actor's last values
+            self._soft_updates(policy_turn=False)
+            return [t.detach() for t in (critic_loss, self.last_policy[0], self.last_policy[1], alpha,
+                                         self.last_policy[2], q_mean)]
 
         a_pi, logp = sample(self.actor, obs, eps[:B])
         with frozen(self.critics):
             actor_loss = (alpha * logp - torch.minimum(*self.q(self.critics, obs, a_pi, priv))).mean()
         if sequential:
+            self._count_like_the_critics("actor")
             adam_step(self.opts["actor"], actor_loss)
             with torch.no_grad():
                 _, logp = sample(self.actor, obs, eps[2 * B:3 * B])
@@ -162,6 +171,7 @@ class SeedLearner(nn.Module):
         scale = self.log_alpha.exp() if cfg.alpha_loss == "alpha" else self.log_alpha
         alpha_loss = scale * gap
         if sequential:
+            self._count_like_the_critics("alpha")
             adam_step(self.opts["alpha"], alpha_loss)
         else:  # the critic graph holds no actor weights and the actor graph no critic weights
             for opt in self.opts.values():
@@ -170,17 +180,32 @@ class SeedLearner(nn.Module):
             for opt in self.opts.values():
                 opt.step()
 
+        self._soft_updates(policy_turn=True)
         with torch.no_grad():
-            if cfg.alpha_min > 0:  # the α floor: log α ≥ log alpha_min after the step
-                self.log_alpha.clamp_(min=math.log(cfg.alpha_min))
-            for target, critic in zip(self.targets, self.critics):
-                for tp, p in zip(target.parameters(), critic.parameters()):
-                    tp.lerp_(p, cfg.tau_soft)
-            if self.average is not None:
-                for ap, p in zip(self.average.parameters(), self.actor.parameters()):
-                    ap.lerp_(p, cfg.actor_average)
-        q_mean = (q[0].mean() + q[1].mean()) / 2
+            self.last_policy.copy_(torch.stack([actor_loss, alpha_loss, -logp.mean()]))
         return [t.detach() for t in (critic_loss, actor_loss, alpha_loss, alpha, -logp.mean(), q_mean)]
+
+    @torch.no_grad()
+    def _soft_updates(self, policy_turn: bool) -> None:
+        """After the steps: the α floor, the target critics, the averaged actor (with the actor)."""
+        cfg = self.cfg
+        if cfg.alpha_min > 0:  # the α floor: log α ≥ log alpha_min after the step
+            self.log_alpha.clamp_(min=math.log(cfg.alpha_min))
+        for target, critic in zip(self.targets, self.critics):
+            for tp, p in zip(target.parameters(), critic.parameters()):
+                tp.lerp_(p, cfg.tau_soft)
+        if self.average is not None and policy_turn:
+            for ap, p in zip(self.average.parameters(), self.actor.parameters()):
+                ap.lerp_(p, cfg.actor_average)
+
+    def _count_like_the_critics(self, group: str) -> None:
+        """``policy_delay``: the actor's and α's Adam count every update, as the critics' (one step
+        count, as the fast learner's single Adam): set to the critics' count before their step."""
+        if self.cfg.policy_delay == 1:
+            return
+        count = next(iter(self.opts["critic"].state.values()))["step"]
+        for state in self.opts[group].state.values():
+            state["step"].copy_(count - 1)
 
 
 class PlainSAC(SeedGenerators):
@@ -252,9 +277,11 @@ class PlainSAC(SeedGenerators):
         for name in [n for n in slots if not n.startswith(("critic_target", "actor_average"))]:
             for moment in ("exp_avg", "exp_avg_sq"):
                 slots[f"adam.{moment}.{name}"] = [self._adam_state(p)[moment] for p in slots[name]]
-        slots["adam.step"] = [st["step"] for ln in self.learners for opt in ln.opts.values()
-                              for st in opt.state.values()]
+        slots["adam.step"] = [st["step"] for ln in self.learners for group in ("critic", "actor", "alpha")
+                              for st in ln.opts[group].state.values()]  # the critics' count first
         slots["updates"] = [self.updates]
+        if self.config.policy_delay > 1:
+            slots["policy_stats"] = [ln.last_policy for ln in self.learners]
         return slots
 
     def _adam_state(self, p: Tensor) -> dict[str, Tensor]:
@@ -333,11 +360,14 @@ class PlainSAC(SeedGenerators):
                              f"the batch {'has none' if priv is None else 'has some'}")
         B, blocks = obs.shape[1], ((2, 1) if self.config.update_order == "sequential" else (2,))
         act = (act - self.action_bias) / self.action_scale
+        delay = self.config.policy_delay
+        policy_turn = delay == 1 or (int(self.updates) + 1) % delay == 0  # as SACAgent._policy_turn
         stats = []
         with torch.enable_grad():
             for s, (learner, gen) in enumerate(zip(self.learners, self.generators)):
                 eps = self._normal(gen, *(n * B for n in blocks)) if noise is None else noise[s].to(obs)
                 rows = [None if t is None else t[s] for t in (discount, priv, next_priv)]
-                stats.append(learner.update(obs[s], act[s], rew[s], next_obs[s], done[s], eps, *rows))
+                stats.append(learner.update(obs[s], act[s], rew[s], next_obs[s], done[s], eps, *rows,
+                                            policy_turn=policy_turn))
         self.updates.add_(1)
         return {k: torch.stack(v) for k, v in zip(STATS, zip(*stats))}

@@ -43,8 +43,9 @@ class SequentialWorkspace(Workspace):
         self.fresh = SquashedSample(self.actor_fresh.out_t, A, self.logp_const)
 
 
-def update_sequential(agent: Any, w: SequentialWorkspace, stats: Tensor) -> None:
-    """The three steps, after ``agent.update`` has sampled [s ; s'], built y and the critic inputs."""
+def update_sequential(agent: Any, w: SequentialWorkspace, stats: Tensor, policy_turn: bool = True) -> None:
+    """The three steps, after ``agent.update`` has sampled [s ; s'], built y and the critic inputs;
+    without ``policy_turn`` (``policy_delay``) the critic's step only."""
     B, opt, grads = w.x_s.shape[1], agent.optimizer, agent.grads.flat
     opt.tick()
     # (1) critic at θ_Q,t on (s, a): dJ_Q/dQ = 2(Q − y)/B
@@ -53,6 +54,8 @@ def update_sequential(agent: Any, w: SequentialWorkspace, stats: Tensor) -> None
     torch.mul(w.diff, 2.0 / B, out=w.dq_data)
     w.critic_data.backward(w.dq_data_t)
     opt.apply(grads, *agent.spans["critic."])
+    if not policy_turn:
+        return
     # (2) actor against θ_Q,t+1 on (s, ã): −1/B on the smaller critic (ties: Q_1)
     w.critic_pi.forward()
     torch.le(w.q_pi0, w.q_pi1, out=w.first)

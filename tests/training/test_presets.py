@@ -27,7 +27,7 @@ def test_the_paper_preset_is_the_paper_s_text() -> None:
     assert {k: getattr(paper, k) for k in ALGORITHM} == dict(
         hidden=256, buffer_size=100_000, batch_size=64, lr=3e-4, tau_soft=0.01, gamma=0.99,
         target_entropy=None, alpha_init=1.0, alpha_min=0.0, beta=100.0, reward_shaping="none",
-        learning_starts=0, update_order="joint", alpha_loss="alpha", updates_per_step=1,
+        learning_starts=0, update_order="joint", alpha_loss="alpha", updates_per_step=1, policy_delay=1,
         critic_layernorm=False, critic_privileged=False, actor_average=0.0,
         critic_input="observation", n_step=1, delay_model="fixed", env_options={},
         preprocess=True, past_actions=True, spec_margin=0.0, spec_time_margin=0)

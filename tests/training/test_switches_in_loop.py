@@ -1,5 +1,5 @@
 """Each candidate switch of the config (n_step, alpha_min, reward_shaping, critic_privileged,
-critic_layernorm, critic_input, actor_average, spec_margin) end to end in the real loop: it trains, and train(n) + resume(n) == train(2n).
+critic_layernorm, critic_input, actor_average, spec_margin, policy_delay) end to end in the real loop: it trains, and train(n) + resume(n) == train(2n).
 
 The robot runs a shrunk paper spec (T = 12 steps, lock-step vector env); BandEnv (the serial
 path, episodes of 10 steps) checks the switches that do not need a spec.
@@ -44,6 +44,10 @@ SWITCHES: dict[str, dict[str, Any]] = {
     "critic_input_plant_step_delays": {"critic_input": "plant", "delay_model": "step", "n_step": 2},
     "critic_input_plant_episode_delays": {"critic_input": "plant", "delay_model": "episode"},
     "spec_margin": {"spec_margin": 0.2, "spec_time_margin": 1, "critic_input": "plant"},
+    "policy_delay": {"policy_delay": 2, "updates_per_step": 2, "update_order": "sequential",
+                     "critic_input": "plant", "actor_average": 0.05},
+    "policy_delay_plain": {"policy_delay": 3, "updates_per_step": 2, "update_order": "sequential",
+                           "learner": "plain"},
 }
 BAND_SWITCHES = ("n_step", "n_step_plain_sequential", "alpha_min", "critic_layernorm")
 
