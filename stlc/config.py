@@ -60,6 +60,14 @@ class TrainConfig:
     (``stlc.check.tighten``), so an event may come up to k steps late and the spec as written still
     holds — a robot that loops between regions just inside the window's period fails once its loop
     slows.  Like ``spec_margin``: agent's flags and reward only; 0: the spec itself (the paper)."""
+    spec_margin_mode: str = "replace"
+    """How the agent learns the margins.  ``replace``: the tightened spec instead of the spec (a
+    window that holds the spec without the room earns nothing).  ``bonus``: both — the flags of the
+    spec and of its tightening in ẑ (the fragment spec outer(φ ∧ φ')), and the reward the mean of
+    their two R_z: a window that holds the spec earns half, one that also keeps the room all of it.
+    Learned policies skim the spec's edge (measured near misses of 0.00006–0.05 m); ``replace`` with
+    m = 0.2 slowed the first success badly, ``bonus`` pays for room without withholding the reward
+    of the spec itself.  Inert while both margins are 0."""
     reward_shaping: str = "none"
     """``none``: the STL reward R_z alone (the paper).  ``robustness``: potential-based shaping
     (Ng, Harada & Russell 1999) r + γΦ(z') − Φ(z), Φ = shaping_scale·clip(ρ(x^τ, φ)/shaping_rho_scale,
@@ -183,7 +191,7 @@ class TrainConfig:
 
     def agent_spec(self, spec: Any) -> Any:
         """The spec the agent learns under this config: ``spec`` tightened by the margins."""
-        return spec.tightened(self.spec_margin, self.spec_time_margin)
+        return spec.tightened(self.spec_margin, self.spec_time_margin, self.spec_margin_mode)
 
     def resolved_target_entropy(self, act_dim: int) -> float:
         return float(-act_dim) if self.target_entropy is None else float(self.target_entropy)
@@ -205,7 +213,8 @@ key by key instead of replacing them."""
 PRESETS: dict[str, dict[str, Any]] = {
     "paper": {"hidden": 256, "buffer_size": 100_000, "batch_size": 64, "lr": 3e-4, "tau_soft": 0.01,
               "gamma": 0.99, "target_entropy": None, "alpha_init": 1.0, "beta": 100.0,
-              "spec_margin": 0.0, "spec_time_margin": 0, "learning_starts": 0, "updates_per_step": 1,
+              "spec_margin": 0.0, "spec_time_margin": 0, "spec_margin_mode": "replace",
+              "learning_starts": 0, "updates_per_step": 1,
               "policy_delay": 1,
               "update_order": "joint",
               "alpha_loss": "alpha", "env_options": {}, "delay_model": "fixed",
@@ -233,7 +242,8 @@ both run the same update) and the shaping's sizes (inert while a preset's ``rewa
 ``none``)."""
 _CHOICES = {"update_order": ("joint", "sequential"), "alpha_loss": ("alpha", "log_alpha"),
             "delay_model": ("fixed", "episode", "step"), "reward_shaping": ("none", "robustness"),
-            "learner": ("fast", "plain"), "critic_input": ("observation", "plant")}
+            "learner": ("fast", "plain"), "critic_input": ("observation", "plant"),
+            "spec_margin_mode": ("replace", "bonus")}
 
 
 _POSITIVE_INT = ("steps", "hidden", "buffer_size", "batch_size", "updates_per_step", "policy_delay", "n_step",

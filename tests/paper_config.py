@@ -24,7 +24,8 @@ OTHER_DEFAULTS = dict(
     learning_starts=500, update_order="sequential", alpha_loss="log_alpha", updates_per_step=2, policy_delay=2,
     critic_layernorm=True, actor_average=0.001, critic_input="plant", n_step=4,
     delay_model="step", env_options={"wrap_angle": True, "other": 1}, critic_privileged=True,
-    preprocess=False, past_actions=False, spec_margin=0.2, spec_time_margin=3)
+    preprocess=False, past_actions=False, spec_margin=0.2, spec_time_margin=3,
+    spec_margin_mode="bonus")
 """A different value of every algorithm field: what a future default might be."""
 
 

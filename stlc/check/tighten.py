@@ -79,6 +79,14 @@ def tighten_time(checked: CheckedSpec, steps: int) -> CheckedSpec:
     return _with_formula(checked, replace(outer, operand=_replace_leaves(frag.inner, retimed)))
 
 
+def with_room_bonus(checked: CheckedSpec, tightened: CheckedSpec) -> CheckedSpec:
+    """The fragment spec outer(φ ∧ φ'), φ' the inner formula of ``tightened`` (``spec_margin_mode =
+    "bonus"``): its sub-formulae are those of φ and of φ', so its flags tell the agent both how the
+    window stands on the spec and how on its tightening (the two halves of the bonus reward)."""
+    outer, frag, tight = checked.formula, checked.require_fragment(), tightened.require_fragment()
+    return _with_formula(checked, replace(outer, operand=And(frag.inner, tight.inner)))
+
+
 def _with_formula(checked: CheckedSpec, formula: Node) -> CheckedSpec:
     fragment: Fragment | None = None
     if checked.fragment is not None:

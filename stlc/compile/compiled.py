@@ -113,6 +113,7 @@ class CompiledSpec:
             raise ValueError(f"checker horizon {checked.horizon} differs from hrz = {own}")
         self.checked = checked
         self._tightened: dict[tuple[float, int], CompiledSpec] = {}
+        self._bonus: dict[tuple[float, int], CompiledSpec] = {}
         self.signals: tuple[str, ...] = tuple(checked.signals)
         self.horizon: int = int(checked.horizon)
         self.jobs, self.fragment = plan_jobs(checked)
@@ -171,18 +172,26 @@ class CompiledSpec:
         self.checked.require_fragment()
         return self._eval.reward(windows, beta)
 
-    def tightened(self, margin: float = 0.0, time_margin: int = 0) -> "CompiledSpec":
+    def tightened(self, margin: float = 0.0, time_margin: int = 0, mode: str = "replace") -> "CompiledSpec":
         """This spec with every predicate asked to hold with room ``margin`` (ρ' = ρ − margin) and,
         for a fragment spec, every sub-formula with ``time_margin`` steps of slack
-        (:mod:`stlc.check.tighten`); compiled once per pair, and (0, 0) gives this spec back."""
-        from stlc.check.tighten import check_margin, check_steps, tighten, tighten_time
+        (:mod:`stlc.check.tighten`); compiled once per pair, and (0, 0) gives this spec back.
+        ``mode = "bonus"``: the fragment spec outer(φ ∧ φ') instead, whose flags are those of the spec
+        and of its tightening (``spec_margin_mode``)."""
+        from stlc.check.tighten import check_margin, check_steps, tighten, tighten_time, with_room_bonus
 
+        if mode not in ("replace", "bonus"):
+            raise ValueError(f"the margin mode must be 'replace' or 'bonus', got {mode!r}")
         key = (check_margin(margin), check_steps(time_margin))
         if key == (0, 0):
             return self
         if key not in self._tightened:
             self._tightened[key] = CompiledSpec(tighten_time(tighten(self.checked, key[0]), key[1]))
-        return self._tightened[key]
+        if mode == "replace":
+            return self._tightened[key]
+        if key not in self._bonus:
+            self._bonus[key] = CompiledSpec(with_room_bonus(self.checked, self._tightened[key].checked))
+        return self._bonus[key]
 
     def flag_tracker(self, batch_size: int, dtype: Any = np.float64) -> Any:
         """An online :class:`~stlc.compile.tracker.FlagTracker` for ``batch_size`` streams."""

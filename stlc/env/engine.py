@@ -77,7 +77,7 @@ class TauDEngine:
                  d_sc: Any, d_ca: Any, d_sc_max: Any, d_ca_max: Any, *, preprocess: bool = True,
                  past_actions: bool = True, beta: float = 100.0, obs_scale: ObsScale = None,
                  idle_action: Any = None, delay_model: Any = None, spec_margin: float = 0.0,
-                 spec_time_margin: int = 0) -> None:
+                 spec_time_margin: int = 0, spec_margin_mode: str = "replace") -> None:
         self.spec = spec = as_compiled_spec(spec)
         fragment = spec.checked.require_fragment()          # SpecFragmentError: the checker's reasons
         self.signals: tuple[str, ...] = tuple(spec.signals)
@@ -93,21 +93,26 @@ class TauDEngine:
         self.low, self.high = action_space.low.astype(np.float64), action_space.high.astype(np.float64)
         shift, inv_scale = parse_obs_scale(obs_scale, n_x)
         self.T, n_u = int(spec.horizon), int(action_space.shape[0])
-        self.state = ExtendedState(n_envs, n_x, n_u, fragment.tau, bounds.d, fragment.M,
+        # The agent's flags and reward come from the spec tightened by the margins (stlc.check.tighten);
+        # success and ρ in the outcome are judged on the spec as written.
+        # "bonus": flags of the spec and of its tightening, the reward half of each one's R_z.
+        self.agent_spec = spec.tightened(spec_margin, spec_time_margin, spec_margin_mode)
+        self.tracker = self.agent_spec.flag_tracker(n_envs)
+        self._reward_trackers = ([spec.flag_tracker(n_envs), spec.tightened(spec_margin, spec_time_margin)
+                                  .flag_tracker(n_envs)] if self.agent_spec is not spec
+                                 and spec_margin_mode == "bonus" else [])
+        M = int(self.agent_spec.M)          # the agent's flags: 2M with spec_margin_mode = "bonus"
+        self.state = ExtendedState(n_envs, n_x, n_u, fragment.tau, bounds.d, M,
                                    preprocess=self.preprocess, past_actions=bool(past_actions),
                                    shift=shift, inv_scale=inv_scale)
         self.delays = DelaySchedule(bounds, model, n_envs)
         self._per_step = model is not None
         self.line = DelayLine(n_envs, n_u, bounds.d, self.idle)
-        # The agent's flags and reward come from the spec tightened by the margins (stlc.check.tighten);
-        # success and ρ in the outcome are judged on the spec as written.
-        self.agent_spec = spec.tightened(spec_margin, spec_time_margin)
-        self.tracker = self.agent_spec.flag_tracker(n_envs)
         self.trajectory = np.zeros((n_envs, self.T + 1, n_x))
         low, high = self.state.bounds(self.low, self.high)
         self.observation_space = spaces.Box(low.astype(np.float32), high.astype(np.float32), dtype=np.float32)
         self._a = np.zeros((n_envs, n_u))
-        self._flags = np.zeros((n_envs, fragment.M))
+        self._flags = np.zeros((n_envs, M))
         self.k = 0
         self._begun = False
 
@@ -140,6 +145,8 @@ class TauDEngine:
         x0 = self._check_state(x0, 0)
         self.trajectory[:, 0] = x0
         flags = self.tracker.reset(x0)
+        for tracker in self._reward_trackers:
+            tracker.reset(x0)
         self.state.reset(x0, flags if self.preprocess else None, self.idle)
         self.delays.reset()
         self.line.reset(None if self._per_step else self.delays.total)
@@ -166,6 +173,10 @@ class TauDEngine:
         flags = self.tracker.update(x, out=self._flags)
         self.state.push(x, self._a, flags if self.preprocess else None)
         self.k += 1
+        if self._reward_trackers:
+            for tracker in self._reward_trackers:
+                tracker.update(x)
+            return 0.5 * sum(np.asarray(t.reward(self.beta), dtype=np.float64) for t in self._reward_trackers)
         return np.asarray(self.tracker.reward(self.beta), dtype=np.float64)
 
     def write(self, out: np.ndarray) -> np.ndarray:

@@ -52,26 +52,30 @@ class TauDMDP(gymnasium.Wrapper, gymnasium.utils.RecordConstructorArgs):
     ``spec_margin`` m > 0 gives the agent the flags and reward of the spec tightened by m (every
     predicate must hold with room m, :mod:`stlc.check.tighten`), ``spec_time_margin`` k > 0 those of
     the spec whose sub-formulae leave k steps of slack in time, while ``info["robustness"]`` and
-    ``info["is_success"]`` still judge the spec as written.
+    ``info["is_success"]`` still judge the spec as written.  ``spec_margin_mode = "bonus"`` keeps the
+    spec beside its tightening: the flags of both in the state, half of each one's R_z as reward.
     """
 
     def __init__(self, env: gymnasium.Env, spec: Any, d_sc: Any, d_ca: Any, d_sc_max: int,
                  d_ca_max: int, preprocess: bool = True, past_actions: bool = True,
                  beta: float = 100.0, obs_scale: ObsScale = None, idle_action: Any = None,
                  delay_model: Any = None, shaping: Any = None, privileged: bool = False,
-                 spec_margin: float = 0.0, spec_time_margin: int = 0) -> None:
+                 spec_margin: float = 0.0, spec_time_margin: int = 0,
+                 spec_margin_mode: str = "replace") -> None:
         gymnasium.utils.RecordConstructorArgs.__init__(
             self, spec=spec, d_sc=d_sc, d_ca=d_ca, d_sc_max=d_sc_max, d_ca_max=d_ca_max,
             preprocess=preprocess, past_actions=past_actions, beta=beta, obs_scale=obs_scale,
             idle_action=idle_action, delay_model=delay_model,
             shaping=shaping, privileged=privileged,
-            spec_margin=spec_margin, spec_time_margin=spec_time_margin)  # gymnasium re-makes it from these
+            spec_margin=spec_margin, spec_time_margin=spec_time_margin,
+            spec_margin_mode=spec_margin_mode)  # gymnasium re-makes it from these
         gymnasium.Wrapper.__init__(self, env)
         obs_space, act_space = require_boxes(env.observation_space, env.action_space)
         self.engine = TauDEngine(spec, 1, obs_space.shape[0], act_space, d_sc, d_ca, d_sc_max, d_ca_max,
                                  preprocess=preprocess, past_actions=past_actions, beta=beta,
                                  obs_scale=obs_scale, idle_action=idle_action, delay_model=delay_model,
-                                 spec_margin=spec_margin, spec_time_margin=spec_time_margin)
+                                 spec_margin=spec_margin, spec_time_margin=spec_time_margin,
+                                 spec_margin_mode=spec_margin_mode)
         self.compiled_spec = self.engine.spec
         self.observation_space = self.engine.observation_space
         self._per_step_delays = self.engine.delays.model is not None

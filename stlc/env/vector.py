@@ -69,14 +69,16 @@ class TauDMDPVectorEnv(VectorEnv):
                  beta: float = 100.0, obs_scale: ObsScale = None, idle_action: Any = None,
                  delay_model: Any = None, autoreset_mode: str | AutoresetMode = AutoresetMode.NEXT_STEP,
                  copy: bool = True, shaping: Any = None, privileged: bool = False,
-                 spec_margin: float = 0.0, spec_time_margin: int = 0) -> None:
+                 spec_margin: float = 0.0, spec_time_margin: int = 0,
+                 spec_margin_mode: str = "replace") -> None:
         obs_space, act_space = require_boxes(plant.observation_space, plant.action_space)
         self.plant, self.num_envs, self.copy = plant, int(plant.num_envs), bool(copy)
         self.engine = TauDEngine(spec, self.num_envs, obs_space.shape[0], act_space,
                                  d_sc, d_ca, d_sc_max, d_ca_max, preprocess=preprocess,
                                  past_actions=past_actions, beta=beta, obs_scale=obs_scale,
                                  idle_action=idle_action, delay_model=delay_model,
-                                 spec_margin=spec_margin, spec_time_margin=spec_time_margin)
+                                 spec_margin=spec_margin, spec_time_margin=spec_time_margin,
+                                 spec_margin_mode=spec_margin_mode)
         self.compiled_spec = self.engine.spec
         self.autoreset_mode = AutoresetMode(autoreset_mode)
         self.metadata = {"autoreset_mode": self.autoreset_mode}

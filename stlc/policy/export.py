@@ -104,7 +104,8 @@ def _docstring(policy: Any) -> str:
             f"state:       {'flags (preprocessed)' if cfg.preprocess else 'raw window'}, "
             f"{'with' if cfg.past_actions else 'without'} past actions; obs_scale = "
             f"{policy.obs_scale}\n"
-            + (f"flags:       of the spec tightened by spec_margin = {cfg.spec_margin}, spec_time_margin = "
+            + (f"flags:       of the spec {'and of the spec ' if cfg.spec_margin_mode == 'bonus' else ''}"
+               f"tightened by spec_margin = {cfg.spec_margin}, spec_time_margin = "
                f"{cfg.spec_time_margin} (room in space and\n             in time); robustness() and "
                "satisfied() judge the spec as written\n"
                if cfg.spec_margin or cfg.spec_time_margin else "") + "\n"
@@ -136,13 +137,15 @@ def _constants(w: Writer, policy: Any) -> None:
         w.writeline(f"{name} = {value!r}")
     for name, value in (("STEP", policy.step), ("SEED", policy.seed), ("D_SC", cfg.d_sc),
                         ("D_CA", cfg.d_ca), ("D_SC_MAX", cfg.d_sc_max), ("D_CA_MAX", cfg.d_ca_max),
-                        ("TAU", frag.tau), ("M", len(frag.kinds)), ("HORIZON", spec.horizon),
+                        ("TAU", frag.tau), ("M", len(policy.agent_spec.fragment.kinds)),  # the agent's flags
+                        ("HORIZON", spec.horizon),
                         ("OBS_DIM", policy.obs_dim), ("ACT_DIM", policy.act_dim)):
         w.writeline(f"{name} = {int(value)}")
     w.writeline(f"PREPROCESS = {bool(cfg.preprocess)}")
     w.writeline(f"PAST_ACTIONS = {bool(cfg.past_actions)}")
     w.writeline(f"SPEC_MARGIN = {float(cfg.spec_margin)!r}")
     w.writeline(f"SPEC_TIME_MARGIN = {int(cfg.spec_time_margin)}")
+    w.writeline(f"SPEC_MARGIN_MODE = {str(cfg.spec_margin_mode)!r}")
     w.writeline(f"OBS_SCALE = {_obs_scale(policy.obs_scale)}")
     w.writeline(f"ACTION_LOW = {_floats(policy.actor.low)}")
     w.writeline(f"ACTION_HIGH = {_floats(policy.actor.high)}")

@@ -181,7 +181,8 @@ class VectorEnvs:
                                past_actions=config.past_actions, beta=config.beta,
                                obs_scale=obs_scale, autoreset_mode="Disabled", shaping=shaping,
                                privileged=privileged, spec_margin=config.spec_margin,
-                               spec_time_margin=config.spec_time_margin)
+                               spec_time_margin=config.spec_time_margin,
+                               spec_margin_mode=config.spec_margin_mode)
         return cls(vec, config.reset_options)
 
     def reset(self, seeds: Sequence[int], mask: np.ndarray | None = None) -> np.ndarray:

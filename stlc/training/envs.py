@@ -112,7 +112,7 @@ def wrap(plant: Any, spec: Any, config: TrainConfig, obs_scale: Any) -> Any:
                    preprocess=config.preprocess, past_actions=config.past_actions,
                    beta=config.beta, obs_scale=obs_scale, shaping=shaping_of(config),
                    privileged=config.wants_privileged(), spec_margin=config.spec_margin,
-                   spec_time_margin=config.spec_time_margin)
+                   spec_time_margin=config.spec_time_margin, spec_margin_mode=config.spec_margin_mode)
 
 
 def batch_factory(env_factory: Any, spec: Any, config: TrainConfig) -> BatchFactory:

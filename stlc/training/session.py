@@ -32,9 +32,11 @@ def agent_spec_line(spec: Any, cfg: Any) -> str:
     from stlc.syntax.printer import to_text
 
     tight = cfg.agent_spec(spec)
+    how = ("beside the spec (half the reward for each; flags of both)" if cfg.spec_margin_mode == "bonus"
+           else "instead of the spec")
     return (f"the agent learns the spec with spec_margin = {cfg.spec_margin}, spec_time_margin = "
-            f"{cfg.spec_time_margin}: {to_text(tight.checked.formula)}; success is judged on the spec "
-            "as written")
+            f"{cfg.spec_time_margin} {how}: {to_text(tight.checked.formula)}; success is judged on the "
+            "spec as written")
 
 class Session:
     """Agent, buffer, envs and counters of one run, opened fresh or from a checkpoint."""

@@ -138,3 +138,61 @@ def test_a_time_margin_the_spec_cannot_take_is_a_config_error_naming_the_key():
                                          r"its interval \[0,4\] leaves at most 4 steps of slack"):
         check_env(EnvFactory(), spec, cfg)
     check_env(EnvFactory(), spec, cfg.replace(spec_time_margin=4))
+
+
+def test_bonus_mode_reward_is_half_of_each_and_flags_are_both_against_the_reference():
+    """``spec_margin_mode = "bonus"``: R = ½(−exp(−β·1(ρ > 0)) − exp(−β·1(ρ > m))) and ẑ holds the
+    flags of every φ_i as written, then those of φ_i with room m (Definition 2 by the reference)."""
+    spec = stlc.loads(REACHABLE_ROBOT)
+    frag = spec.checked.fragment
+    rec = RecordStates(TwoWheeledRobot())
+    env = TauDMDP(rec, spec, d_sc=1, d_ca=1, d_sc_max=1, d_ca_max=1, beta=2.0, spec_margin=MARGIN,
+                  spec_margin_mode="bonus")
+    M = frag.M
+    assert env.engine.agent_spec.M == 2 * M
+    seen = set()
+    for seed in range(8):
+        obs, _ = env.reset(seed=seed)
+        rng = np.random.default_rng(seed)
+        for k in range(spec.horizon):
+            a = toward(k) if seed % 2 else rng.uniform(-1, 1, 2)
+            obs, r, term, trunc, info = env.step(a)
+            w = window(rec.states, k + 1, spec.tau).tolist()
+            rho = ref.rho(frag.inner, w, 0)
+            assert r == pytest.approx(0.5 * (-math.exp(-2.0 * (rho > 0)) - math.exp(-2.0 * (rho > MARGIN))),
+                                      abs=1e-12)
+            flags = [reference_flag(s, w, 0.0) for s in frag.subformulas]
+            flags += [reference_flag(s, w, MARGIN) for s in frag.subformulas]
+            np.testing.assert_allclose(obs[3:3 + 2 * M], flags, atol=1e-7)
+            seen.add(round(r, 9))
+        traj = np.array(rec.states)
+        assert info["is_success"] == bool(spec.satisfied(traj))            # the spec as written
+    assert len(seen) == 3                         # neither, the spec only, the spec with room
+
+
+def test_bonus_mode_vector_env_equals_the_single_wrapper_and_zero_margins_are_the_spec():
+    spec = stlc.loads(REACHABLE_ROBOT)
+    kw = dict(d_sc=1, d_ca=1, d_sc_max=1, d_ca_max=1, spec_margin=MARGIN, spec_time_margin=1,
+              spec_margin_mode="bonus")
+    single = TauDMDP(TwoWheeledRobot(), spec, **kw)
+    vec = TauDMDPVectorEnv(TwoWheeledRobotBatch(1), spec, autoreset_mode="Disabled", **kw)
+    o1, _ = single.reset(seed=3)
+    o2, _ = vec.reset(seed=[3])
+    for k in range(spec.horizon):
+        o1, r1, *_ = single.step(toward(k))
+        o2, r2, *_ = vec.step(toward(k)[None])
+        np.testing.assert_array_equal(o1, o2[0])
+        assert r1 == r2[0]
+    plain = TauDMDP(TwoWheeledRobot(), spec, d_sc=1, d_ca=1, d_sc_max=1, d_ca_max=1, spec_margin_mode="bonus")
+    assert plain.engine.agent_spec is spec and plain.observation_space == TauDMDP(
+        TwoWheeledRobot(), spec, d_sc=1, d_ca=1, d_sc_max=1, d_ca_max=1).observation_space
+
+
+def test_an_unknown_margin_mode_is_refused():
+    from stlc.config import TrainConfig
+    from stlc.errors import UsageError
+
+    with pytest.raises(UsageError, match="spec_margin_mode must be one of replace, bonus; got 'both'"):
+        TrainConfig().replace(spec_margin_mode="both")
+    with pytest.raises(ValueError, match="the margin mode must be 'replace' or 'bonus', got 'both'"):
+        stlc.loads(REACHABLE_ROBOT).tightened(0.1, 0, "both")

@@ -30,7 +30,8 @@ def test_the_paper_preset_is_the_paper_s_text() -> None:
         learning_starts=0, update_order="joint", alpha_loss="alpha", updates_per_step=1, policy_delay=1,
         critic_layernorm=False, critic_privileged=False, actor_average=0.0,
         critic_input="observation", n_step=1, delay_model="fixed", env_options={},
-        preprocess=True, past_actions=True, spec_margin=0.0, spec_time_margin=0)
+        preprocess=True, past_actions=True, spec_margin=0.0, spec_time_margin=0,
+        spec_margin_mode="replace")
     assert all(getattr(paper, k) != v for k, v in OTHER_DEFAULTS.items())
 
 

@@ -1,5 +1,5 @@
 """Each candidate switch of the config (n_step, alpha_min, reward_shaping, critic_privileged,
-critic_layernorm, critic_input, actor_average, spec_margin, policy_delay) end to end in the real loop: it trains, and train(n) + resume(n) == train(2n).
+critic_layernorm, critic_input, actor_average, spec_margin and its bonus mode, policy_delay) end to end in the real loop: it trains, and train(n) + resume(n) == train(2n).
 
 The robot runs a shrunk paper spec (T = 12 steps, lock-step vector env); BandEnv (the serial
 path, episodes of 10 steps) checks the switches that do not need a spec.
@@ -44,6 +44,8 @@ SWITCHES: dict[str, dict[str, Any]] = {
     "critic_input_plant_step_delays": {"critic_input": "plant", "delay_model": "step", "n_step": 2},
     "critic_input_plant_episode_delays": {"critic_input": "plant", "delay_model": "episode"},
     "spec_margin": {"spec_margin": 0.2, "spec_time_margin": 1, "critic_input": "plant"},
+    "spec_margin_bonus": {"spec_margin": 0.2, "spec_time_margin": 1, "spec_margin_mode": "bonus",
+                          "critic_input": "plant"},
     "policy_delay": {"policy_delay": 2, "updates_per_step": 2, "update_order": "sequential",
                      "critic_input": "plant", "actor_average": 0.05},
     "policy_delay_plain": {"policy_delay": 3, "updates_per_step": 2, "update_order": "sequential",
@@ -150,7 +152,12 @@ def test_a_run_with_margins_says_what_the_agent_learns(tmp_path: Path, capsys: p
     cfg = CFG.replace(steps=24, spec_margin=0.25, spec_time_margin=1)
     train(EnvFactory(), stlc.loads(SPEC), cfg, tmp_path / "r", seeds=[0], progress="log")
     err = capsys.readouterr().err
-    assert "the agent learns the spec with spec_margin = 0.25, spec_time_margin = 1: G[0,10] (F[1,2]" in err
+    assert ("the agent learns the spec with spec_margin = 0.25, spec_time_margin = 1 instead of the spec: "
+            "G[0,10] (F[1,2]") in err
     assert "success is judged on the spec as written" in err
+    train(EnvFactory(), stlc.loads(SPEC), cfg.replace(spec_margin_mode="bonus"), tmp_path / "b", seeds=[0],
+          progress="log")
+    assert ("spec_time_margin = 1 beside the spec (half the reward for each; flags of both): G[0,10] "
+            "(F[0,2]") in capsys.readouterr().err
     train(EnvFactory(), stlc.loads(SPEC), cfg, tmp_path / "quiet", seeds=[0], progress="none")
     assert "the agent learns" not in capsys.readouterr().err
