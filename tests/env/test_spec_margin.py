@@ -42,29 +42,36 @@ def reference_flag(sub, window_states, margin: float) -> float:
     return max(values) - 0.5 if values else -0.5
 
 
+def steps_with_windows(env, rec, spec, episodes: int = 8):
+    """(obs, reward, info, window) after every step of ``episodes`` episodes, half of them driven
+    toward the regions and half at random; ``info`` of an episode's last step ends it."""
+    for seed in range(episodes):
+        env.reset(seed=seed)
+        rng = np.random.default_rng(seed)
+        for k in range(spec.horizon):
+            a = toward(k) if seed % 2 else rng.uniform(-1, 1, 2)
+            obs, r, _, _, info = env.step(a)
+            yield obs, r, info, window(rec.states, k + 1, spec.tau).tolist()
+
+
 def test_reward_flags_and_success_against_the_reference():
     spec = stlc.loads(REACHABLE_ROBOT)
     frag = spec.checked.fragment
     rec = RecordStates(TwoWheeledRobot())
     env = TauDMDP(rec, spec, d_sc=1, d_ca=1, d_sc_max=1, d_ca_max=1, beta=2.0, spec_margin=MARGIN)
     seen = {"reward": set(), "loose": 0, "success": set()}
-    for seed in range(8):
-        obs, _ = env.reset(seed=seed)
-        rng = np.random.default_rng(seed)
-        for k in range(spec.horizon):
-            a = toward(k) if seed % 2 else rng.uniform(-1, 1, 2)
-            obs, r, term, trunc, info = env.step(a)
-            w = window(rec.states, k + 1, spec.tau).tolist()
-            rho = ref.rho(frag.inner, w, 0)
-            assert r == -math.exp(-2.0 * (rho > MARGIN))
-            flags = [reference_flag(s, w, MARGIN) for s in frag.subformulas]
-            np.testing.assert_allclose(obs[3:3 + frag.M], flags, atol=1e-7)
-            seen["reward"].add(r)
-            seen["loose"] += 0 <= rho <= MARGIN        # satisfied as written, not with the room
-        traj = np.array(rec.states)
-        assert info["is_success"] == bool(spec.satisfied(traj))            # the spec as written
-        assert info["robustness"] == pytest.approx(ref.rho(spec.checked.formula, traj.tolist(), 0))
-        seen["success"].add(info["is_success"])
+    for obs, r, info, w in steps_with_windows(env, rec, spec):
+        rho = ref.rho(frag.inner, w, 0)
+        assert r == -math.exp(-2.0 * (rho > MARGIN))
+        flags = [reference_flag(s, w, MARGIN) for s in frag.subformulas]
+        np.testing.assert_allclose(obs[3:3 + frag.M], flags, atol=1e-7)
+        seen["reward"].add(r)
+        seen["loose"] += 0 <= rho <= MARGIN        # satisfied as written, not with the room
+        if len(rec.states) == spec.horizon + 1:    # the episode's last step
+            traj = np.array(rec.states)
+            assert info["is_success"] == bool(spec.satisfied(traj))            # the spec as written
+            assert info["robustness"] == pytest.approx(ref.rho(spec.checked.formula, traj.tolist(), 0))
+            seen["success"].add(info["is_success"])
     assert len(seen["reward"]) == 2 and seen["loose"] > 0 and seen["success"] == {True, False}
 
 
@@ -151,22 +158,16 @@ def test_bonus_mode_reward_is_half_of_each_and_flags_are_both_against_the_refere
     M = frag.M
     assert env.engine.agent_spec.M == 2 * M
     seen = set()
-    for seed in range(8):
-        obs, _ = env.reset(seed=seed)
-        rng = np.random.default_rng(seed)
-        for k in range(spec.horizon):
-            a = toward(k) if seed % 2 else rng.uniform(-1, 1, 2)
-            obs, r, term, trunc, info = env.step(a)
-            w = window(rec.states, k + 1, spec.tau).tolist()
-            rho = ref.rho(frag.inner, w, 0)
-            assert r == pytest.approx(0.5 * (-math.exp(-2.0 * (rho > 0)) - math.exp(-2.0 * (rho > MARGIN))),
-                                      abs=1e-12)
-            flags = [reference_flag(s, w, 0.0) for s in frag.subformulas]
-            flags += [reference_flag(s, w, MARGIN) for s in frag.subformulas]
-            np.testing.assert_allclose(obs[3:3 + 2 * M], flags, atol=1e-7)
-            seen.add(round(r, 9))
-        traj = np.array(rec.states)
-        assert info["is_success"] == bool(spec.satisfied(traj))            # the spec as written
+    for obs, r, info, w in steps_with_windows(env, rec, spec):
+        rho = ref.rho(frag.inner, w, 0)
+        assert r == pytest.approx(0.5 * (-math.exp(-2.0 * (rho > 0)) - math.exp(-2.0 * (rho > MARGIN))),
+                                  abs=1e-12)
+        flags = [reference_flag(s, w, 0.0) for s in frag.subformulas]
+        flags += [reference_flag(s, w, MARGIN) for s in frag.subformulas]
+        np.testing.assert_allclose(obs[3:3 + 2 * M], flags, atol=1e-7)
+        seen.add(round(r, 9))
+        if len(rec.states) == spec.horizon + 1:
+            assert info["is_success"] == bool(spec.satisfied(np.array(rec.states)))   # as written
     assert len(seen) == 3                         # neither, the spec only, the spec with room
 
 
