@@ -39,6 +39,7 @@ sweep_table=(
   "beyond_paper/stability.toml         stability beyond_paper/results"
   "beyond_paper/delayed.toml           delayed  beyond_paper/results"
   "beyond_paper/bonus.toml             bonus    beyond_paper/results"
+  "beyond_paper/average.toml           average  beyond_paper/results"
 )
 files=() dirs=() results=()   # the table's columns, index by index
 for entry in "${sweep_table[@]}"; do
