@@ -40,6 +40,8 @@ sweep_table=(
   "beyond_paper/delayed.toml           delayed  beyond_paper/results"
   "beyond_paper/bonus.toml             bonus    beyond_paper/results"
   "beyond_paper/average.toml           average  beyond_paper/results"
+  "beyond_paper/confirm.toml           confirm  beyond_paper/results"
+  "beyond_paper/checks.toml            checks   beyond_paper/results"
 )
 files=() dirs=() results=()   # the table's columns, index by index
 for entry in "${sweep_table[@]}"; do
