@@ -301,6 +301,7 @@ class SACAgent(SeedGenerators):
     def _policy_turn(self) -> bool:
         """Whether this update steps the actor and α: every ``policy_delay``-th (TD3's count: the
         2nd, 4th, … of policy_delay = 2, so the actor sees critics that have just stepped)."""
+        # (reads the update count on the host: a sync on CUDA, paid only with policy_delay > 1)
         return self.policy_delay == 1 or (int(self.updates) + 1) % self.policy_delay == 0
 
     def _fill_noise(self, w: Workspace, noise: Tensor | None) -> None:
