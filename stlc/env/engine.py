@@ -95,12 +95,13 @@ class TauDEngine:
         self.T, n_u = int(spec.horizon), int(action_space.shape[0])
         # The agent's flags and reward come from the spec tightened by the margins (stlc.check.tighten);
         # success and ρ in the outcome are judged on the spec as written.
-        # "bonus": flags of the spec and of its tightening, the reward half of each one's R_z.
+        # "bonus": flags of the spec and of its tightening, the reward half of each one's R_z.  The
+        # tightening is a strengthening (φ' ⇒ φ), so the agent's tracker of φ ∧ φ' holds when φ' does
+        # and only the spec's own needs a tracker of its own.
         self.agent_spec = spec.tightened(spec_margin, spec_time_margin, spec_margin_mode)
         self.tracker = self.agent_spec.flag_tracker(n_envs)
-        self._reward_trackers = ([spec.flag_tracker(n_envs), spec.tightened(spec_margin, spec_time_margin)
-                                  .flag_tracker(n_envs)] if self.agent_spec is not spec
-                                 and spec_margin_mode == "bonus" else [])
+        self._spec_tracker = (spec.flag_tracker(n_envs) if self.agent_spec is not spec
+                              and spec_margin_mode == "bonus" else None)
         M = int(self.agent_spec.M)          # the agent's flags: 2M with spec_margin_mode = "bonus"
         self.state = ExtendedState(n_envs, n_x, n_u, fragment.tau, bounds.d, M,
                                    preprocess=self.preprocess, past_actions=bool(past_actions),
@@ -145,8 +146,8 @@ class TauDEngine:
         x0 = self._check_state(x0, 0)
         self.trajectory[:, 0] = x0
         flags = self.tracker.reset(x0)
-        for tracker in self._reward_trackers:
-            tracker.reset(x0)
+        if self._spec_tracker is not None:
+            self._spec_tracker.reset(x0)
         self.state.reset(x0, flags if self.preprocess else None, self.idle)
         self.delays.reset()
         self.line.reset(None if self._per_step else self.delays.total)
@@ -173,11 +174,11 @@ class TauDEngine:
         flags = self.tracker.update(x, out=self._flags)
         self.state.push(x, self._a, flags if self.preprocess else None)
         self.k += 1
-        if self._reward_trackers:
-            for tracker in self._reward_trackers:
-                tracker.update(x)
-            return 0.5 * sum(np.asarray(t.reward(self.beta), dtype=np.float64) for t in self._reward_trackers)
-        return np.asarray(self.tracker.reward(self.beta), dtype=np.float64)
+        reward = np.asarray(self.tracker.reward(self.beta), dtype=np.float64)
+        if self._spec_tracker is None:
+            return reward
+        self._spec_tracker.update(x)
+        return 0.5 * (reward + np.asarray(self._spec_tracker.reward(self.beta), dtype=np.float64))
 
     def write(self, out: np.ndarray) -> np.ndarray:
         return self.state.write(out)

@@ -61,6 +61,12 @@ _POLICY_ROWS = [1, 2, 4]
 """The rows of STATS that only an actor/α step computes (``policy_delay``)."""
 
 
+def is_policy_turn(update: int, policy_delay: int) -> bool:
+    """Whether update number ``update`` (0-based) steps the actor and α: every ``policy_delay``-th
+    (TD3's count: the 2nd, 4th, … of policy_delay = 2, so the actor sees critics just stepped)."""
+    return policy_delay == 1 or (update + 1) % policy_delay == 0
+
+
 class SACAgent(SeedGenerators):
     """S independent SAC learners with batched networks (see the module docstring).
 
@@ -299,10 +305,9 @@ class SACAgent(SeedGenerators):
         return dict(zip(STATS, stats.unbind(0)))
 
     def _policy_turn(self) -> bool:
-        """Whether this update steps the actor and α: every ``policy_delay``-th (TD3's count: the
-        2nd, 4th, … of policy_delay = 2, so the actor sees critics that have just stepped)."""
-        # (reads the update count on the host: a sync on CUDA, paid only with policy_delay > 1)
-        return self.policy_delay == 1 or (int(self.updates) + 1) % self.policy_delay == 0
+        """:func:`is_policy_turn` of this update (reads the count on the host: a sync on CUDA, paid
+        only with policy_delay > 1)."""
+        return self.policy_delay == 1 or is_policy_turn(int(self.updates), self.policy_delay)
 
     def _fill_noise(self, w: Workspace, noise: Tensor | None) -> None:
         blocks = [w.eps, w.fresh.eps] if self.sequential else [w.eps]

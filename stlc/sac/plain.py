@@ -48,7 +48,7 @@ import torch.nn.functional as F
 from torch import Tensor, nn
 
 from stlc.config import TrainConfig
-from stlc.sac.agent import STATS
+from stlc.sac.agent import STATS, is_policy_turn
 from stlc.sac.buffer import Batch, FullBatch
 from stlc.sac.fused import HALF_LOG_2PI, LOG_2, LOG_STD_MAX, LOG_STD_MIN
 from stlc.sac.networks import (FlatParams, SeedGenerators, action_box, critic_width, derived_seed, init_mlp_,
@@ -360,8 +360,7 @@ class PlainSAC(SeedGenerators):
                              f"the batch {'has none' if priv is None else 'has some'}")
         B, blocks = obs.shape[1], ((2, 1) if self.config.update_order == "sequential" else (2,))
         act = (act - self.action_bias) / self.action_scale
-        delay = self.config.policy_delay
-        policy_turn = delay == 1 or (int(self.updates) + 1) % delay == 0  # as SACAgent._policy_turn
+        policy_turn = is_policy_turn(int(self.updates), self.config.policy_delay)
         stats = []
         with torch.enable_grad():
             for s, (learner, gen) in enumerate(zip(self.learners, self.generators)):
