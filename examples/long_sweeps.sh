@@ -41,6 +41,7 @@ sweep_table=(
   "beyond_paper/bonus.toml             bonus    beyond_paper/results"
   "beyond_paper/average.toml           average  beyond_paper/results"
   "beyond_paper/bonus_time.toml        bonus_time beyond_paper/results"
+  "beyond_paper/steady.toml            steady   beyond_paper/results"
   "beyond_paper/confirm.toml           confirm  beyond_paper/results"
   "beyond_paper/checks.toml            checks   beyond_paper/results"
 )
