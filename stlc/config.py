@@ -121,7 +121,9 @@ class TrainConfig:
     is trained against Q(x_{k+D}, f̂_{k+D}, ·), known in simulation only.  Under delays that change
     (``delay_model`` episode/step) the critic credits, at each plant step, the decision whose action
     the actuator applied (newest-packet rule).  Needs fixed-length episodes (the τd-MDP's: all lanes
-    end together); rows are relabelled by :mod:`stlc.training.applied_state`."""
+    end together); rows are relabelled by :mod:`stlc.training.applied_state`.  ``auto``: ``plant``
+    where stlc builds the τd-MDP (a plant and a spec: the envs report the plant's state), else
+    ``observation`` (a ready-made env); the run's config.toml keeps the resolved choice."""
     n_step: int = 1
     """n-step returns (Sutton 1988; Rainbow, Hessel et al. 2018): each replayed target is
     R = Σ_{i<k} γ^i r_{t+i} + γ^k(1 − d)(min Q⁻ − α log π')(s_{t+k}), k = n or fewer where the
@@ -187,7 +189,15 @@ class TrainConfig:
 
     def wants_privileged(self) -> bool:
         """Whether training needs the τd-MDP's privileged vectors (``info["privileged"]``)."""
-        return self.critic_privileged or self.critic_input == "plant"
+        return self.critic_privileged or self.critic_input in ("plant", "auto")
+
+    def resolve_critic_input(self, privileged_dim: int) -> "TrainConfig":
+        """``critic_input = "auto"`` made definite for envs whose privileged vectors are
+        ``privileged_dim`` wide (0: a ready-made env, which reports none); other values unchanged."""
+        if self.critic_input != "auto":
+            return self
+        plant = privileged_dim > 0 and not self.critic_privileged
+        return self.replace(critic_input="plant" if plant else "observation")
 
     def agent_spec(self, spec: Any) -> Any:
         """The spec the agent learns under this config: ``spec`` tightened by the margins."""
@@ -240,7 +250,7 @@ both run the same update) and the shaping's sizes (inert while a preset's ``rewa
 ``none``)."""
 _CHOICES = {"update_order": ("joint", "sequential"), "alpha_loss": ("alpha", "log_alpha"),
             "delay_model": ("fixed", "episode", "step"), "reward_shaping": ("none", "robustness"),
-            "learner": ("fast", "plain"), "critic_input": ("observation", "plant"),
+            "learner": ("fast", "plain"), "critic_input": ("observation", "plant", "auto"),
             "spec_margin_mode": ("replace", "bonus")}
 
 

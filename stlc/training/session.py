@@ -77,6 +77,7 @@ class Session:
         if self.cfg.threads:
             torch.set_num_threads(self.cfg.threads)
         self.envs = envs = self.make_batch(self.S)
+        self.cfg = self.cfg.resolve_critic_input(int(getattr(envs, "privileged_dim", 0)))
         obs_space, act_space = envs.single_observation_space, envs.single_action_space
         if not (np.all(np.isfinite(act_space.low)) and np.all(np.isfinite(act_space.high))):
             raise UsageError("the action space must be bounded (finite low/high) for SAC")

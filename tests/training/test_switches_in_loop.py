@@ -161,3 +161,26 @@ def test_a_run_with_margins_says_what_the_agent_learns(tmp_path: Path, capsys: p
             "(F[0,2]") in capsys.readouterr().err
     train(EnvFactory(), stlc.loads(SPEC), cfg, tmp_path / "quiet", seeds=[0], progress="none")
     assert "the agent learns" not in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("env, resolved", [("robot", "plant"), ("band", "observation")])
+def test_auto_critic_input_is_the_plant_where_stlc_builds_the_taud_mdp(tmp_path: Path, env: str,
+                                                                       resolved: str) -> None:
+    """``auto`` trains exactly as the value it resolves to, and the run's config.toml says which."""
+    from stlc.training.run_dir import read_config
+
+    _run(tmp_path / "auto", True, env, {"critic_input": "auto"})
+    _run(tmp_path / "explicit", True, env, {"critic_input": resolved})
+    assert read_config(tmp_path / "auto").critic_input == resolved
+    a, b = _last(tmp_path / "auto").weights, _last(tmp_path / "explicit").weights
+    assert a.keys() == b.keys() and all(torch.equal(a[k], b[k]) for k in a)
+    _run(tmp_path / "auto", False, env, {"critic_input": "auto"}, resume=True)   # resolves the same again
+
+
+def test_auto_critic_input_leaves_a_privileged_critic_alone() -> None:
+    cfg = CFG.replace(critic_input="auto", critic_privileged=True, learner="plain")
+    assert cfg.wants_privileged()
+    assert cfg.resolve_critic_input(9).critic_input == "observation"
+    assert CFG.replace(critic_input="auto").resolve_critic_input(9).critic_input == "plant"
+    assert CFG.replace(critic_input="auto").resolve_critic_input(0).critic_input == "observation"
+    assert CFG.replace(critic_input="plant").resolve_critic_input(0).critic_input == "plant"
