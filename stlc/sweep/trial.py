@@ -96,7 +96,7 @@ def config_mismatches(trials: Any, out: Path) -> list[str]:
         except UsageError as exc:
             problems.append(f"  {trial.name}: {exc}")
             continue
-        now = trial.config.to_dict()
+        now = trial.config.resolve_critic_input(privileged_dim=1).to_dict()   # a trial's τd-MDP is stlc's
         diffs = [f"{k} {saved.get(k)!r} → {now.get(k)!r}" for k in sorted(set(saved) | set(now))
                  if k not in RESUMABLE and saved.get(k) != now.get(k)]
         if info.get("spec_sha256") not in (None, sha256_text(trial.spec_text)):

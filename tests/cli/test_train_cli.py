@@ -152,7 +152,8 @@ def test_corrupt_checkpoint_is_refused(capsys: pytest.CaptureFixture[str], train
                                        tmp_path: Path) -> None:
     run = _copy(trained, tmp_path / "run")
     weights = run / "checkpoints" / "ckpt_24" / "weights.safetensors"
-    weights.write_bytes(weights.read_bytes()[:-8] + b"\0" * 8)
+    data = weights.read_bytes()   # flip the last 8 bytes (zeros may already be there: untouched Adam moments)
+    weights.write_bytes(data[:-8] + bytes(b ^ 0xFF for b in data[-8:]))
     for args in (("train", "--resume", run, "--steps", "36"), ("eval", run)):
         rc, err = stlc(capsys, *args)
         assert rc == 2, err

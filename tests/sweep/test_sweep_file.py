@@ -145,6 +145,23 @@ def test_a_changed_variant_is_not_mistaken_for_its_finished_trials(
     assert "tau_mdp/seed0: lr 0.0003 → 0.001" in err and "give the changed variant a new name" in err
 
 
+def test_an_auto_critic_matches_the_plant_critic_it_trained(
+        two_by_two: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """A trial's config.toml keeps ``auto`` resolved (the plant critic: a sweep always builds the
+    τd-MDP); resuming under ``auto`` is the same trial, under ``observation`` a changed one."""
+    out = tmp_path / "out"
+    small = two_by_two.read_text().replace("steps = 96", "steps = 24")
+    auto = small.replace("past_actions = false", 'past_actions = false\ncritic_input = "auto"')
+    two_by_two.write_text(auto)
+    assert main(["sweep", str(two_by_two), "--out", str(out), "--serial", "--only", "tau_mdp"]) == 0
+    assert 'critic_input = "plant"' in (out / "tau_mdp" / "seed0" / "config.toml").read_text()
+    assert main(["sweep", str(two_by_two), "--out", str(out), "--serial", "--only", "tau_mdp", "--resume"]) == 0
+    two_by_two.write_text(auto.replace('critic_input = "auto"', 'critic_input = "observation"'))
+    capsys.readouterr()
+    assert main(["sweep", str(two_by_two), "--out", str(out), "--resume"]) == 2
+    assert "tau_mdp/seed0: critic_input 'plant' → 'observation'" in capsys.readouterr().err
+
+
 def test_a_stale_start_is_cleared_but_nothing_with_content(tmp_path: Path) -> None:
     from stlc.sweep.trial import _clear_stale_start
 
