@@ -41,8 +41,11 @@ class Row(NamedTuple):
 
 
 def _lanes_drifted() -> UsageError:
-    return UsageError("critic_input = \"plant\" needs every lane to start and end its episodes "
-                      "together (fixed-length episodes, as the τd-MDP's); lanes drifted apart")
+    return UsageError("critic_input = \"plant\" (also what \"auto\" picks for a τd-MDP that stlc builds) "
+                      "needs every lane to start and end its episodes together (fixed-length episodes, "
+                      "as the τd-MDP's); lanes drifted apart: the plant ended some episodes early\n"
+                      "hint: set critic_input = \"observation\", or train one seed per process "
+                      "(stlc sweep)")
 
 
 class AppliedStateRows:

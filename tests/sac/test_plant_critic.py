@@ -89,7 +89,8 @@ def test_lanes_that_drift_apart_are_refused() -> None:
     rows = AppliedStateRows(2, 1, 1, 1, 1)
     z, s, no = np.zeros((2, 1)), np.zeros((2, 3)), np.zeros(2, bool)
     rows.push(z, z, np.zeros(2), z, np.array([True, False]), no, s, s)   # lane 0's episode ended
-    with pytest.raises(UsageError, match="start and end its episodes together"):
+    with pytest.raises(UsageError, match='(?s)start and end its episodes together.*'
+                                         'hint: set critic_input = "observation"'):
         rows.push(z, z, np.zeros(2), z, no, no, s, s)
 
 
