@@ -19,10 +19,13 @@ from pathlib import Path
 
 import numpy as np
 
-from stlc.sweep.report import Curves, evaluated_at, read_sweep, write_results_block
+from stlc.sweep.report import Curves, evaluated_at, read_reference, read_sweep, write_results_block
 
 HERE = Path(__file__).resolve().parent
 BASELINE = "authors"
+DEFAULT = "confirm"
+"""The confirmation's variant: stlc's defaults on fresh seeds."""
+AUTHORS_RESULTS = HERE.parent / "paper_section5" / "authors_results" / "tau_delta_preprocess"
 COLUMNS = (50_000, 100_000, 150_000, 200_000, 300_000)
 FLOOR, MEAN, BY, UNTIL = 0.8, 0.95, 150_000, 300_000
 """The target: every seed ≥ FLOOR and the mean ≥ MEAN at an evaluation ≤ BY, then every seed ≥ FLOOR to UNTIL."""
@@ -192,6 +195,40 @@ def seeds_figure(curves: list[Curves], path: Path) -> Path:
     return path
 
 
+def headline_figure(default: Curves, authors: Curves, path: Path, until: int = UNTIL) -> Path:
+    """stlc's default (the confirmation's fresh seeds) beside the authors' published 15 seeds, each
+    seed a thin line and the mean a thick one, to ``until`` steps: the one picture a user wants."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(6.8, 4.0))
+    for c, colour, label in ((authors, "0.45", "the authors' code (published, Sec. V)"),
+                             (default, "C0", "stlc's default")):
+        keep = c.steps <= until
+        for row in c.success[:, keep]:
+            have = ~np.isnan(row)
+            ax.plot(c.steps[keep][have] / 1000, row[have], color=colour, lw=0.6, alpha=0.45)
+        idx = complete(c)
+        idx = idx[c.steps[idx] <= until]
+        ax.plot(c.steps[idx] / 1000, c.success[:, idx].mean(axis=0), color=colour, lw=2.4,
+                label=f"{label}: mean of {len(c.seeds)} seeds (thin: each seed)")
+    ax.axhline(MEAN, color="0.5", lw=0.8, ls="--")
+    ax.axvline(BY / 1000, color="0.5", lw=0.8, ls="--")
+    ax.set_xlabel("environment steps (×1000)")
+    ax.set_ylabel("success rate (100 evaluation episodes)")
+    ax.set_title("two-wheeled robot, d_sc = 3, d_ca = 4 (the paper's task)", fontsize=10)
+    ax.set_ylim(-0.02, 1.02)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8, loc="lower right")
+    fig.tight_layout()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    return path
+
+
 def ordered(curves: list[Curves]) -> list[Curves]:
     """The baseline first, then the candidates by name."""
     return sorted(curves, key=lambda c: (c.name != BASELINE, c.name))
@@ -219,6 +256,10 @@ def main() -> None:
     curves = ordered(read_sweep(args.folder))
     print(figure(curves, args.figure))
     print(seeds_figure(curves, args.figure.with_name("screen_seeds.png")))
+    default = next((c for c in curves if c.name == DEFAULT), None)
+    if default is not None and AUTHORS_RESULTS.is_dir():
+        authors = read_reference("authors' code", AUTHORS_RESULTS)
+        print(headline_figure(default, authors, args.figure.with_name("default_vs_paper.png")))
     print(text)
     if args.readme:
         write_results_block(HERE / "README.md", text)

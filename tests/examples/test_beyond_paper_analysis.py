@@ -79,3 +79,14 @@ def test_the_figures_draw_partial_sweeps(tmp_path: Path) -> None:
     for draw, name in ((analysis.figure, "a.png"), (analysis.seeds_figure, "b.png")):
         path = draw([base, other], tmp_path / name)
         assert path.stat().st_size > 1000
+
+
+def test_the_headline_figure_draws_the_default_beside_the_authors_results(tmp_path: Path) -> None:
+    """A partial confirmation beside the authors' committed 15 seeds (their CSVs, not a sweep)."""
+    from stlc.sweep.report import read_reference
+
+    authors = read_reference("authors", analysis.AUTHORS_RESULTS)
+    assert len(authors.seeds) == 15
+    default = curves([[0.0, 1.0, 1.0], [0.0, 0.9, np.nan]])
+    path = analysis.headline_figure(default, authors, tmp_path / "h.png")
+    assert path.read_bytes()[:4] == b"\x89PNG" and path.stat().st_size > 1000
