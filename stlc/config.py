@@ -1,4 +1,9 @@
-"""Training configuration: one frozen dataclass, the paper's values as defaults.
+"""Training configuration: one frozen dataclass; its defaults are the best measured combination.
+
+The defaults are the paper's SAC (Sections IV–V: networks, learning rate, γ, β, …) with the
+changes that beat it on the paper's task (``examples/beyond_paper``): the authors' warm-up and
+update order, the plant critic, two critic steps per actor step, the slowly averaged actor and a
+buffer that keeps every step.  The presets ``paper`` and ``authors`` pin the paper's algorithm.
 
 Loadable from TOML (``[train]`` table or top level) and overridable from the
 command line; the resolved config is saved with every run as ``config.toml``.
@@ -24,12 +29,13 @@ else:  # Python 3.10: the same parser as the tomli backport (a declared dependen
 class TrainConfig:
     """SAC on the τd-MDP (paper, Algorithm 2 and Sec. V)."""
 
-    steps: int = 600_000
-    """Environment steps to train for (paper: 6e5)."""
+    steps: int = 300_000
+    """Environment steps to train for (paper: 6e5; the defaults hold ≥ 0.95 on the paper's task well
+    before 3e5, the length of their confirmation runs)."""
     hidden: int = 256
     """Units in each of the two hidden layers of actor and critics."""
-    buffer_size: int = 100_000
-    """Replay buffer capacity (paper: 1e5)."""
+    buffer_size: int = 300_000
+    """Replay buffer capacity (paper: 1e5; stlc: 3e5, so a 300k-step run forgets nothing)."""
     batch_size: int = 64
     """Mini-batch size I (paper: 64)."""
     lr: float = 3e-4
@@ -78,28 +84,30 @@ class TrainConfig:
     shaping_rho_scale: float = 1.0
     """Robustness that saturates Φ, in the spec's units.  The robot starts up to ~3.75 m from
     region 1 (ρ in metres): with 1.0 Φ sits at its floor −1 until it is within 1 m; use ≈ 4–5."""
-    learning_starts: int = 0
-    """Random-action steps before updates begin (paper text: 0; authors' code: 10,000)."""
-    update_order: str = "joint"
+    learning_starts: int = 10_000
+    """Random-action steps before updates begin (paper text: 0; authors' code and stlc: 10,000)."""
+    update_order: str = "sequential"
     """``joint``: critic, actor and α losses at the same parameters, one Adam step (Algorithm 2's
     single update line; stlc's fast path).  ``sequential``: critic step, then the actor against
-    the just-updated critic, then α from a fresh action sample (the authors' ``sac.py``, SB3)."""
-    alpha_loss: str = "alpha"
+    the just-updated critic, then α from a fresh action sample (the authors' ``sac.py``, SB3; stlc's
+    default, which ``policy_delay`` needs)."""
+    alpha_loss: str = "log_alpha"
     """``alpha``: J_α = α·(−log π − H_0) (the paper, CleanRL); ``log_alpha``: J = log α·(−log π − H_0)
-    (the authors' code, SB3): the same fixed point, a gradient smaller by the factor α."""
+    (the authors' code, SB3, stlc): the same fixed point, a gradient smaller by the factor α."""
     learner: str = "fast"
     """``fast``: the batched SAC with hand-written gradients (``stlc.sac.agent.SACAgent``);
     ``plain``: the autograd reference (``stlc.sac.plain.PlainSAC``), slower, easiest to change.
     Both run the same update (tested equal) and write interchangeable checkpoints."""
-    updates_per_step: int = 1
-    """Gradient updates per environment step."""
-    policy_delay: int = 1
+    updates_per_step: int = 2
+    """Gradient updates per environment step (paper: 1; stlc: 2, with ``policy_delay = 2``)."""
+    policy_delay: int = 2
     """The actor, α and the averaged actor step on every ``policy_delay``-th update only; the
     critics and their targets on every update (TD3's delayed policy update, Fujimoto et al. 2018;
     REDQ and DroQ update the critics G times per actor update).  With ``updates_per_step = 2``,
     2 gives two critic steps and one actor step per env step: most of the early learning of two
     updates at about 1.5 updates' cost.  Every group's Adam counts the updates (one step count,
-    as one Adam over all parameters).  Needs ``update_order = "sequential"``; 1: every update."""
+    as one Adam over all parameters).  Needs ``update_order = "sequential"``; 1: every update (the
+    paper); stlc: 2."""
     critic_privileged: bool = False
     """Asymmetric actor-critic (Pinto et al. 2018): the critics also read the simulator's privileged
     vector (plant state, its window's flags, the true delays; ``stlc.env.privileged``) of s and s',
@@ -107,13 +115,14 @@ class TrainConfig:
     critic_layernorm: bool = False
     """LayerNorm after each hidden layer of the critics (Ball et al. 2023; DroQ, Hiraoka et al.
     2022): bounded critic features that tolerate ``updates_per_step`` > 1.  Plain learner only."""
-    actor_average: float = 0.0
+    actor_average: float = 0.0001
     """Polyak averaging of the actor for the *deterministic* policy (evaluation, ``best``, the
     exported controller): θ̄_π ← (1 − r)·θ̄_π + r·θ_π after every update, r = this rate; exploration
     keeps the live actor.  Evaluated success of the live actor dips for single evaluations (1.00 →
     0.03 → 0.99) while the policy before and after is good; the average rides over such dips
-    (Polyak & Juditsky 1992; SWA, Izmailov et al. 2018).  0: the live actor (the paper)."""
-    critic_input: str = "observation"
+    (Polyak & Juditsky 1992; SWA, Izmailov et al. 2018).  0: the live actor (the paper); stlc: 1e-4,
+    an average over ≈ 10k updates (5e-4 followed a bad spell of a few thousand updates almost whole)."""
+    critic_input: str = "auto"
     """What the critics read beside the action.  ``observation``: the agent's state ẑ (the paper).
     ``plant``: BPQL's β-critic (Kim et al., NeurIPS 2023) — the plant's own state and its window's
     flags at the step the actuator *applies* the action (x_{k+D}, f̂_{k+D}, D = d_sc + d_ca), so the
@@ -123,7 +132,7 @@ class TrainConfig:
     the actuator applied (newest-packet rule).  Needs fixed-length episodes (the τd-MDP's: all lanes
     end together); rows are relabelled by :mod:`stlc.training.applied_state`.  ``auto``: ``plant``
     where stlc builds the τd-MDP (a plant and a spec: the envs report the plant's state), else
-    ``observation`` (a ready-made env); the run's config.toml keeps the resolved choice."""
+    ``observation`` (a ready-made env); the run's config.toml keeps the resolved choice (stlc's default)."""
     n_step: int = 1
     """n-step returns (Sutton 1988; Rainbow, Hessel et al. 2018): each replayed target is
     R = Σ_{i<k} γ^i r_{t+i} + γ^k(1 − d)(min Q⁻ − α log π')(s_{t+k}), k = n or fewer where the
@@ -168,7 +177,7 @@ class TrainConfig:
     setting, like ``threads``: it may change on resume.  False: IEEE gradual underflow."""
     tensorboard: bool = False
     """Also log each evaluation to DIR/tensorboard (needs the `stlc[tensorboard]` extra)."""
-    env_options: Mapping[str, Any] = dataclasses.field(default_factory=dict)
+    env_options: Mapping[str, Any] = dataclasses.field(default_factory=lambda: {"wrap_angle": True})
     """Keyword arguments of the plant (``gym.make(env, **env_options)``; the batched robot takes
     the same), e.g. ``{wrap_angle = true}`` for the robot.  A preset's own env options (the authors'
     ``wrap_angle``) are the robot's: other plants do not get them (``stlc.training.envs.plant_options``)."""

@@ -37,7 +37,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     seeds.add_argument("--seeds", metavar="LIST", help="several seeds trained together, e.g. 0-7 or 0,3,5")
     p.add_argument("--preset", metavar="NAME",
                    help="start from a named config: paper (the text of the paper), authors "
-                        "(the authors' code: warm-up, wrapped heading, sequential SAC update)")
+                        "(the authors' code: warm-up, wrapped heading, sequential SAC update); "
+                        "without one, stlc's defaults (the paper's SAC with the changes measured to "
+                        "learn faster: examples/beyond_paper)")
     p.add_argument("--config", metavar="FILE", help="TOML file of TrainConfig fields")
     p.add_argument("--env-option", action="append", default=[], metavar="KEY=VALUE",
                    help="a keyword argument of the plant, e.g. --env-option wrap_angle=true")

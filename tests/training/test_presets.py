@@ -86,3 +86,20 @@ def test_a_saved_preset_run_without_a_newer_field_reads_it_as_the_paper_s_too(tm
     got = run_dir.read_config(tmp_path)
     assert (got.spec_margin, got.critic_input, got.steps, got.preset) == (0.0, "plant", 1234, "authors")
     assert got.learning_starts == 10_000 and dict(got.env_options) == {"wrap_angle": True}
+
+
+def test_the_defaults_are_the_confirmed_combination() -> None:
+    """stlc's defaults train what examples/beyond_paper/confirm.toml confirmed (the authors' preset
+    and the winning switches), but for ``auto`` in place of the plant critic (the same on a τd-MDP
+    that stlc builds) and the run's length."""
+    from pathlib import Path
+
+    from stlc.sweep import sweep_file
+
+    confirm = Path(__file__).resolve().parents[2] / "examples" / "beyond_paper" / "confirm.toml"
+    confirmed = sweep_file.load(confirm).trials[0].config
+    defaults = TrainConfig()
+    assert defaults.resolve_critic_input(privileged_dim=5).critic_input == confirmed.critic_input == "plant"
+    differ = {k for k in ALGORITHM if getattr(defaults, k) != getattr(confirmed, k)}
+    assert differ == {"critic_input"}
+    assert defaults.steps == confirmed.steps

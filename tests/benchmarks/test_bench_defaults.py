@@ -1,0 +1,59 @@
+"""Env-steps/s of ``stlc train``'s defaults against the presets they replaced, on the paper's task.
+
+The real loop (``stlc.training.loop.train``: the robot's τd-MDP of the paper's spec, d_sc = 3,
+d_ca = 4, bounds 5 + 5, one seed, 1 thread), past a short warm-up so that nearly every step
+updates.  The defaults take two critic steps and one actor step per env step (``updates_per_step
+= 2``, ``policy_delay = 2``) on a critic that reads the plant's 5-entry state instead of ẑ; the
+issue "Defaults that beat the paper" asks for no worse than half the env-steps/s of the paper's
+algorithm.  The ratios are printed from medians of this run only.
+
+Run: ``pytest tests/benchmarks/test_bench_defaults.py --benchmark-enable --benchmark-only -s
+--benchmark-columns=median,iqr,rounds``.  Disabled (the default addopts), each config trains a few
+hundred steps once, as a smoke test.
+"""
+from __future__ import annotations
+
+import statistics
+from pathlib import Path
+from typing import Any
+
+import pytest
+
+import stlc
+from stlc.config import TrainConfig, preset
+from stlc.training.envs import EnvFactory
+from stlc.training.loop import train
+
+ROOT = Path(__file__).resolve().parents[2]
+STEPS, WARM_UP = 3_000, 200
+CONFIGS = {"default": lambda: TrainConfig(), "authors": lambda: preset("authors"),
+           "paper": lambda: preset("paper")}
+_SECONDS: dict[str, list[float]] = {}
+
+
+def _train_once(name: str, tmp: Path, steps: int) -> None:
+    cfg = CONFIGS[name]().replace(steps=steps, learning_starts=WARM_UP, eval_every=steps, eval_episodes=1,
+                                  checkpoint_every=steps, threads=1, d_sc=3, d_ca=4, d_sc_max=5, d_ca_max=5)
+    spec = stlc.load(ROOT / "specs" / "two_wheeled_robot.stl")
+    result = train(EnvFactory(), spec, cfg, tmp, seeds=[0], progress="none", overwrite=True)
+    assert result.status == "done" and result.step == steps
+
+
+@pytest.mark.parametrize("name", list(CONFIGS))
+def test_env_steps_of_a_config(benchmark: Any, tmp_path: Path, name: str) -> None:
+    benchmark.group = f"robot, paper spec, 1 seed, 1 thread, {STEPS} steps ({WARM_UP} warm-up)"
+    steps = 300 if benchmark.disabled else STEPS
+    benchmark.pedantic(_train_once, args=(name, tmp_path / "run", steps), rounds=3, iterations=1)
+    if benchmark.stats is not None:
+        _SECONDS[name] = list(benchmark.stats.stats.data)
+        benchmark.extra_info["env_steps_per_s"] = round(steps / benchmark.stats.stats.median, 1)
+
+
+def test_ratios_to_the_presets(benchmark: Any) -> None:
+    """The defaults' env-steps/s over each preset's, medians of the runs above (same process)."""
+    if benchmark.disabled or not all(name in _SECONDS for name in CONFIGS):
+        pytest.skip("needs the benchmarks above enabled, in the same run")
+    median = {name: statistics.median(s) for name, s in _SECONDS.items()}
+    for base in ("authors", "paper"):
+        print(f"\ndefault / {base}: {median[base] / median['default']:.2f}× the env-steps/s "
+              f"({STEPS / median['default']:.0f} vs {STEPS / median[base]:.0f})")
