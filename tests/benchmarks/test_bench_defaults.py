@@ -7,8 +7,8 @@ updates.  The defaults take two critic steps and one actor step per env step (``
 issue "Defaults that beat the paper" asks for no worse than half the env-steps/s of the paper's
 algorithm.  The ratios are printed from medians of this run only.
 
-Run: ``pytest tests/benchmarks/test_bench_defaults.py --benchmark-enable --benchmark-only -s
---benchmark-columns=median,iqr,rounds``.  Disabled (the default addopts), each config trains a few
+Run: ``pytest tests/benchmarks/test_bench_defaults.py --benchmark-enable -s
+--benchmark-columns=median,iqr,rounds`` (not ``--benchmark-only``, which skips the ratio test).  Disabled (the default addopts), each config trains a few
 hundred steps once, as a smoke test.
 """
 from __future__ import annotations
@@ -49,9 +49,9 @@ def test_env_steps_of_a_config(benchmark: Any, tmp_path: Path, name: str) -> Non
         benchmark.extra_info["env_steps_per_s"] = round(steps / benchmark.stats.stats.median, 1)
 
 
-def test_ratios_to_the_presets(benchmark: Any) -> None:
+def test_ratios_to_the_presets() -> None:
     """The defaults' env-steps/s over each preset's, medians of the runs above (same process)."""
-    if benchmark.disabled or not all(name in _SECONDS for name in CONFIGS):
+    if not all(name in _SECONDS for name in CONFIGS):
         pytest.skip("needs the benchmarks above enabled, in the same run")
     median = {name: statistics.median(s) for name, s in _SECONDS.items()}
     for base in ("authors", "paper"):
