@@ -30,8 +30,8 @@ class TrainConfig:
     """SAC on the τd-MDP (paper, Algorithm 2 and Sec. V)."""
 
     steps: int = 300_000
-    """Environment steps to train for (paper: 6e5; the defaults hold ≥ 0.95 on the paper's task well
-    before 3e5, the length of their confirmation runs)."""
+    """Environment steps to train for (paper: 6e5; 3e5 is the length of the defaults' confirmation
+    runs, by whose end every seed was ≥ 0.95 on the paper's task)."""
     hidden: int = 256
     """Units in each of the two hidden layers of actor and critics."""
     buffer_size: int = 300_000
