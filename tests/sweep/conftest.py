@@ -21,6 +21,7 @@ d_ca_max = 1
 hidden = 16
 batch_size = 8
 buffer_size = 400
+learning_starts = 0       # the trials must learn (and take time): the default's 10k warm-up outlasts them
 eval_every = 48
 eval_episodes = 3
 checkpoint_every = 24

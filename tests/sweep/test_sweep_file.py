@@ -31,7 +31,7 @@ learning_starts = 7
 steps = 50
 [variants.plain]
 """
-    path = write_sweep(tmp_path, body, base=BASE + "learning_starts = 3\n")
+    path = write_sweep(tmp_path, body, base=BASE.replace("learning_starts = 0", "learning_starts = 3"))
     a, slow, plain = (sweep_file.load(path).trials[i] for i in (0, 2, 4))
     assert a.variant == "authors/proposed" and a.config.preset == "authors"
     assert a.config.update_order == "sequential" and a.config.env_options == {"wrap_angle": True}
