@@ -77,10 +77,13 @@ class TrainConfig:
     reward_shaping: str = "none"
     """``none``: the STL reward R_z alone (the paper).  ``robustness``: potential-based shaping
     (Ng, Harada & Russell 1999) r + γΦ(z') − Φ(z), Φ = shaping_scale·clip(ρ(x^τ, φ)/shaping_rho_scale,
-    −1, 1) on the τ-window (``stlc.env.shaping``); training envs only: evaluation, success rates
-    and the reported returns stay the spec's own."""
+    −1, 1) on the τ-window (``stlc.env.shaping``).  ``unmet``: the same shaping with Φ = shaping_scale
+    × the distance (clip(ρ/shaping_rho_scale, −1, 0)) of the newest state to each sub-formula the
+    window still lacks, combined as φ combines them — a function of the state and flags only, the
+    plant critic's input.  Training envs only: evaluation, success rates and the reported returns
+    stay the spec's own."""
     shaping_scale: float = 1.0
-    """Size of the shaping potential Φ (``reward_shaping = "robustness"``)."""
+    """Size of the shaping potential Φ (``reward_shaping = "robustness"`` or ``"unmet"``)."""
     shaping_rho_scale: float = 1.0
     """Robustness that saturates Φ, in the spec's units.  The robot starts up to ~3.75 m from
     region 1 (ρ in metres): with 1.0 Φ sits at its floor −1 until it is within 1 m; use ≈ 4–5."""
@@ -258,7 +261,7 @@ RUN_SETTINGS = frozenset({
 both run the same update) and the shaping's sizes (inert while a preset's ``reward_shaping`` is
 ``none``)."""
 _CHOICES = {"update_order": ("joint", "sequential"), "alpha_loss": ("alpha", "log_alpha"),
-            "delay_model": ("fixed", "episode", "step"), "reward_shaping": ("none", "robustness"),
+            "delay_model": ("fixed", "episode", "step"), "reward_shaping": ("none", "robustness", "unmet"),
             "learner": ("fast", "plain"), "critic_input": ("observation", "plant", "auto"),
             "spec_margin_mode": ("replace", "bonus")}
 

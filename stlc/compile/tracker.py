@@ -267,6 +267,10 @@ class FlagTracker:
         """The current f̂ (or f with ``raw``) without a new state."""
         return self._flags(None, raw)
 
+    def held(self) -> np.ndarray:
+        """φ_i holds on the current window, per stream and sub-formula (N, M) bool."""
+        return self._holds.take(self._s_te) != 0
+
     def _sat_code(self) -> np.ndarray:
         return self._holds.take(self._s_te).sum(axis=1)
 
@@ -275,7 +279,7 @@ class FlagTracker:
         if self._sat_table is not None:
             return self._sat_table.take(self._sat_code())
         inputs, gates = self._combine
-        held = self._holds.take(self._s_te) != 0
+        held = self.held()
         cols = [held[:, j] if j >= 0 else np.full(self.batch_size, j == -2) for j, _ in inputs]
         bits = np.stack([c if pol or j < 0 else ~c for c, (j, pol) in zip(cols, inputs)], axis=1)
         return _run_gates(gates, bits)

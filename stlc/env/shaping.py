@@ -1,7 +1,9 @@
-"""Potential-based reward shaping from the robustness of the τ-window (an option of the τd-MDP).
+"""Potential-based reward shaping from the spec's robustness (an option of the τd-MDP).
 
 Ng, Harada & Russell (1999): adding F = γΦ(z') − Φ(z) to every reward leaves the optimal
-policies of an MDP unchanged, whatever the potential Φ.  Here
+policies of an MDP unchanged, whatever the potential Φ.  Two potentials:
+
+``window`` (``reward_shaping = "robustness"``)
 
     Φ(z) = scale · clip(ρ(x^τ, φ) / rho_scale, −1, 1)
 
@@ -11,7 +13,20 @@ termination (Φ of an absorbing state), while a truncation keeps Φ(z') (it boot
 
 The guarantee is for the MDP over z.  With ``preprocess`` the agent sees ẑ, which keeps only
 the newest state and the flags, not the whole window Φ reads: shaping then helps the learner
-without the exact invariance.  Shaping is for learning only: stlc's evaluation never shapes.
+without the exact invariance.
+
+``unmet`` (``reward_shaping = "unmet"``): the distance, at the newest state, to what the window
+still lacks.  Per sub-formula φ_i = G/F[ts,te] ϕ_i (at the polarity φ needs it),
+
+    v_i = 0                                   where φ_i holds on the window (its flag says so),
+    v_i = clip(±ρ(x_k, ϕ_i) / rho_scale, −1, 0)   where it does not (+ for φ_i, − for ¬φ_i),
+
+and Φ = scale · (the v_i combined as φ combines the φ_i, ∧ → min, ∨ → max).  A policy that holds
+region 2 and has not found region 1 is pulled toward region 1 by its distance; once a region is
+in the window it no longer pulls until its flag runs out.  Φ reads x_k and the flags only — the
+Markov state of the preprocessed τ-MDP and exactly the plant critic's input
+(``critic_input = "plant"``) — so the invariance holds for the MDP that critic learns.
+Shaping is for learning only: stlc's evaluation never shapes.
 """
 from __future__ import annotations
 
@@ -29,13 +44,17 @@ def inner_spec(spec: Any) -> Any:
     return compiled_part(spec, spec.checked.require_fragment().inner)
 
 
+POTENTIALS = ("window", "unmet")
+
+
 @dataclass(frozen=True)
 class RobustnessShaping:
-    """The shaping of the module docstring: γ (the learner's), the scale of Φ and of ρ."""
+    """The shaping of the module docstring: γ (the learner's), the scale of Φ and of ρ, which Φ."""
 
     gamma: float
     scale: float = 1.0
     rho_scale: float = 1.0
+    potential: str = "window"
 
     def __post_init__(self) -> None:
         if not 0 <= self.gamma <= 1:
@@ -44,19 +63,44 @@ class RobustnessShaping:
             value = getattr(self, name)
             if not (math.isfinite(value) and value > 0):
                 raise ValueError(f"shaping {name} must be a positive finite number, got {value}")
+        if self.potential not in POTENTIALS:
+            raise ValueError(f"shaping potential must be one of {', '.join(POTENTIALS)}, got {self.potential!r}")
 
     def bind(self, engine: Any) -> "Potential":
-        return Potential(self, engine)
+        return (WindowPotential if self.potential == "window" else UnmetPotential)(self, engine)
 
 
 class Potential:
-    """Φ of each of the engine's N windows, kept from one step to the next."""
+    """Φ of each of the engine's N envs, kept from one step to the next (subclasses say which Φ)."""
 
     def __init__(self, shaping: RobustnessShaping, engine: Any) -> None:
         self.shaping, self.engine = shaping, engine
+        self.phi = np.zeros(engine.n)
+
+    def potential(self) -> np.ndarray:
+        raise NotImplementedError
+
+    def begin(self) -> None:
+        """Φ(z_0), after the engine's ``begin``."""
+        self.phi = self.potential()
+
+    def shape(self, reward: np.ndarray, terminated: np.ndarray | None = None) -> np.ndarray:
+        """r + γΦ(z') − Φ(z), after the engine's ``observe``; Φ(z') = 0 where ``terminated``."""
+        new = self.potential()
+        if terminated is not None:
+            new = np.where(terminated, 0.0, new)
+        out = reward + self.shaping.gamma * new - self.phi
+        self.phi = new
+        return out
+
+
+class WindowPotential(Potential):
+    """Φ = scale · clip(ρ(x^τ, φ)/rho_scale, −1, 1) on the τ-window."""
+
+    def __init__(self, shaping: RobustnessShaping, engine: Any) -> None:
+        super().__init__(shaping, engine)
         self.inner = inner_spec(engine.agent_spec)   # the spec the agent's reward is of (margins)
         self.tau = int(engine.spec.tau)
-        self.phi = np.zeros(engine.n)
 
     def window(self) -> np.ndarray:
         """x^τ of the current step, (N, τ, n_x): the last τ states, x_0 repeated before the start."""
@@ -71,15 +115,39 @@ class Potential:
         s = self.shaping
         return s.scale * np.clip(rho / s.rho_scale, -1.0, 1.0)
 
-    def begin(self) -> None:
-        """Φ(z_0), after the engine's ``begin``."""
-        self.phi = self.potential()
 
-    def shape(self, reward: np.ndarray, terminated: np.ndarray | None = None) -> np.ndarray:
-        """r + γΦ(z') − Φ(z), after the engine's ``observe``; Φ(z') = 0 where ``terminated``."""
-        new = self.potential()
-        if terminated is not None:
-            new = np.where(terminated, 0.0, new)
-        out = reward + self.shaping.gamma * new - self.phi
-        self.phi = new
+class UnmetPotential(Potential):
+    """Φ of the ``unmet`` potential (module docstring) from the newest state and the flags."""
+
+    def __init__(self, shaping: RobustnessShaping, engine: Any) -> None:
+        from stlc.compile.parts import compiled_part
+        from stlc.compile.tracker import combination
+
+        super().__init__(shaping, engine)
+        spec = engine.agent_spec                      # the spec the agent's flags are of (margins)
+        fragment = spec.checked.require_fragment()
+        self.states = [compiled_part(spec, sub.operand) for sub in fragment.subformulas]   # ϕ_i
+        inputs, gates = combination(fragment.inner, fragment.subformulas, 1)
+        self.inputs, self.nodes, self.output = inputs, gates.nodes, gates.outputs[0]
+
+    def leaves(self) -> np.ndarray:
+        """v_i per input of φ's combination, (N, inputs)."""
+        engine, rho_scale = self.engine, self.shaping.rho_scale
+        x = engine.trajectory[:, engine.k][:, None, :]                       # (N, 1, n): x_k
+        held = engine.tracker.held()                                         # (N, M)
+        rho = [np.asarray(c.robustness(x), dtype=np.float64).reshape(engine.n) for c in self.states]
+        out = np.zeros((engine.n, len(self.inputs)))
+        for col, (j, positive) in enumerate(self.inputs):
+            if j < 0:                                 # a constant: true holds, false cannot be helped
+                out[:, col] = 0.0 if j == -2 else -1.0
+                continue
+            sign = 1.0 if positive else -1.0
+            met = held[:, j] == positive
+            out[:, col] = np.where(met, 0.0, np.clip(sign * rho[j] / rho_scale, -1.0, 0.0))
         return out
+
+    def potential(self) -> np.ndarray:
+        values = list(self.leaves().T)
+        for kind, kids in self.nodes:                 # children come before their parents
+            values.append((np.minimum if kind == "and" else np.maximum).reduce([values[c] for c in kids]))
+        return self.shaping.scale * values[self.output]

@@ -91,7 +91,8 @@ def shaping_of(config: TrainConfig) -> Any:
         return None
     from stlc.env.shaping import RobustnessShaping
 
-    return RobustnessShaping(config.gamma, config.shaping_scale, config.shaping_rho_scale)
+    potential = "window" if config.reward_shaping == "robustness" else "unmet"
+    return RobustnessShaping(config.gamma, config.shaping_scale, config.shaping_rho_scale, potential)
 
 
 def for_evaluation(config: TrainConfig) -> TrainConfig:

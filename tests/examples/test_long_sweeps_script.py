@@ -23,7 +23,8 @@ def test_every_sweep_of_the_table_exists_with_its_results_folder() -> None:
     entries = sweep_table()
     assert [e[1] for e in entries] == ["s5", "beyond", "screen", "combos", "margin", "margin_small", "timing",
                                     "stability", "delayed", "bonus",
-                                    "average", "bonus_time", "steady", "confirm", "checks"]
+                                    "average", "bonus_time", "steady", "confirm", "checks",
+                                    "discovery"]
     for file, _, results in entries:
         assert (ROOT / "examples" / file).is_file(), file
         assert (ROOT / "examples" / results).is_dir(), results

@@ -25,7 +25,7 @@ def test_the_robot_trains_shaped_and_evaluates_unshaped(tmp_path: Path) -> None:
     s = Session(EnvFactory(), stlc.loads(SPEC), SHAPED, tmp_path, [0, 1], {}, None, None)
     shaped, plain = s.make_batch(2), s.make_eval_batch(2)
     assert shaped.vec.shaping.scale == 2.0 and shaped.vec.shaping.gamma == SHAPED.gamma
-    assert plain.vec.shaping is None
+    assert plain.vec.shaping is None and shaped.vec.shaping.potential == "window"
     for batch in (shaped, plain):
         batch.reset([5, 6])
     a = np.zeros((2, 2))
@@ -60,3 +60,11 @@ def test_reported_training_returns_are_the_spec_s(tmp_path: Path) -> None:
     returns = ck.meta["loop"]["recent_returns"]
     T, g = 12, cfg.gamma
     assert len(returns) == 8 and returns == pytest.approx([-(1 - g**T) / (1 - g)] * 8)
+
+
+def test_unmet_shaping_binds_the_state_potential(tmp_path: Path) -> None:
+    cfg = SHAPED.replace(reward_shaping="unmet")
+    s = Session(EnvFactory(), stlc.loads(SPEC), cfg, tmp_path, [0, 1], {}, None, None)
+    shaped, plain = s.make_batch(2), s.make_eval_batch(2)
+    assert shaped.vec.shaping.potential == "unmet" and plain.vec.shaping is None
+    assert type(shaped.vec._potential).__name__ == "UnmetPotential"

@@ -32,6 +32,8 @@ SWITCHES: dict[str, dict[str, Any]] = {
     "n_step_plain_sequential": {"n_step": 2, "learner": "plain", "update_order": "sequential"},
     "alpha_min": {"alpha_min": 0.9, "target_entropy": -20.0, "lr": 0.01},
     "reward_shaping": {"reward_shaping": "robustness", "shaping_rho_scale": 5.0, "n_step": 2},
+    "reward_shaping_unmet": {"reward_shaping": "unmet", "shaping_scale": 2.0, "critic_input": "plant",
+                             "policy_delay": 2, "updates_per_step": 2, "update_order": "sequential"},
     "critic_privileged": {"critic_privileged": True, "learner": "plain", "delay_model": "episode"},
     "critic_privileged_sequential": {"critic_privileged": True, "learner": "plain", "n_step": 3,
                                      "update_order": "sequential", "delay_model": "step"},
