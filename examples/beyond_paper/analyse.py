@@ -26,6 +26,11 @@ BASELINE = "authors"
 DEFAULT = "confirm"
 """The confirmation's variant: stlc's defaults on fresh seeds."""
 AUTHORS_RESULTS = HERE.parent / "paper_section5" / "authors_results" / "tau_delta_preprocess"
+SECTION5_RESULTS = HERE.parent / "paper_section5" / "results"
+CHECKS = {"confirm_tau_mdp": ("the τ-MDP ablation (no past actions in the state)", "authors/tau_mdp"),
+          "confirm_random_delays": ("per-step random delays, d_sc, d_ca ∈ [0, 5]", "random_delays/proposed")}
+"""checks.toml's arms, what each changes, and the Section V variant (authors' preset, same seeds and
+setting, 600k) it is compared with."""
 COLUMNS = (50_000, 100_000, 150_000, 200_000, 300_000)
 FLOOR, MEAN, BY, UNTIL = 0.8, 0.95, 150_000, 300_000
 """The target: every seed ≥ FLOOR and the mean ≥ MEAN at an evaluation ≤ BY, then every seed ≥ FLOOR to UNTIL."""
@@ -124,6 +129,25 @@ def ablation_table(curves: list[Curves]) -> str:
                f"{base_rate / rate:.2f}×" if rate == rate and base_rate == base_rate else "–", target(c)]
         lines.append("| " + " | ".join(row) + " |")
     return "\n".join(lines)
+
+
+def checks_table(curves: list[Curves], section5: list[Curves]) -> str:
+    """checks.toml's arms beside the authors' preset on the same setting and seeds ("" if none ran)."""
+    ours = {c.name: c for c in curves}
+    theirs = {c.name: c for c in section5}
+    head = ["setting", "learner", "seeds"] + [f"{s // 1000}k" for s in COLUMNS] + [
+        f"seed: first ≥ {FLOOR} (k steps)", f"falls below {FLOOR} after (evaluations, seeds)"]
+    lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    for arm, (setting, reference) in CHECKS.items():
+        if arm not in ours:
+            continue
+        for label, c in (("stlc's default", ours[arm]), ("`--preset authors`", theirs.get(reference))):
+            if c is None:
+                continue
+            lines.append("| " + " | ".join([setting, label, f"{c.done()}/{len(c.seeds)}",
+                                            *(cell(c, s) for s in COLUMNS), per_seed_cell(c),
+                                            "{} ({})".format(*falls(c))]) + " |")
+    return "\n".join(lines) if len(lines) > 2 else ""
 
 
 def figure(curves: list[Curves], path: Path) -> Path:
@@ -236,6 +260,11 @@ def ordered(curves: list[Curves]) -> list[Curves]:
 
 def report(folder: Path) -> str:
     curves = ordered(read_sweep(folder))
+    checks = checks_table(curves, read_sweep(SECTION5_RESULTS)) if SECTION5_RESULTS.is_dir() else ""
+    if checks:
+        checks = ("\n\nOff the paper's main task ([`checks.toml`](checks.toml)), the defaults beside the "
+                  "authors' preset of Section V on the same seeds and setting (its trials ran to 600k):\n\n"
+                  + checks + "\n")
     return ("Success rate at each evaluation: mean over seeds [worst seed]; env-steps/s and wall time "
             "are the median trial's (the machine is shared and noisy); \"cost per step\" is the "
             "baseline's env-steps/s over the candidate's (trials side by side on the same machine); "
@@ -243,7 +272,7 @@ def report(folder: Path) -> str:
             "that had any.\n\n"
             f"{ablation_table(curves)}\n\n![success of each candidate](figures/screen_success.png)\n\n"
             "Each seed of each candidate (grey: the baseline's mean; dotted: 0.8; dashed: 150k):\n\n"
-            "![each seed of each candidate](figures/screen_seeds.png)\n")
+            "![each seed of each candidate](figures/screen_seeds.png)\n" + checks)
 
 
 def main() -> None:

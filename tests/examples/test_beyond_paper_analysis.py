@@ -90,3 +90,21 @@ def test_the_headline_figure_draws_the_default_beside_the_authors_results(tmp_pa
     default = curves([[0.0, 1.0, 1.0], [0.0, 0.9, np.nan]])
     path = analysis.headline_figure(default, authors, tmp_path / "h.png")
     assert path.read_bytes()[:4] == b"\x89PNG" and path.stat().st_size > 1000
+
+
+def named(name: str, rows: list[list[float]]) -> Curves:
+    c = curves(rows)
+    return Curves(name, c.seeds, c.steps, c.success, c.returns, target=c.target)
+
+
+def test_checks_table_pairs_each_check_with_its_section5_variant() -> None:
+    ours = [named("confirm_tau_mdp", [[0.0, 0.9, 1.0, 1.0, 1.0, 1.0]]), named("confirm", [[1.0] * 6])]
+    theirs = [named("authors/tau_mdp", [[0.0, 0.0, 0.0, 0.0, 0.2, 0.9]]),
+              named("random_delays/proposed", [[0.0] * 6])]
+    table = analysis.checks_table(ours, theirs)
+    lines = table.splitlines()
+    assert len(lines) == 4                       # header, rule, the check and its reference only
+    assert "stlc's default" in lines[2] and "0:100" in lines[2] and "0.90 [0.90]" in lines[2]
+    assert "`--preset authors`" in lines[3] and "0:300" in lines[3]
+    assert all("random delays" not in line for line in lines)
+    assert analysis.checks_table([named("confirm", [[1.0] * 6])], theirs) == ""
