@@ -24,7 +24,7 @@ def test_every_sweep_of_the_table_exists_with_its_results_folder() -> None:
     assert [e[1] for e in entries] == ["s5", "beyond", "screen", "combos", "margin", "margin_small", "timing",
                                     "stability", "delayed", "bonus",
                                     "average", "bonus_time", "steady", "confirm", "checks",
-                                    "discovery"]
+                                    "discovery", "confirm_unmet"]
     for file, _, results in entries:
         assert (ROOT / "examples" / file).is_file(), file
         assert (ROOT / "examples" / results).is_dir(), results
