@@ -87,6 +87,11 @@ class TrainConfig:
     shaping_rho_scale: float = 1.0
     """Robustness that saturates Φ, in the spec's units.  The robot starts up to ~3.75 m from
     region 1 (ρ in metres): with 1.0 Φ sits at its floor −1 until it is within 1 m; use ≈ 4–5."""
+    shaping_and: str = "min"
+    """How the ``unmet`` potential combines the sub-formulae under ∧: ``min`` (as robustness does)
+    or ``sum``.  With ``min`` and two regions both missing, Φ = −(the larger distance): its maximum
+    is the point between them, where a measured seed stopped (a saddle the shaping builds); with
+    ``sum`` each missing sub-formula pulls on its own.  ∨ is always max."""
     learning_starts: int = 10_000
     """Random-action steps before updates begin (paper text: 0; authors' code and stlc: 10,000)."""
     update_order: str = "sequential"
@@ -255,13 +260,13 @@ RUN_SETTINGS = frozenset({
     "steps", "eval_every", "eval_episodes", "eval_seed", "checkpoint_every", "keep_checkpoints",
     "d_sc", "d_ca", "d_sc_max", "d_ca_max", "device", "threads",
     "flush_denormal", "tensorboard", "reset_options", "learner", "shaping_scale",
-    "shaping_rho_scale", "preset"})
+    "shaping_rho_scale", "shaping_and", "preset"})
 """The fields a preset leaves to the user: the run's length, evaluation and checkpoints, the task
 (the delays and their bounds, the initial states), the execution (device, threads, the learner:
 both run the same update) and the shaping's sizes (inert while a preset's ``reward_shaping`` is
 ``none``)."""
 _CHOICES = {"update_order": ("joint", "sequential"), "alpha_loss": ("alpha", "log_alpha"),
-            "delay_model": ("fixed", "episode", "step"), "reward_shaping": ("none", "robustness", "unmet"),
+            "delay_model": ("fixed", "episode", "step"), "reward_shaping": ("none", "robustness", "unmet"), "shaping_and": ("min", "sum"),
             "learner": ("fast", "plain"), "critic_input": ("observation", "plant", "auto"),
             "spec_margin_mode": ("replace", "bonus")}
 

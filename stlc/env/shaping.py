@@ -21,7 +21,7 @@ still lacks.  Per sub-formula φ_i = G/F[ts,te] ϕ_i (at the polarity φ needs i
     v_i = 0                                   where φ_i holds on the window (its flag says so),
     v_i = clip(±ρ(x_k, ϕ_i) / rho_scale, −1, 0)   where it does not (+ for φ_i, − for ¬φ_i),
 
-and Φ = scale · (the v_i combined as φ combines the φ_i, ∧ → min, ∨ → max).  A policy that holds
+and Φ = scale · (the v_i combined as φ combines the φ_i, ∧ → min or sum (``conjunction``), ∨ → max).  A policy that holds
 region 2 and has not found region 1 is pulled toward region 1 by its distance; once a region is
 in the window it no longer pulls until its flag runs out.  Φ reads x_k and the flags only — the
 Markov state of the preprocessed τ-MDP and exactly the plant critic's input
@@ -55,6 +55,7 @@ class RobustnessShaping:
     scale: float = 1.0
     rho_scale: float = 1.0
     potential: str = "window"
+    conjunction: str = "min"
 
     def __post_init__(self) -> None:
         if not 0 <= self.gamma <= 1:
@@ -65,6 +66,8 @@ class RobustnessShaping:
                 raise ValueError(f"shaping {name} must be a positive finite number, got {value}")
         if self.potential not in POTENTIALS:
             raise ValueError(f"shaping potential must be one of {', '.join(POTENTIALS)}, got {self.potential!r}")
+        if self.conjunction not in ("min", "sum"):
+            raise ValueError(f"shaping conjunction must be min or sum, got {self.conjunction!r}")
 
     def bind(self, engine: Any) -> "Potential":
         return (WindowPotential if self.potential == "window" else UnmetPotential)(self, engine)
@@ -148,6 +151,7 @@ class UnmetPotential(Potential):
 
     def potential(self) -> np.ndarray:
         values = list(self.leaves().T)
+        conj = np.minimum if self.shaping.conjunction == "min" else np.add
         for kind, kids in self.nodes:                 # children come before their parents
-            values.append((np.minimum if kind == "and" else np.maximum).reduce([values[c] for c in kids]))
+            values.append((conj if kind == "and" else np.maximum).reduce([values[c] for c in kids]))
         return self.shaping.scale * values[self.output]

@@ -92,7 +92,8 @@ def shaping_of(config: TrainConfig) -> Any:
     from stlc.env.shaping import RobustnessShaping
 
     potential = "window" if config.reward_shaping == "robustness" else "unmet"
-    return RobustnessShaping(config.gamma, config.shaping_scale, config.shaping_rho_scale, potential)
+    return RobustnessShaping(config.gamma, config.shaping_scale, config.shaping_rho_scale, potential,
+                             config.shaping_and)
 
 
 def for_evaluation(config: TrainConfig) -> TrainConfig:

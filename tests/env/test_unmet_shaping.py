@@ -41,19 +41,24 @@ def v(held: bool, rho: float, rho_scale: float) -> float:
     return 0.0 if held else float(np.clip(rho / rho_scale, -1, 0))
 
 
-def regions_potential(states: np.ndarray, k: int, scale: float, rho_scale: float) -> float:
+def both(a: float, b: float, conj: str) -> float:
+    """∧ of the potential: the smaller of the two, or their sum."""
+    return min(a, b) if conj == "min" else a + b
+
+
+def regions_potential(states: np.ndarray, k: int, scale: float, rho_scale: float, conj: str = "min") -> float:
     w, x = window(states, k, 5), states[k]
     v1 = v(bool((rho_region(w, 3.75, 5) >= 0).any()), float(rho_region(x, 3.75, 5)), rho_scale)
     v2 = v(bool((rho_region(w, 1.25, 2.5) >= 0).any()), float(rho_region(x, 1.25, 2.5)), rho_scale)
-    return scale * min(v1, v2)
+    return scale * both(v1, v2, conj)
 
 
-def mixed_potential(states: np.ndarray, k: int, scale: float, rho_scale: float) -> float:
+def mixed_potential(states: np.ndarray, k: int, scale: float, rho_scale: float, conj: str = "min") -> float:
     w, x = window(states, k, 4)[:, 0], float(states[k][0])       # τ = hrz(φ) + 1 = 4
     v_g = v(bool((w[0:3] <= 3).all()), 3 - x, rho_scale)          # G[0,2] x <= 3
     v_f = v(bool((w[1:4] >= 5).any()), x - 5, rho_scale)          # F[1,3] x >= 5
     v_1 = v(bool((w[0:4] >= 1).any()), x - 1, rho_scale)          # F[0,3] x >= 1
-    return scale * min(max(v_g, v_f), v_1)
+    return scale * both(max(v_g, v_f), v_1, conj)
 
 
 def run(env: TauDMDP, policy, start: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -87,26 +92,26 @@ shaping_args = st.tuples(st.floats(0.1, 4.0), st.floats(0.1, 4.0), st.floats(0.5
 
 
 @settings(max_examples=40, deadline=None)
-@given(seed=st.integers(0, 2**31 - 1), args=shaping_args)
-def test_regions_potential_is_the_distance_to_the_region_the_window_lacks(seed: int, args) -> None:
+@given(seed=st.integers(0, 2**31 - 1), args=shaping_args, conj=st.sampled_from(["min", "sum"]))
+def test_regions_potential_is_the_distance_to_the_region_the_window_lacks(seed: int, args, conj: str) -> None:
     scale, rho_scale, gamma = args
     env = TauDMDP(Integrator(n=3, bound=1.0), stlc.loads(REGIONS), 1, 1, 2, 2,
-                  shaping=RobustnessShaping(gamma, scale, rho_scale, "unmet"))
+                  shaping=RobustnessShaping(gamma, scale, rho_scale, "unmet", conj))
     shaped, spec = run(env, shuttle(seed), START)
     states = env.trajectory
-    phi = np.array([regions_potential(states, k, scale, rho_scale) for k in range(len(states))])
+    phi = np.array([regions_potential(states, k, scale, rho_scale, conj) for k in range(len(states))])
     np.testing.assert_allclose(shaped - spec, gamma * phi[1:] - phi[:-1], rtol=1e-10, atol=1e-12)
 
 
 @settings(max_examples=40, deadline=None)
-@given(seed=st.integers(0, 2**31 - 1), args=shaping_args)
-def test_mixed_potential_combines_like_phi(seed: int, args) -> None:
+@given(seed=st.integers(0, 2**31 - 1), args=shaping_args, conj=st.sampled_from(["min", "sum"]))
+def test_mixed_potential_combines_like_phi(seed: int, args, conj: str) -> None:
     scale, rho_scale, gamma = args
     env = TauDMDP(Integrator(bound=3.0), stlc.loads(MIXED), 0, 1, 1, 1,
-                  shaping=RobustnessShaping(gamma, scale, rho_scale, "unmet"))
+                  shaping=RobustnessShaping(gamma, scale, rho_scale, "unmet", conj))
     shaped, spec = run(env, wander(seed), np.array([2.0]))
     states = env.trajectory
-    phi = np.array([mixed_potential(states, k, scale, rho_scale) for k in range(len(states))])
+    phi = np.array([mixed_potential(states, k, scale, rho_scale, conj) for k in range(len(states))])
     np.testing.assert_allclose(shaped - spec, gamma * phi[1:] - phi[:-1], rtol=1e-10, atol=1e-12)
 
 
@@ -160,3 +165,24 @@ def test_vector_env_lanes_equal_the_reference() -> None:
 def test_an_unknown_potential_is_refused() -> None:
     with pytest.raises(ValueError, match="shaping potential must be one of window, unmet"):
         RobustnessShaping(0.99, potential="flags")
+
+
+def test_min_has_its_maximum_between_the_regions_and_sum_does_not() -> None:
+    """The saddle a measured seed sat in: with neither region held, min-Φ is highest at the
+    midpoint, so a step from there toward region 2 lowers it; sum-Φ does not fall on that step."""
+    spec = stlc.loads(REGIONS)
+
+    def phi(conj: str, y: float) -> float:
+        env = TauDMDP(Integrator(n=3, bound=3.0), spec, 0, 0, 0, 0,
+                      shaping=RobustnessShaping(0.99, 1.0, 2.0, "unmet", conj))
+        env.reset(seed=0, options={"state": np.array([4.4, y, 0.0])})
+        return float(env._potential.potential()[0])
+
+    mid, toward_2 = 3.125, 2.9                      # the gap is y ∈ (2.5, 3.75)
+    assert phi("min", toward_2) < phi("min", mid)
+    assert phi("sum", toward_2) == pytest.approx(phi("sum", mid))
+
+
+def test_an_unknown_conjunction_is_refused() -> None:
+    with pytest.raises(ValueError, match="shaping conjunction must be min or sum"):
+        RobustnessShaping(0.99, potential="unmet", conjunction="mean")

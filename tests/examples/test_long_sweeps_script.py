@@ -24,7 +24,8 @@ def test_every_sweep_of_the_table_exists_with_its_results_folder() -> None:
     assert [e[1] for e in entries] == ["s5", "beyond", "screen", "combos", "margin", "margin_small", "timing",
                                     "stability", "delayed", "bonus",
                                     "average", "bonus_time", "steady", "confirm", "checks",
-                                    "discovery", "confirm_unmet"]
+                                    "discovery", "confirm_unmet",
+                                    "discovery_sum"]
     for file, _, results in entries:
         assert (ROOT / "examples" / file).is_file(), file
         assert (ROOT / "examples" / results).is_dir(), results

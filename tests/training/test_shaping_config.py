@@ -63,8 +63,9 @@ def test_reported_training_returns_are_the_spec_s(tmp_path: Path) -> None:
 
 
 def test_unmet_shaping_binds_the_state_potential(tmp_path: Path) -> None:
-    cfg = SHAPED.replace(reward_shaping="unmet")
+    cfg = SHAPED.replace(reward_shaping="unmet", shaping_and="sum")
     s = Session(EnvFactory(), stlc.loads(SPEC), cfg, tmp_path, [0, 1], {}, None, None)
     shaped, plain = s.make_batch(2), s.make_eval_batch(2)
     assert shaped.vec.shaping.potential == "unmet" and plain.vec.shaping is None
+    assert shaped.vec.shaping.conjunction == "sum"
     assert type(shaped.vec._potential).__name__ == "UnmetPotential"
