@@ -31,6 +31,7 @@ Shaping is for learning only: stlc's evaluation never shapes.
 from __future__ import annotations
 
 import math
+from abc import ABC, abstractmethod
 from dataclasses import dataclass
 from typing import Any
 
@@ -73,15 +74,16 @@ class RobustnessShaping:
         return (WindowPotential if self.potential == "window" else UnmetPotential)(self, engine)
 
 
-class Potential:
+class Potential(ABC):
     """Φ of each of the engine's N envs, kept from one step to the next (subclasses say which Φ)."""
 
     def __init__(self, shaping: RobustnessShaping, engine: Any) -> None:
         self.shaping, self.engine = shaping, engine
         self.phi = np.zeros(engine.n)
 
+    @abstractmethod
     def potential(self) -> np.ndarray:
-        raise NotImplementedError
+        """Φ of the engine's current step, (N,)."""
 
     def begin(self) -> None:
         """Φ(z_0), after the engine's ``begin``."""
@@ -131,23 +133,24 @@ class UnmetPotential(Potential):
         fragment = spec.checked.require_fragment()
         self.states = [compiled_part(spec, sub.operand) for sub in fragment.subformulas]   # ϕ_i
         inputs, gates = combination(fragment.inner, fragment.subformulas, 1)
-        self.inputs, self.nodes, self.output = inputs, gates.nodes, gates.outputs[0]
+        self.nodes, self.output = gates.nodes, gates.outputs[0]
+        # per input of φ's combination, fixed: its sub-formula (constants read column 0), the sign
+        # of ρ it needs, the polarity that counts as met, and the constants' values (true 0, false −1)
+        self._sub = np.array([max(j, 0) for j, _ in inputs], dtype=np.intp)
+        self._sign = np.array([1.0 if pos else -1.0 for _, pos in inputs])
+        self._pos = np.array([pos for _, pos in inputs])
+        self._const = np.array([j < 0 for j, _ in inputs])
+        self._const_value = np.array([0.0 if j == -2 else -1.0 for j, _ in inputs])
 
     def leaves(self) -> np.ndarray:
         """v_i per input of φ's combination, (N, inputs)."""
-        engine, rho_scale = self.engine, self.shaping.rho_scale
+        engine = self.engine
         x = engine.trajectory[:, engine.k][:, None, :]                       # (N, 1, n): x_k
-        held = engine.tracker.held()                                         # (N, M)
-        rho = [np.asarray(c.robustness(x), dtype=np.float64).reshape(engine.n) for c in self.states]
-        out = np.zeros((engine.n, len(self.inputs)))
-        for col, (j, positive) in enumerate(self.inputs):
-            if j < 0:                                 # a constant: true holds, false cannot be helped
-                out[:, col] = 0.0 if j == -2 else -1.0
-                continue
-            sign = 1.0 if positive else -1.0
-            met = held[:, j] == positive
-            out[:, col] = np.where(met, 0.0, np.clip(sign * rho[j] / rho_scale, -1.0, 0.0))
-        return out
+        rho = np.stack([np.asarray(c.robustness(x), dtype=np.float64).reshape(engine.n)
+                        for c in self.states], axis=1)                       # (N, M)
+        met = engine.tracker.held()[:, self._sub] == self._pos               # (N, inputs)
+        pull = np.clip(self._sign * rho[:, self._sub] / self.shaping.rho_scale, -1.0, 0.0)
+        return np.where(self._const, self._const_value, np.where(met, 0.0, pull))
 
     def potential(self) -> np.ndarray:
         values = list(self.leaves().T)
