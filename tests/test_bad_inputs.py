@@ -49,6 +49,7 @@ from stlc.env.taud_mdp import TauDMDP  # noqa: E402
 from stlc.errors import (SpecEncodingError, SpecError, SpecFragmentError, SpecNameError,  # noqa: E402
                          SpecSyntaxError, SpecTooDeepError, SpecValueError, TraceError)
 from stlc.training import checkpoint  # noqa: E402
+from tests.short_spec import SHORT_ROBOT_SPEC, SMALL_ROBOT_SPEC  # noqa: E402
 
 PENDULUM = ROOT / "specs" / "pendulum_swing_up.stl"
 XY = "signal x, y\n"
@@ -538,10 +539,7 @@ def test_row16_wrong_shapes_say_the_expected_shape(call, message):
     assert message in str(raised.value)
 
 
-SMALL_ROBOT = stlc.loads("signal x, y, theta\n"
-                         "region1 = 3.75 <= x <= 5 and 3.75 <= y <= 5\n"
-                         "region2 = 3.75 <= x <= 5 and 1.25 <= y <= 2.5\n"
-                         "spec G[0,20] (F[0,4] region1 and F[0,4] region2)\n")
+SMALL_ROBOT = stlc.loads(SMALL_ROBOT_SPEC)
 
 
 @pytest.mark.parametrize("args,kw,message", [
@@ -625,12 +623,7 @@ def test_row18_the_same_seed_gives_the_same_delays_and_noise(capsys, tmp_path):
 # detailed: tests/training/test_loop.py, test_loop_signals.py (real processes), test_checkpoint.py,
 # tests/cli/test_train_cli.py
 
-SMALL_TEXT = """\
-signal x, y, theta
-region1 = 3.75 <= x <= 5 and 3.75 <= y <= 5
-region2 = 3.75 <= x <= 5 and 1.25 <= y <= 2.5
-spec G[0,10] (F[0,2] region1 and F[0,2] region2)
-"""  # T = 12: an episode is 12 steps
+SMALL_TEXT = SHORT_ROBOT_SPEC  # T = 12: an episode is 12 steps
 
 
 def tiny(steps: int, eval_every: int = 12) -> list[str]:

@@ -7,10 +7,7 @@ cases are written with a same-length placeholder and renamed after parsing (see
 """
 from __future__ import annotations
 
-PAPER_REGIONS = (
-    "signal x, y, theta\n"
-    "region1 = 3.75 <= x <= 5 and 3.75 <= y <= 5\n"
-    "region2 = 3.75 <= x <= 5 and 1.25 <= y <= 2.5\n")
+from tests.short_spec import REGIONS as PAPER_REGIONS
 
 ERRORS: dict[str, str] = {
     # names

@@ -15,16 +15,12 @@ import pytest
 
 from stlc.cli.main import main
 from stlc.training import checkpoint
+from tests.short_spec import SHORT_ROBOT_SPEC
 
 ROOT = Path(__file__).resolve().parents[2]
 
 # the paper's spec shrunk (T = 12): visit both regions within every 3-step window
-SMALL = """\
-signal x, y, theta
-region1 = 3.75 <= x <= 5 and 3.75 <= y <= 5
-region2 = 3.75 <= x <= 5 and 1.25 <= y <= 2.5
-spec G[0,10] (F[0,2] region1 and F[0,2] region2)
-"""
+SMALL = SHORT_ROBOT_SPEC
 TINY = ["--steps", "24", "--d-sc", "1", "--d-ca", "1", "--d-sc-max", "1", "--d-ca-max", "1",
         "--set", "hidden=32", "--set", "batch_size=8", "--set", "eval_episodes=3",
         "--set", "checkpoint_every=12", "--set", "threads=1", "--eval-every", "12",

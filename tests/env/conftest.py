@@ -10,22 +10,10 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))  # `plants`
 
 import stlc  # noqa: E402
 import stlc.env  # noqa: E402,F401  (registers stlc/TwoWheeledRobot-v0)
-
-ROOT = Path(__file__).resolve().parents[2]
-ROBOT_SPEC = ROOT / "specs" / "two_wheeled_robot.stl"
+from tests.short_spec import REACHABLE_ROBOT, ROBOT_SPEC, SMALL_ROBOT_SPEC  # noqa: E402
 
 # the paper's spec shrunk: visit both regions within every 5-step window, for 20 steps (T = 24)
-SMALL_ROBOT = """\
-signal x, y, theta
-region1 = 3.75 <= x <= 5 and 3.75 <= y <= 5
-region2 = 3.75 <= x <= 5 and 1.25 <= y <= 2.5
-spec G[0,20] (F[0,4] region1 and F[0,4] region2)
-"""
-# easy for a robot starting in [0, 2.5]²: sometimes satisfied, sometimes not
-REACHABLE_ROBOT = """\
-signal x, y, theta
-spec G[0,15] (F[0,4] x >= 1.3 and G[0,2] y <= 2.2)
-"""
+SMALL_ROBOT = SMALL_ROBOT_SPEC
 INTEGRATOR = """\
 signal x
 spec G[0,12] F[0,2] x >= 5

@@ -9,13 +9,9 @@ import stlc
 from stlc.env.robot import TwoWheeledRobotBatch
 from stlc.env.taud_mdp import TauDMDP
 from stlc.env.vector import TauDMDPVectorEnv
+from tests.short_spec import SMALL_ROBOT_SPEC
 
-SMALL = """\
-signal x, y, theta
-region1 = 3.75 <= x <= 5 and 3.75 <= y <= 5
-region2 = 3.75 <= x <= 5 and 1.25 <= y <= 2.5
-spec G[0,20] (F[0,4] region1 and F[0,4] region2)
-"""
+SMALL = SMALL_ROBOT_SPEC
 SHIFT = np.array([2.5, 2.5, 0.0])
 TAU = 5
 

@@ -15,13 +15,9 @@ from stlc.env.shaping import RobustnessShaping
 from stlc.env.taud_mdp import TauDMDP
 from stlc.env.vector import TauDMDPVectorEnv
 from plants import Integrator
+from tests.short_spec import SMALL_ROBOT_SPEC
 
-SMALL = """\
-signal x, y, theta
-region1 = 3.75 <= x <= 5 and 3.75 <= y <= 5
-region2 = 3.75 <= x <= 5 and 1.25 <= y <= 2.5
-spec G[0,20] (F[0,4] region1 and F[0,4] region2)
-"""
+SMALL = SMALL_ROBOT_SPEC
 TAU, T = 5, 24
 
 

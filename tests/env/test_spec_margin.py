@@ -13,7 +13,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from conftest import REACHABLE_ROBOT
+from tests.short_spec import REACHABLE_ROBOT
 from plants import Integrator, RecordStates, window
 
 import stlc

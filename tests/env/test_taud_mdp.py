@@ -7,7 +7,7 @@ import warnings
 import gymnasium
 import numpy as np
 import pytest
-from conftest import REACHABLE_ROBOT, ROBOT_SPEC, ROOT
+from tests.short_spec import REACHABLE_ROBOT, ROBOT_SPEC, ROOT
 from gymnasium.utils.env_checker import check_env
 from plants import Integrator, RecordStates, window
 

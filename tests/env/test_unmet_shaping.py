@@ -19,13 +19,9 @@ from stlc.env.shaping import RobustnessShaping
 from stlc.env.taud_mdp import TauDMDP
 from stlc.env.vector import TauDMDPVectorEnv
 from plants import Integrator, window
+from tests.short_spec import robot_spec
 
-REGIONS = """\
-signal x, y, theta
-region1 = 3.75 <= x <= 5 and 3.75 <= y <= 5
-region2 = 3.75 <= x <= 5 and 1.25 <= y <= 2.5
-spec G[0,30] (F[0,4] region1 and F[0,4] region2)
-"""
+REGIONS = robot_spec(30, 4)
 MIXED = """\
 signal x
 spec G[0,30] ((G[0,2] x <= 3 or F[1,3] x >= 5) and F[0,3] x >= 1)

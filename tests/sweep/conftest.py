@@ -4,13 +4,9 @@ from __future__ import annotations
 from pathlib import Path
 
 import pytest
+from tests.short_spec import SHORT_ROBOT_SPEC
 
-SMALL = """\
-signal x, y, theta
-region1 = 3.75 <= x <= 5 and 3.75 <= y <= 5
-region2 = 3.75 <= x <= 5 and 1.25 <= y <= 2.5
-spec G[0,10] (F[0,2] region1 and F[0,2] region2)
-"""
+SMALL = SHORT_ROBOT_SPEC
 
 BASE = """\
 [base]
