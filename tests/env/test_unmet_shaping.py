@@ -29,8 +29,9 @@ spec G[0,30] ((G[0,2] x <= 3 or F[1,3] x >= 5) and F[0,3] x >= 1)
 START = np.array([4.4, 3.1, 0.0])        # between the two regions
 
 
-def rho_region(x: np.ndarray, y_lo: float, y_hi: float) -> np.ndarray:
-    return np.minimum.reduce([x[..., 0] - 3.75, 5 - x[..., 0], x[..., 1] - y_lo, y_hi - x[..., 1]])
+def rho_region(x: np.ndarray, y_lo: float, y_hi: float, margin: float = 0.0) -> np.ndarray:
+    """ρ of 3.75 <= x <= 5 and y_lo <= y <= y_hi, tightened by ``margin`` (every bound moved in)."""
+    return np.minimum.reduce([x[..., 0] - 3.75, 5 - x[..., 0], x[..., 1] - y_lo, y_hi - x[..., 1]]) - margin
 
 
 def v(held: bool, rho: float, rho_scale: float) -> float:
@@ -42,11 +43,17 @@ def both(a: float, b: float, conj: str) -> float:
     return min(a, b) if conj == "min" else a + b
 
 
-def regions_potential(states: np.ndarray, k: int, scale: float, rho_scale: float, conj: str = "min") -> float:
+def regions_potential(states: np.ndarray, k: int, scale: float, rho_scale: float, conj: str = "min",
+                      margin: float = 0.0) -> float:
     w, x = window(states, k, 5), states[k]
-    v1 = v(bool((rho_region(w, 3.75, 5) >= 0).any()), float(rho_region(x, 3.75, 5)), rho_scale)
-    v2 = v(bool((rho_region(w, 1.25, 2.5) >= 0).any()), float(rho_region(x, 1.25, 2.5)), rho_scale)
-    return scale * both(v1, v2, conj)
+
+    def visit(y_lo: float, y_hi: float, m: float) -> float:             # F[0,4] region, tightened by m
+        return v(bool((rho_region(w, y_lo, y_hi, m) >= 0).any()), float(rho_region(x, y_lo, y_hi, m)), rho_scale)
+
+    value = both(visit(3.75, 5, 0.0), visit(1.25, 2.5, 0.0), conj)
+    if margin:  # the bonus: the agent's spec is φ ∧ φ', φ' the regions shrunk by the margin
+        value = both(value, both(visit(3.75, 5, margin), visit(1.25, 2.5, margin), conj), conj)
+    return scale * value
 
 
 def mixed_potential(states: np.ndarray, k: int, scale: float, rho_scale: float, conj: str = "min") -> float:
@@ -97,6 +104,41 @@ def test_regions_potential_is_the_distance_to_the_region_the_window_lacks(seed: 
     states = env.trajectory
     phi = np.array([regions_potential(states, k, scale, rho_scale, conj) for k in range(len(states))])
     np.testing.assert_allclose(shaped - spec, gamma * phi[1:] - phi[:-1], rtol=1e-10, atol=1e-12)
+
+
+@settings(max_examples=30, deadline=None)
+@given(seed=st.integers(0, 2**31 - 1), args=shaping_args, conj=st.sampled_from(["min", "sum"]),
+       margin=st.floats(0.05, 0.4))
+def test_with_the_bonus_the_tightened_regions_pull_too(seed: int, args, conj: str, margin: float) -> None:
+    """``spec_margin_mode = "bonus"``: Φ reads the agent's flags, those of φ ∧ φ', so a region
+    held by the window still pulls until the state is ``margin`` inside it."""
+    scale, rho_scale, gamma = args
+    env = TauDMDP(Integrator(n=3, bound=1.0), stlc.loads(REGIONS), 1, 1, 2, 2,
+                  shaping=RobustnessShaping(gamma, scale, rho_scale, "unmet", conj),
+                  spec_margin=margin, spec_margin_mode="bonus")
+    shaped, spec = run(env, shuttle(seed), START)
+    states = env.trajectory
+    phi = np.array([regions_potential(states, k, scale, rho_scale, conj, margin) for k in range(len(states))])
+    np.testing.assert_allclose(shaped - spec, gamma * phi[1:] - phi[:-1], rtol=1e-10, atol=1e-12)
+    plain = np.array([regions_potential(states, k, scale, rho_scale, conj) for k in range(len(states))])
+    assert (phi <= plain + 1e-12).all()                                  # φ' only adds pulls
+
+
+def test_with_the_bonus_a_held_region_pulls_until_the_margin() -> None:
+    """Both regions in the window, the state 0.05 m inside region 1: Φ = 0 on φ alone; with the
+    bonus (m = 0.2) region 1' still lacks 0.15 m, so Φ = −0.15/ρ_scale until the state is 0.2 in."""
+    for conj in ("min", "sum"):
+        values = []
+        for margin, mode in ((0.0, "replace"), (0.2, "bonus")):
+            env = TauDMDP(Integrator(n=3, bound=3.0), stlc.loads(REGIONS), 0, 0, 0, 0,
+                          shaping=RobustnessShaping(0.99, 1.0, 2.0, "unmet", conj),
+                          spec_margin=margin, spec_margin_mode=mode)
+            env.reset(seed=0, options={"state": np.array([4.4, 1.875, 0.0])})   # region 2's centre
+            env.step(np.array([0.0, 1.875 + 0.05, 0.0]))                          # y = 3.8: 0.05 m in
+            values.append(float(env._potential.potential()[0]))
+            env.step(np.array([0.0, 0.5, 0.0]))                                   # y = 4.3: 0.55 m in
+            values.append(float(env._potential.potential()[0]))
+        assert values == pytest.approx([0.0, 0.0, -0.15 / 2.0, 0.0]), conj
 
 
 @settings(max_examples=40, deadline=None)
