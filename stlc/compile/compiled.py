@@ -186,7 +186,8 @@ class CompiledSpec:
         if key == (0, 0):
             return self
         if key not in self._tightened:
-            self._tightened[key] = CompiledSpec(tighten_time(tighten(self.checked, key[0]), key[1]))
+            # in time first: an interval too short for the slack is then named as written
+            self._tightened[key] = CompiledSpec(tighten(tighten_time(self.checked, key[1]), key[0]))
         if mode == "replace":
             return self._tightened[key]
         if key not in self._bonus:
