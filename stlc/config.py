@@ -54,44 +54,49 @@ class TrainConfig:
     Haarnoja et al.'s tuned-α follow-ups and DrQ-v2-style schedules); 0: no floor (the paper)."""
     beta: float = 100.0
     """STL reward parameter β."""
-    spec_margin: float = 0.0
+    spec_margin: float = 0.1
     """Robustness margin m the agent learns to keep: its flags and reward R_z come from the spec
     tightened by m (every predicate must hold with room m; ρ' = ρ − m, ``stlc.check.tighten``), in
     training, evaluation and the exported controller alike, while success and ρ are still judged on
     the spec as written.  The indicator reward pays nothing for room to spare, so policies trained
-    on the bare spec sit at ρ ≈ 0, where a small drift breaks a window; 0: the spec itself (the paper)."""
+    on the bare spec sit at ρ ≈ 0, where a small drift breaks a window.  0.1 (stlc's default, with
+    the bonus below) is in the spec's units — 0.1 m on the paper's regions, 1.25 m wide; 0: the
+    spec itself (the paper)."""
     spec_time_margin: int = 0
     """Slack in time, in steps, the agent learns to keep (fragment specs): each sub-formula
     F[ts,te] ϕ of its spec becomes F[ts+k,te] ϕ, G[ts,te] ϕ becomes G[max(ts−k, 0),te] ϕ
     (``stlc.check.tighten``), so an event may come up to k steps late and the spec as written still
     holds — a robot that loops between regions just inside the window's period fails once its loop
     slows.  Like ``spec_margin``: agent's flags and reward only; 0: the spec itself (the paper)."""
-    spec_margin_mode: str = "replace"
+    spec_margin_mode: str = "bonus"
     """How the agent learns the margins.  ``replace``: the tightened spec instead of the spec (a
     window that holds the spec without the room earns nothing).  ``bonus``: both — the flags of the
     spec and of its tightening in ẑ (the fragment spec outer(φ ∧ φ')), and the reward the mean of
     their two R_z: a window that holds the spec earns half, one that also keeps the room all of it.
     Learned policies skim the spec's edge (measured near misses of 0.00006–0.05 m); ``replace`` with
-    m = 0.2 slowed the first success badly, ``bonus`` pays for room without withholding the reward
-    of the spec itself.  Inert while both margins are 0."""
-    reward_shaping: str = "none"
+    m = 0.2 slowed the first success badly, ``bonus`` (stlc's default) pays for room without
+    withholding the reward of the spec itself.  Inert while both margins are 0."""
+    reward_shaping: str = "auto"
     """``none``: the STL reward R_z alone (the paper).  ``robustness``: potential-based shaping
     (Ng, Harada & Russell 1999) r + γΦ(z') − Φ(z), Φ = shaping_scale·clip(ρ(x^τ, φ)/shaping_rho_scale,
     −1, 1) on the τ-window (``stlc.env.shaping``).  ``unmet``: the same shaping with Φ = shaping_scale
     × the distance (clip(ρ/shaping_rho_scale, −1, 0)) of the newest state to each sub-formula the
     window still lacks, combined as φ combines them — a function of the state and flags only, the
-    plant critic's input.  Training envs only: evaluation, success rates and the reported returns
-    stay the spec's own."""
+    plant critic's input.  ``auto`` (stlc's default): ``unmet`` where stlc builds the τd-MDP (an env
+    id or a plant, and a spec), ``none`` for a ready-made env, which has no spec to shape with.
+    Training envs only: evaluation, success rates and the reported returns stay the spec's own."""
     shaping_scale: float = 1.0
-    """Size of the shaping potential Φ (``reward_shaping = "robustness"`` or ``"unmet"``)."""
-    shaping_rho_scale: float = 1.0
+    """Size of the shaping potential Φ (``reward_shaping = "robustness"``, ``"unmet"``, ``"auto"``)
+    per sub-formula: with the default bonus the paper's spec has four, so Φ ∈ [−4, 0]."""
+    shaping_rho_scale: float = 2.0
     """Robustness that saturates Φ, in the spec's units.  The robot starts up to ~3.75 m from
-    region 1 (ρ in metres): with 1.0 Φ sits at its floor −1 until it is within 1 m; use ≈ 4–5."""
-    shaping_and: str = "min"
+    region 1 (ρ in metres): with 2.0 (the default, measured) a sub-formula's pull is at its floor
+    until the state is within 2 m.  A spec in other units wants a size in its own."""
+    shaping_and: str = "sum"
     """How the ``unmet`` potential combines the sub-formulae under ∧: ``min`` (as robustness does)
-    or ``sum``.  With ``min`` and two regions both missing, Φ = −(the larger distance): its maximum
-    is the point between them, where a measured seed stopped (a saddle the shaping builds); with
-    ``sum`` each missing sub-formula pulls on its own.  ∨ is always max."""
+    or ``sum`` (the default).  With ``min`` and two regions both missing, Φ = −(the larger
+    distance): its maximum is the point between them, where a measured seed stopped (a saddle the
+    shaping builds); with ``sum`` each missing sub-formula pulls on its own.  ∨ is always max."""
     learning_starts: int = 10_000
     """Random-action steps before updates begin (paper text: 0; authors' code and stlc: 10,000)."""
     update_order: str = "sequential"
@@ -266,7 +271,7 @@ RUN_SETTINGS = frozenset({
 both run the same update) and the shaping's sizes (inert while a preset's ``reward_shaping`` is
 ``none``)."""
 _CHOICES = {"update_order": ("joint", "sequential"), "alpha_loss": ("alpha", "log_alpha"),
-            "delay_model": ("fixed", "episode", "step"), "reward_shaping": ("none", "robustness", "unmet"), "shaping_and": ("min", "sum"),
+            "delay_model": ("fixed", "episode", "step"), "reward_shaping": ("none", "robustness", "unmet", "auto"), "shaping_and": ("min", "sum"),
             "learner": ("fast", "plain"), "critic_input": ("observation", "plant", "auto"),
             "spec_margin_mode": ("replace", "bonus")}
 

@@ -23,8 +23,9 @@ from stlc.sweep.report import Curves, evaluated_at, read_reference, read_sweep, 
 
 HERE = Path(__file__).resolve().parent
 BASELINE = "authors"
-DEFAULT = "confirm"
-"""The confirmation's variant: stlc's defaults on fresh seeds."""
+DEFAULT = "confirm_bonus"
+"""The confirmation's variant: stlc's defaults on fresh seeds (confirm_bonus.toml; until it has
+results the figure of the previous defaults, ``confirm``, stays)."""
 AUTHORS_RESULTS = HERE.parent / "paper_section5" / "authors_results" / "tau_delta_preprocess"
 SECTION5_RESULTS = HERE.parent / "paper_section5" / "results"
 CHECKS = {"confirm_tau_mdp": ("the τ-MDP ablation (no past actions in the state)", "authors/tau_mdp"),

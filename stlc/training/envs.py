@@ -91,7 +91,7 @@ def shaping_of(config: TrainConfig) -> Any:
         return None
     from stlc.env.shaping import RobustnessShaping
 
-    potential = "window" if config.reward_shaping == "robustness" else "unmet"
+    potential = "window" if config.reward_shaping == "robustness" else "unmet"   # unmet or auto
     return RobustnessShaping(config.gamma, config.shaping_scale, config.shaping_rho_scale, potential,
                              config.shaping_and)
 
@@ -130,7 +130,7 @@ def batch_factory(env_factory: Any, spec: Any, config: TrainConfig) -> BatchFact
 
     def build(n: int) -> EnvBatch:
         envs = [make() for _ in range(n)]
-        if config.reward_shaping != "none" and (spec is None or any(_is_taud(e) for e in envs)):
+        if config.reward_shaping not in ("none", "auto") and (spec is None or any(_is_taud(e) for e in envs)):
             raise UsageError(f"reward_shaping = {config.reward_shaping!r} needs a plant and a spec, so that "
                              "stlc builds the τd-MDP; the env factory gave a ready-made env")
         if spec is not None:

@@ -3,7 +3,8 @@
 The real loop (``stlc.training.loop.train``: the robot's τd-MDP of the paper's spec, d_sc = 3,
 d_ca = 4, bounds 5 + 5, one seed, 1 thread), past a short warm-up so that nearly every step
 updates.  The defaults take two critic steps and one actor step per env step (``updates_per_step
-= 2``, ``policy_delay = 2``) on a critic that reads the plant's 5-entry state instead of ẑ; the
+= 2``, ``policy_delay = 2``) on a critic that reads the plant's state instead of ẑ, and shape the
+reward with the unmet potential over the flags of the spec and of its 0.1 m tightening; the
 issue "Defaults that beat the paper" asks for no worse than half the env-steps/s of the paper's
 algorithm.  The ratios are printed from medians of this run only.
 

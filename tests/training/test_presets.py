@@ -63,7 +63,7 @@ def test_a_saved_config_without_a_newer_field_reads_it_as_the_paper_s(tmp_path, 
     from stlc.training import run_dir
 
     saved, missing = TrainConfig(steps=1234, d_sc=2), ("spec_margin", "critic_input", "n_step")
-    lines = [line for line in dump_toml(saved).splitlines() if not line.startswith(missing)]
+    lines = [line for line in dump_toml(saved).splitlines() if line.split("=")[0].strip() not in missing]
     (tmp_path / "config.toml").write_text("\n".join(lines) + "\n", encoding="utf-8")
     other = other_defaults()
     monkeypatch.setattr(config, "TrainConfig", other)
@@ -89,17 +89,36 @@ def test_a_saved_preset_run_without_a_newer_field_reads_it_as_the_paper_s_too(tm
 
 
 def test_the_defaults_are_the_confirmed_combination() -> None:
-    """stlc's defaults train what examples/beyond_paper/confirm.toml confirmed (the authors' preset
-    and the winning switches), but for ``auto`` in place of the plant critic (the same on a τd-MDP
-    that stlc builds) and the run's length."""
+    """stlc's defaults train what examples/beyond_paper/confirm_bonus.toml confirms (the authors'
+    preset and the winning switches), but for ``auto`` in place of the plant critic and the unmet
+    shaping (the same on a τd-MDP that stlc builds) and the run's length."""
     from pathlib import Path
 
     from stlc.sweep import sweep_file
 
-    confirm = Path(__file__).resolve().parents[2] / "examples" / "beyond_paper" / "confirm.toml"
+    confirm = Path(__file__).resolve().parents[2] / "examples" / "beyond_paper" / "confirm_bonus.toml"
     confirmed = sweep_file.load(confirm).trials[0].config
     defaults = TrainConfig()
     assert defaults.resolve_critic_input(privileged_dim=5).critic_input == confirmed.critic_input == "plant"
+    assert (defaults.reward_shaping, confirmed.reward_shaping) == ("auto", "unmet")
     differ = {k for k in ALGORITHM if getattr(defaults, k) != getattr(confirmed, k)}
-    assert differ == {"critic_input"}
+    assert differ == {"critic_input", "reward_shaping"}
+    sizes = ("shaping_scale", "shaping_rho_scale", "shaping_and")   # run settings: a preset leaves them
+    assert [getattr(defaults, k) for k in sizes] == [getattr(confirmed, k) for k in sizes]
     assert defaults.steps == confirmed.steps
+
+
+def test_the_checks_run_the_confirmed_combination_but_for_their_one_change() -> None:
+    """checks.toml (the τ-MDP ablation, per-step random delays) tests the defaults off the main task:
+    each arm is confirm_bonus.toml's trial but for the one setting it checks."""
+    from pathlib import Path
+
+    from stlc.sweep import sweep_file
+
+    folder = Path(__file__).resolve().parents[2] / "examples" / "beyond_paper"
+    confirmed = sweep_file.load(folder / "confirm_bonus.toml").trials[0].config
+    changes = {}
+    for trial in sweep_file.load(folder / "checks.toml").trials:
+        changes[trial.variant] = {f.name for f in dataclasses.fields(TrainConfig)
+                                  if getattr(trial.config, f.name) != getattr(confirmed, f.name)}
+    assert changes == {"confirm_tau_mdp": {"past_actions"}, "confirm_random_delays": {"delay_model"}}
