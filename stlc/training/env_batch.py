@@ -96,6 +96,7 @@ class SerialEnvs:
         self.single_action_space = first.action_space
         self._obs_dim = int(np.prod(first.observation_space.shape))
         self.privileged_dim = int(getattr(first, "privileged_dim", 0))
+        self.shaped = getattr(first, "shaping", None) is not None   # a τd-MDP whose reward is shaped
         self._priv = np.zeros((self.num_envs, self.privileged_dim), np.float32)
 
     def reset(self, seeds: Sequence[int], mask: np.ndarray | None = None) -> np.ndarray:
@@ -165,6 +166,7 @@ class VectorEnvs:
         self.single_observation_space = vec.single_observation_space
         self.single_action_space = vec.single_action_space
         self.privileged_dim = int(getattr(vec, "privileged_dim", 0))
+        self.shaped = getattr(vec, "shaping", None) is not None
         self._priv: np.ndarray | None = None
 
     @classmethod

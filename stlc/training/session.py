@@ -38,6 +38,17 @@ def agent_spec_line(spec: Any, cfg: Any) -> str:
             f"{cfg.spec_time_margin} {how}: {to_text(tight.checked.formula)}; success is judged on the "
             "spec as written")
 
+def shaping_line(cfg: Any) -> str:
+    """How the training reward is shaped (printed at the start of a run; evaluation is unshaped)."""
+    kind = "unmet" if cfg.reward_shaping == "auto" else cfg.reward_shaping
+    what = ("the window's robustness" if kind == "robustness" else
+            f"the newest state's distance to each sub-formula the window lacks (∧ as {cfg.shaping_and})")
+    named = "auto → unmet" if cfg.reward_shaping == "auto" else kind
+    return (f"training reward shaped (reward_shaping = {named}): r + γΦ(z') − Φ(z), Φ from {what}, "
+            f"{cfg.shaping_scale} per sub-formula, saturating at a robustness of {cfg.shaping_rho_scale}; "
+            "evaluation and success use the spec's own reward")
+
+
 class Session:
     """Agent, buffer, envs and counters of one run, opened fresh or from a checkpoint."""
 
@@ -199,6 +210,8 @@ class Session:
         flag.note = rep.message
         if rep.mode != "none" and self.spec is not None and (cfg.spec_margin or cfg.spec_time_margin):
             rep.message(agent_spec_line(self.spec, cfg))
+        if rep.mode != "none" and getattr(self.envs, "shaped", False):
+            rep.message(shaping_line(cfg))
         try:
             obs = self._reset_lanes(np.ones(self.S, dtype=bool))
             while st.step < cfg.steps and not ((flag.requested or self.stop_requested)

@@ -186,3 +186,24 @@ def test_auto_critic_input_leaves_a_privileged_critic_alone() -> None:
     assert CFG.replace(critic_input="auto").resolve_critic_input(9).critic_input == "plant"
     assert CFG.replace(critic_input="auto").resolve_critic_input(0).critic_input == "observation"
     assert CFG.replace(critic_input="plant").resolve_critic_input(0).critic_input == "plant"
+
+
+@pytest.mark.parametrize("env, resolved", [("robot", "unmet"), ("band", "none")])
+def test_auto_shaping_is_unmet_where_stlc_builds_the_taud_mdp(tmp_path: Path, env: str, resolved: str) -> None:
+    """``reward_shaping = "auto"`` (the default) trains exactly as ``unmet`` on a τd-MDP that stlc
+    builds and as ``none`` on a ready-made env, which has no spec to shape with (no error)."""
+    _run(tmp_path / "auto", False, env, {"reward_shaping": "auto"})
+    _run(tmp_path / "explicit", False, env, {"reward_shaping": resolved})
+    a, b = _last(tmp_path / "auto").weights, _last(tmp_path / "explicit").weights
+    assert a.keys() == b.keys() and all(torch.equal(a[k], b[k]) for k in a)
+
+
+def test_a_shaped_run_says_so_and_a_ready_made_env_does_not(tmp_path: Path,
+                                                           capsys: pytest.CaptureFixture[str]) -> None:
+    cfg = CFG.replace(steps=24, reward_shaping="auto")
+    train(EnvFactory(), stlc.loads(SPEC), cfg, tmp_path / "r", seeds=[0], progress="log")
+    assert ("training reward shaped (reward_shaping = auto → unmet): r + γΦ(z') − Φ(z), Φ from the newest "
+            "state's distance to each sub-formula the window lacks (∧ as") in capsys.readouterr().err
+    train(BandEnv, None, cfg.replace(steps=20, eval_every=20, checkpoint_every=20), tmp_path / "band",  # type: ignore[arg-type]
+          seeds=[0], progress="log")
+    assert "training reward shaped" not in capsys.readouterr().err
