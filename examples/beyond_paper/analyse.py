@@ -24,8 +24,9 @@ from stlc.sweep.report import Curves, evaluated_at, read_reference, read_sweep, 
 HERE = Path(__file__).resolve().parent
 BASELINE = "authors"
 DEFAULT = "confirm_bonus"
-"""The confirmation's variant: stlc's defaults on fresh seeds (confirm_bonus.toml; until it has
-results the figure of the previous defaults, ``confirm``, stays)."""
+"""The confirmation's variant: stlc's defaults on fresh seeds (confirm_bonus.toml; until all
+CONFIRM_SEEDS of it have finished, the figure of the previous defaults, ``confirm``, stays)."""
+CONFIRM_SEEDS = 10
 AUTHORS_RESULTS = HERE.parent / "paper_section5" / "authors_results" / "tau_delta_preprocess"
 SECTION5_RESULTS = HERE.parent / "paper_section5" / "results"
 CHECKS = {"confirm_tau_mdp": ("the τ-MDP ablation (no past actions in the state)", "authors/tau_mdp"),
@@ -287,7 +288,7 @@ def main() -> None:
     print(figure(curves, args.figure))
     print(seeds_figure(curves, args.figure.with_name("screen_seeds.png")))
     default = next((c for c in curves if c.name == DEFAULT), None)
-    if default is not None and AUTHORS_RESULTS.is_dir():
+    if default is not None and len(default.success) >= CONFIRM_SEEDS and AUTHORS_RESULTS.is_dir():
         authors = read_reference("authors' code", AUTHORS_RESULTS)
         print(headline_figure(default, authors, args.figure.with_name("default_vs_paper.png")))
     print(text)
