@@ -221,6 +221,11 @@ class TrainConfig:
         plant = privileged_dim > 0 and not self.critic_privileged
         return self.replace(critic_input="plant" if plant else "observation")
 
+    def shaping_potential(self) -> str | None:
+        """The shaping potential a τd-MDP that stlc builds uses (``stlc.env.shaping``): ``window``,
+        ``unmet`` (also what ``auto`` is there), or None for the bare R_z."""
+        return {"none": None, "robustness": "window"}.get(self.reward_shaping, "unmet")
+
     def agent_spec(self, spec: Any) -> Any:
         """The spec the agent learns under this config: ``spec`` tightened by the margins."""
         return spec.tightened(self.spec_margin, self.spec_time_margin, self.spec_margin_mode)

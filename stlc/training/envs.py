@@ -87,11 +87,11 @@ def check_box_spaces(env: Any, env_id: str) -> None:
 
 def shaping_of(config: TrainConfig) -> Any:
     """The τd-MDP's ``shaping`` argument for ``config.reward_shaping`` (None: the bare R_z)."""
-    if config.reward_shaping == "none":
+    potential = config.shaping_potential()
+    if potential is None:
         return None
     from stlc.env.shaping import RobustnessShaping
 
-    potential = "window" if config.reward_shaping == "robustness" else "unmet"   # unmet or auto
     return RobustnessShaping(config.gamma, config.shaping_scale, config.shaping_rho_scale, potential,
                              config.shaping_and)
 

@@ -38,15 +38,16 @@ def agent_spec_line(spec: Any, cfg: Any) -> str:
             f"{cfg.spec_time_margin} {how}: {to_text(tight.checked.formula)}; success is judged on the "
             "spec as written")
 
+
 def shaping_line(cfg: Any) -> str:
     """How the training reward is shaped (printed at the start of a run; evaluation is unshaped)."""
-    kind = "unmet" if cfg.reward_shaping == "auto" else cfg.reward_shaping
-    what = ("the window's robustness" if kind == "robustness" else
-            f"the newest state's distance to each sub-formula the window lacks (∧ as {cfg.shaping_and})")
-    named = "auto → unmet" if cfg.reward_shaping == "auto" else kind
+    named = "auto → unmet" if cfg.reward_shaping == "auto" else cfg.reward_shaping
+    what = (f"the window's robustness, size {cfg.shaping_scale}" if cfg.shaping_potential() == "window" else
+            f"the newest state's distance to each sub-formula the window lacks (∧ as {cfg.shaping_and}), "
+            f"{cfg.shaping_scale} per sub-formula")
     return (f"training reward shaped (reward_shaping = {named}): r + γΦ(z') − Φ(z), Φ from {what}, "
-            f"{cfg.shaping_scale} per sub-formula, saturating at a robustness of {cfg.shaping_rho_scale}; "
-            "evaluation and success use the spec's own reward")
+            f"saturating at a robustness of {cfg.shaping_rho_scale}; evaluation and success use the "
+            "spec's own reward")
 
 
 class Session:

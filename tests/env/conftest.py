@@ -12,8 +12,6 @@ import stlc  # noqa: E402
 import stlc.env  # noqa: E402,F401  (registers stlc/TwoWheeledRobot-v0)
 from tests.short_spec import REACHABLE_ROBOT, ROBOT_SPEC, SMALL_ROBOT_SPEC  # noqa: E402
 
-# the paper's spec shrunk: visit both regions within every 5-step window, for 20 steps (T = 24)
-SMALL_ROBOT = SMALL_ROBOT_SPEC
 INTEGRATOR = """\
 signal x
 spec G[0,12] F[0,2] x >= 5
@@ -27,7 +25,7 @@ def robot_spec():
 
 @pytest.fixture(scope="session")
 def small_robot_spec():
-    return stlc.loads(SMALL_ROBOT)
+    return stlc.loads(SMALL_ROBOT_SPEC)  # T = 24
 
 
 @pytest.fixture(scope="session")

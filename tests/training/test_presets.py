@@ -88,16 +88,20 @@ def test_a_saved_preset_run_without_a_newer_field_reads_it_as_the_paper_s_too(tm
     assert got.learning_starts == 10_000 and dict(got.env_options) == {"wrap_angle": True}
 
 
-def test_the_defaults_are_the_confirmed_combination() -> None:
-    """stlc's defaults train what examples/beyond_paper/confirm_bonus.toml confirms (the authors'
-    preset and the winning switches), but for ``auto`` in place of the plant critic and the unmet
-    shaping (the same on a τd-MDP that stlc builds) and the run's length."""
+def _trials(sweep: str) -> list:
+    """The trials of a sweep file of examples/beyond_paper."""
     from pathlib import Path
 
     from stlc.sweep import sweep_file
 
-    confirm = Path(__file__).resolve().parents[2] / "examples" / "beyond_paper" / "confirm_bonus.toml"
-    confirmed = sweep_file.load(confirm).trials[0].config
+    return sweep_file.load(Path(__file__).resolve().parents[2] / "examples" / "beyond_paper" / sweep).trials
+
+
+def test_the_defaults_are_the_confirmed_combination() -> None:
+    """stlc's defaults train what examples/beyond_paper/confirm_bonus.toml confirms (the authors'
+    preset and the winning switches), but for ``auto`` in place of the plant critic and the unmet
+    shaping (the same on a τd-MDP that stlc builds) and the run's length."""
+    confirmed = _trials("confirm_bonus.toml")[0].config
     defaults = TrainConfig()
     assert defaults.resolve_critic_input(privileged_dim=5).critic_input == confirmed.critic_input == "plant"
     assert (defaults.reward_shaping, confirmed.reward_shaping) == ("auto", "unmet")
@@ -111,14 +115,9 @@ def test_the_defaults_are_the_confirmed_combination() -> None:
 def test_the_checks_run_the_confirmed_combination_but_for_their_one_change() -> None:
     """checks.toml (the τ-MDP ablation, per-step random delays) tests the defaults off the main task:
     each arm is confirm_bonus.toml's trial but for the one setting it checks."""
-    from pathlib import Path
-
-    from stlc.sweep import sweep_file
-
-    folder = Path(__file__).resolve().parents[2] / "examples" / "beyond_paper"
-    confirmed = sweep_file.load(folder / "confirm_bonus.toml").trials[0].config
+    confirmed = _trials("confirm_bonus.toml")[0].config
     changes = {}
-    for trial in sweep_file.load(folder / "checks.toml").trials:
+    for trial in _trials("checks.toml"):
         changes[trial.variant] = {f.name for f in dataclasses.fields(TrainConfig)
                                   if getattr(trial.config, f.name) != getattr(confirmed, f.name)}
     assert changes == {"confirm_tau_mdp": {"past_actions"}, "confirm_random_delays": {"delay_model"}}
