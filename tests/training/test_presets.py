@@ -121,3 +121,14 @@ def test_the_checks_run_the_confirmed_combination_but_for_their_one_change() -> 
         changes[trial.variant] = {f.name for f in dataclasses.fields(TrainConfig)
                                   if getattr(trial.config, f.name) != getattr(confirmed, f.name)}
     assert changes == {"confirm_tau_mdp": {"past_actions"}, "confirm_random_delays": {"delay_model"}}
+
+
+def test_the_floor_screen_is_the_confirmed_combination_but_for_the_floor() -> None:
+    """floor.toml screens one change to the defaults: each trial is confirm_bonus.toml's but for
+    ``alpha_min`` (and the screen's seeds and length)."""
+    confirmed = _trials("confirm_bonus.toml")[0].config
+    for trial in _trials("floor.toml"):
+        differ = {f.name for f in dataclasses.fields(TrainConfig)
+                  if getattr(trial.config, f.name) != getattr(confirmed, f.name)}
+        assert differ <= {"alpha_min", "seed", "steps"} and "alpha_min" in differ
+        assert 0 < trial.config.alpha_min < 0.02
