@@ -123,12 +123,15 @@ def test_the_checks_run_the_confirmed_combination_but_for_their_one_change() -> 
     assert changes == {"confirm_tau_mdp": {"past_actions"}, "confirm_random_delays": {"delay_model"}}
 
 
-def test_the_floor_screen_is_the_confirmed_combination_but_for_the_floor() -> None:
-    """floor.toml screens one change to the defaults: each trial is confirm_bonus.toml's but for
-    ``alpha_min`` (and the screen's seeds and length)."""
+@pytest.mark.parametrize("sweep, changes", [("floor.toml", {"floor_3e-3": {"alpha_min"}}),
+                                            ("rescue.toml", {"pull3": {"shaping_scale"}, "nstep4": {"n_step"}})])
+def test_the_screens_of_one_change_are_the_confirmed_combination_but_for_it(sweep: str, changes: dict) -> None:
+    """floor.toml and rescue.toml screen one change each to the defaults: each arm is
+    confirm_bonus.toml's trial but for that setting (and the screen's seeds and length)."""
     confirmed = _trials("confirm_bonus.toml")[0].config
-    for trial in _trials("floor.toml"):
+    got: dict = {}
+    for trial in _trials(sweep):
         differ = {f.name for f in dataclasses.fields(TrainConfig)
                   if getattr(trial.config, f.name) != getattr(confirmed, f.name)}
-        assert differ <= {"alpha_min", "seed", "steps"} and "alpha_min" in differ
-        assert 0 < trial.config.alpha_min < 0.02
+        got.setdefault(trial.variant, set()).update(differ - {"seed", "steps"})
+    assert got == changes
