@@ -50,9 +50,9 @@ sweep_table=(
   "beyond_paper/confirm_sum.toml       confirm_sum beyond_paper/results"
   "beyond_paper/discovery_bonus.toml   discovery_bonus beyond_paper/results"
   "beyond_paper/confirm_bonus.toml     confirm_bonus beyond_paper/results"
-  "beyond_paper/floor.toml            floor    beyond_paper/results"
-  "beyond_paper/rescue.toml           rescue   beyond_paper/results"
-  "beyond_paper/confirm_nstep.toml    confirm_nstep beyond_paper/results"
+  "beyond_paper/floor.toml             floor    beyond_paper/results"
+  "beyond_paper/rescue.toml            rescue   beyond_paper/results"
+  "beyond_paper/confirm_nstep.toml     confirm_nstep beyond_paper/results"
 )
 files=() dirs=() results=()   # the table's columns, index by index
 for entry in "${sweep_table[@]}"; do

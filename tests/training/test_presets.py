@@ -97,6 +97,11 @@ def _trials(sweep: str) -> list:
     return sweep_file.load(Path(__file__).resolve().parents[2] / "examples" / "beyond_paper" / sweep).trials
 
 
+def _changed(config: TrainConfig, reference: TrainConfig) -> set[str]:
+    """The TrainConfig fields in which ``config`` differs from ``reference``."""
+    return {f.name for f in dataclasses.fields(TrainConfig) if getattr(config, f.name) != getattr(reference, f.name)}
+
+
 def test_the_defaults_are_the_confirmed_combination() -> None:
     """stlc's defaults train what examples/beyond_paper/confirm_bonus.toml confirms (the authors'
     preset and the winning switches), but for ``auto`` in place of the plant critic and the unmet
@@ -118,8 +123,7 @@ def test_the_checks_run_the_confirmed_combination_but_for_their_one_change() -> 
     confirmed = _trials("confirm_bonus.toml")[0].config
     changes = {}
     for trial in _trials("checks.toml"):
-        changes[trial.variant] = {f.name for f in dataclasses.fields(TrainConfig)
-                                  if getattr(trial.config, f.name) != getattr(confirmed, f.name)}
+        changes[trial.variant] = _changed(trial.config, confirmed)
     assert changes == {"confirm_tau_mdp": {"past_actions"}, "confirm_random_delays": {"delay_model"}}
 
 
@@ -132,7 +136,5 @@ def test_the_screens_of_one_change_are_the_confirmed_combination_but_for_it(swee
     confirmed = _trials("confirm_bonus.toml")[0].config
     got: dict = {}
     for trial in _trials(sweep):
-        differ = {f.name for f in dataclasses.fields(TrainConfig)
-                  if getattr(trial.config, f.name) != getattr(confirmed, f.name)}
-        got.setdefault(trial.variant, set()).update(differ - {"seed", "steps"})
+        got.setdefault(trial.variant, set()).update(_changed(trial.config, confirmed) - {"seed", "steps"})
     assert got == changes
