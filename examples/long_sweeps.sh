@@ -53,6 +53,7 @@ sweep_table=(
   "beyond_paper/floor.toml             floor    beyond_paper/results"
   "beyond_paper/rescue.toml            rescue   beyond_paper/results"
   "beyond_paper/confirm_nstep.toml     confirm_nstep beyond_paper/results"
+  "beyond_paper/floor_nstep.toml       floor_nstep beyond_paper/results"
 )
 files=() dirs=() results=()   # the table's columns, index by index
 for entry in "${sweep_table[@]}"; do

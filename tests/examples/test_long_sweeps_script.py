@@ -26,7 +26,8 @@ def test_every_sweep_of_the_table_exists_with_its_results_folder() -> None:
                                     "average", "bonus_time", "steady", "confirm", "checks",
                                     "discovery", "confirm_unmet",
                                     "discovery_sum", "confirm_sum", "discovery_bonus",
-                                    "confirm_bonus", "floor", "rescue", "confirm_nstep"]
+                                    "confirm_bonus", "floor", "rescue", "confirm_nstep",
+                                    "floor_nstep"]
     for file, _, results in entries:
         assert (ROOT / "examples" / file).is_file(), file
         assert (ROOT / "examples" / results).is_dir(), results

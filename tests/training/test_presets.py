@@ -129,10 +129,12 @@ def test_the_checks_run_the_confirmed_combination_but_for_their_one_change() -> 
 
 @pytest.mark.parametrize("sweep, changes", [("floor.toml", {"floor_3e-3": {"alpha_min"}}),
                                             ("rescue.toml", {"pull3": {"shaping_scale"}, "nstep4": {"n_step"}}),
-                                            ("confirm_nstep.toml", {"confirm_nstep": {"n_step"}})])
+                                            ("confirm_nstep.toml", {"confirm_nstep": {"n_step"}}),
+                                            ("floor_nstep.toml", {"nstep4_floor": {"n_step", "alpha_min"}})])
 def test_the_screens_of_one_change_are_the_confirmed_combination_but_for_it(sweep: str, changes: dict) -> None:
     """floor.toml and rescue.toml screen one change each to the defaults, confirm_nstep.toml confirms
-    one: each arm is confirm_bonus.toml's trial but for that setting (and its seeds and length)."""
+    one, floor_nstep.toml adds one to it: each arm is confirm_bonus.toml's trial but for those
+    settings (and its seeds and length)."""
     confirmed = _trials("confirm_bonus.toml")[0].config
     got: dict = {}
     for trial in _trials(sweep):
