@@ -54,6 +54,7 @@ sweep_table=(
   "beyond_paper/rescue.toml            rescue   beyond_paper/results"
   "beyond_paper/confirm_nstep.toml     confirm_nstep beyond_paper/results"
   "beyond_paper/floor_nstep.toml       floor_nstep beyond_paper/results"
+  "beyond_paper/pink.toml              pink     beyond_paper/results"
 )
 files=() dirs=() results=()   # the table's columns, index by index
 for entry in "${sweep_table[@]}"; do
@@ -99,7 +100,7 @@ running() {
   return 1
 }
 
-cluster_up() { ray_cli status --address "$address" >/dev/null 2>&1; }
+cluster_up() { timeout 20 "$python" -m ray.scripts.scripts status --address "$address" >/dev/null 2>&1; }
 
 start_cluster() {  # this script's own cluster, on its own port and temp dir (ray stop would kill all)
   if cluster_up; then
@@ -108,6 +109,9 @@ start_cluster() {  # this script's own cluster, on its own port and temp dir (ra
   fi
   local cores
   cores=$(cd "$repo" && "$python" -c "from stlc.training.threads import available_cores as a; print(a())")
+  # Ray ≥ 2.5x starts clusters with token authentication: make this user's token (~/.ray/auth_token,
+  # read by the cluster and by every driver of this user) unless there is one; older Rays lack the verb
+  ray_cli get-auth-token --generate >/dev/null 2>&1 || true
   # exec, and the redirections on the whole subshell: no shell is left holding the caller's stdout
   (cd "$sweeps" && exec setsid nohup nice -n 10 "$python" -m ray.scripts.scripts start --head --block \
     --port "${address##*:}" --num-cpus "$cores" --include-dashboard=false --disable-usage-stats \

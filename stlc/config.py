@@ -135,6 +135,12 @@ class TrainConfig:
     0.03 → 0.99) while the policy before and after is good; the average rides over such dips
     (Polyak & Juditsky 1992; SWA, Izmailov et al. 2018).  0: the live actor (the paper); stlc: 1e-4,
     an average over ≈ 10k updates (5e-4 followed a bad spell of a few thousand updates almost whole)."""
+    noise_beta: float = 0.0
+    """Colour of the exploration noise: the training envs get tanh(μ + σ·ε_t) with ε_t a Gaussian
+    sequence per episode whose power spectrum is ∝ 1/f^β (``stlc.training.colored_noise``; each step
+    still N(0, 1)).  0: white, a fresh draw every step (SAC, the paper); 1: pink, which moves a broad
+    policy in long excursions instead of jitter (Eberhard et al., ICLR 2023); 2: red.  The SAC update
+    and the evaluations are unchanged."""
     critic_input: str = "auto"
     """What the critics read beside the action.  ``observation``: the agent's state ẑ (the paper).
     ``plant``: BPQL's β-critic (Kim et al., NeurIPS 2023) — the plant's own state and its window's
@@ -255,6 +261,7 @@ PRESETS: dict[str, dict[str, Any]] = {
               "alpha_loss": "alpha", "env_options": {}, "delay_model": "fixed",
               "n_step": 1, "alpha_min": 0.0, "reward_shaping": "none", "critic_privileged": False,
               "critic_layernorm": False, "critic_input": "observation", "actor_average": 0.0,
+              "noise_beta": 0.0,
               "preprocess": True, "past_actions": True},
     "authors": {"learning_starts": 10_000, "update_order": "sequential",
                 "alpha_loss": "log_alpha", "env_options": {"wrap_angle": True}},
@@ -330,6 +337,8 @@ def validate(cfg: TrainConfig) -> TrainConfig:
         raise UsageError(f"config: d_ca = {cfg.d_ca} exceeds its bound d_ca_max = {cfg.d_ca_max}")
     if not (math.isfinite(cfg.alpha_min) and 0 <= cfg.alpha_min <= cfg.alpha_init):
         raise UsageError(f"config: alpha_min must be in [0, alpha_init = {cfg.alpha_init}], got {cfg.alpha_min}")
+    if not (math.isfinite(cfg.noise_beta) and 0 <= cfg.noise_beta <= 2):
+        raise UsageError(f"config: noise_beta must be in [0, 2] (0 white, 1 pink, 2 red), got {cfg.noise_beta}")
     if not (math.isfinite(cfg.actor_average) and 0 <= cfg.actor_average < 1):
         raise UsageError(f"config: actor_average must be in [0, 1) (0: off), got {cfg.actor_average}")
     if cfg.critic_input == "plant" and cfg.critic_privileged:

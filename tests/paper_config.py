@@ -25,7 +25,7 @@ OTHER_DEFAULTS = dict(
     critic_layernorm=True, actor_average=0.001, critic_input="plant", n_step=4,
     delay_model="step", env_options={"wrap_angle": True, "other": 1}, critic_privileged=True,
     preprocess=False, past_actions=False, spec_margin=0.2, spec_time_margin=3,
-    spec_margin_mode="bonus")
+    spec_margin_mode="bonus", noise_beta=1.0)
 """A different value of every algorithm field: what a future default might be."""
 
 

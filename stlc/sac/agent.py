@@ -67,6 +67,20 @@ def is_policy_turn(update: int, policy_delay: int) -> bool:
     return policy_delay == 1 or (update + 1) % policy_delay == 0
 
 
+def check_noise(noise: np.ndarray | None, obs: np.ndarray, n_seeds: int, act_dim: int,
+                deterministic: bool) -> np.ndarray | None:
+    """The caller's exploration draws ``(S, act_dim)`` for one observation per seed, checked
+    (both learners' ``act``): finite, and only where an action is sampled."""
+    if noise is None:
+        return None
+    noise = np.asarray(noise, dtype=np.float64)
+    if deterministic or obs.ndim != 2:
+        raise ValueError("act: noise is given for sampled actions of one observation per seed only")
+    if noise.shape != (n_seeds, act_dim) or not np.isfinite(noise).all():
+        raise ValueError(f"act: noise must be finite, of shape ({n_seeds}, {act_dim}); got {noise.shape}")
+    return noise
+
+
 class SACAgent(SeedGenerators):
     """S independent SAC learners with batched networks (see the module docstring).
 
@@ -189,14 +203,16 @@ class SACAgent(SeedGenerators):
 
     # ------------------------------------------------------------------ acting
     @torch.inference_mode()
-    def act(self, obs: np.ndarray, deterministic: bool = False) -> np.ndarray:
+    def act(self, obs: np.ndarray, deterministic: bool = False, noise: np.ndarray | None = None) -> np.ndarray:
         """Actions in the env's bounds: obs ``(S, obs_dim)`` → ``(S, act_dim)``.
 
         Also takes ``(S, N, obs_dim)`` → ``(S, N, act_dim)`` (N observations per seed in
-        one pass, e.g. for evaluation). Sampling noise comes from each seed's generator.
+        one pass, e.g. for evaluation). Sampling noise comes from each seed's generator, or is
+        ``noise`` ``(S, act_dim)``: standard-normal draws given by the caller (coloured exploration).
         ``deterministic``: tanh(μ) of the averaged actor where ``actor_average > 0``.
         """
         obs = np.asarray(obs)
+        given = check_noise(noise, obs, self.n_seeds, self.act_dim, deterministic)
         if obs.ndim == 2 and obs.shape == (self.n_seeds, self.obs_dim):
             self._obs_np[:, 0] = obs  # reused host buffer: no per-step allocation
             x = self._obs_host.to(self.device, non_blocking=True)
@@ -209,11 +225,14 @@ class SACAgent(SeedGenerators):
         A = self.act_dim
         a = out[:, :A]
         if not deterministic:
-            noise = self._act_noise if x.shape[1] == 1 else torch.empty_like(a)
-            for eps, gen in zip(noise, self.generators):
-                eps.normal_(generator=gen)
+            draws = self._act_noise if x.shape[1] == 1 else torch.empty_like(a)
+            if given is None:
+                for eps, gen in zip(draws, self.generators):
+                    eps.normal_(generator=gen)
+            else:
+                draws.copy_(torch.as_tensor(given).reshape(draws.shape))
             std = out[:, A:].clamp(LOG_STD_MIN, LOG_STD_MAX).exp_()
-            a = torch.addcmul(a, std, noise)
+            a = torch.addcmul(a, std, draws)
         a = torch.tanh(a).transpose(1, 2)  # (S, N, A)
         if not self._unit_box:
             a = torch.addcmul(self.action_bias, a, self.action_scale)

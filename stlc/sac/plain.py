@@ -48,7 +48,7 @@ import torch.nn.functional as F
 from torch import Tensor, nn
 
 from stlc.config import TrainConfig
-from stlc.sac.agent import STATS, is_policy_turn
+from stlc.sac.agent import STATS, check_noise, is_policy_turn
 from stlc.sac.buffer import Batch, FullBatch
 from stlc.sac.fused import HALF_LOG_2PI, LOG_2, LOG_STD_MAX, LOG_STD_MIN
 from stlc.sac.networks import (FlatParams, SeedGenerators, action_box, critic_width, derived_seed, init_mlp_,
@@ -330,19 +330,23 @@ class PlainSAC(SeedGenerators):
         return torch.cat(blocks, dim=1).T
 
     @torch.no_grad()
-    def act(self, obs: np.ndarray, deterministic: bool = False) -> np.ndarray:
-        """Actions in the env's bounds: obs ``(S, obs_dim)`` → ``(S, act_dim)``, or ``(S, N, ·)``."""
+    def act(self, obs: np.ndarray, deterministic: bool = False, noise: np.ndarray | None = None) -> np.ndarray:
+        """Actions in the env's bounds: obs ``(S, obs_dim)`` → ``(S, act_dim)``, or ``(S, N, ·)``;
+        ``noise`` ``(S, act_dim)``: the caller's standard-normal draws instead of the generators'."""
         obs = np.asarray(obs)
+        given = check_noise(noise, obs, self.n_seeds, self.act_dim, deterministic)
         if not (obs.ndim in (2, 3) and obs.shape[0] == self.n_seeds and obs.shape[-1] == self.obs_dim):
             raise ValueError(f"PlainSAC.act: expected obs of shape ({self.n_seeds}, {self.obs_dim}) "
                              f"or ({self.n_seeds}, N, {self.obs_dim}), got {obs.shape}")
         x = torch.as_tensor(obs, dtype=self.dtype, device=self.device).reshape(self.n_seeds, -1, self.obs_dim)
         out = []
-        for learner, gen, xs in zip(self.learners, self.generators, x):
+        for s, (learner, gen, xs) in enumerate(zip(self.learners, self.generators, x)):
             net = learner.average if deterministic and learner.average is not None else learner.actor
             mu, raw = net(xs).chunk(2, dim=-1)
             if not deterministic:
-                mu = mu + raw.clamp(LOG_STD_MIN, LOG_STD_MAX).exp() * self._normal(gen, xs.shape[0])
+                eps = (self._normal(gen, xs.shape[0]) if given is None
+                       else torch.as_tensor(given[s:s + 1], dtype=self.dtype, device=self.device))
+                mu = mu + raw.clamp(LOG_STD_MIN, LOG_STD_MAX).exp() * eps
             out.append(self.action_bias + torch.tanh(mu) * self.action_scale)
         a = torch.stack(out).cpu().numpy()
         return a[:, 0] if obs.ndim == 2 else a

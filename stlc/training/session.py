@@ -15,6 +15,7 @@ import torch
 from stlc.errors import UsageError
 from stlc.training import checkpoint
 from stlc.config import TrainConfig
+from stlc.training.colored_noise import EpisodeNoise
 from stlc.training.env_batch import TRAIN_STREAM, EnvBatch, episode_seed
 from stlc.training.envs import batch_factory, describe_space, for_evaluation
 from stlc.training.evaluate import evaluate
@@ -83,6 +84,7 @@ class Session:
         self.stop_requested = False
         self.priv_dim, self.priv = 0, None   # the critic's extra width; the lanes' privileged vectors
         self.applied: Any = None             # critic_input = "plant": the relabelled rows (applied_state)
+        self.noise: EpisodeNoise | None = None  # noise_beta > 0: the lanes' coloured exploration draws
 
     # ------------------------------------------------------------------ setup
     def open(self, resume: bool) -> None:
@@ -107,6 +109,8 @@ class Session:
                 self.applied = AppliedInputRows(self.S, self.cfg.d_sc_max + self.cfg.d_ca_max, self.obs_dim,
                                                 self.act_dim, self.priv_dim)
         self.low, self.high = act_space.low.astype(np.float32), act_space.high.astype(np.float32)
+        if self.cfg.noise_beta > 0:
+            self.noise = EpisodeNoise(self.cfg.noise_beta, self.act_dim, self.S)
         spec_text = getattr(getattr(getattr(self.spec, "checked", None), "module", None), "source", "")
         self.run_info.setdefault("spec_sha256", sha256_text(spec_text or ""))
         self.run_info.setdefault("env_id", "<callable>")
@@ -233,6 +237,9 @@ class Session:
         seeds = [episode_seed(self.seeds[i], TRAIN_STREAM, self.state.episode[i])
                  for i in np.flatnonzero(mask)]
         obs = self.envs.reset(seeds, mask=None if mask.all() else mask)
+        if self.noise is not None:
+            lanes = np.flatnonzero(mask)
+            self.noise.reset(mask, [self.seeds[i] for i in lanes], [self.state.episode[i] for i in lanes])
         if self.priv_dim:  # the privileged vectors of the lanes' current observations
             self.priv = self.envs.privileged()
         if self.applied is not None and mask.all():   # a fresh start (or a resume) of every lane
@@ -243,7 +250,9 @@ class Session:
         if self.state.step < self.cfg.learning_starts:
             return np.stack([r.uniform(self.low, self.high).astype(np.float32)
                              for r in self.state.action_rngs])
-        return np.asarray(self.agent.act(obs), dtype=np.float32)
+        noise = None if self.noise is None else self.noise.at(self.ep_len)
+        return np.asarray(self.agent.act(obs, noise=noise) if noise is not None else self.agent.act(obs),
+                          dtype=np.float32)
 
     def _step(self, obs: np.ndarray) -> np.ndarray:
         """One env step of all S lanes, then ``updates_per_step`` gradient updates."""

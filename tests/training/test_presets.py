@@ -31,7 +31,7 @@ def test_the_paper_preset_is_the_paper_s_text() -> None:
         critic_layernorm=False, critic_privileged=False, actor_average=0.0,
         critic_input="observation", n_step=1, delay_model="fixed", env_options={},
         preprocess=True, past_actions=True, spec_margin=0.0, spec_time_margin=0,
-        spec_margin_mode="replace")
+        spec_margin_mode="replace", noise_beta=0.0)
     assert all(getattr(paper, k) != v for k, v in OTHER_DEFAULTS.items())
 
 
@@ -130,10 +130,12 @@ def test_the_checks_run_the_confirmed_combination_but_for_their_one_change() -> 
 @pytest.mark.parametrize("sweep, changes", [("floor.toml", {"floor_3e-3": {"alpha_min"}}),
                                             ("rescue.toml", {"pull3": {"shaping_scale"}, "nstep4": {"n_step"}}),
                                             ("confirm_nstep.toml", {"confirm_nstep": {"n_step"}}),
-                                            ("floor_nstep.toml", {"nstep4_floor": {"n_step", "alpha_min"}})])
+                                            ("floor_nstep.toml", {"nstep4_floor": {"n_step", "alpha_min"}}),
+                                            ("pink.toml", {"nstep4_pink": {"n_step", "noise_beta"},
+                                                           "pink": {"noise_beta"}})])
 def test_the_screens_of_one_change_are_the_confirmed_combination_but_for_it(sweep: str, changes: dict) -> None:
     """floor.toml and rescue.toml screen one change each to the defaults, confirm_nstep.toml confirms
-    one, floor_nstep.toml adds one to it: each arm is confirm_bonus.toml's trial but for those
+    one, floor_nstep.toml and pink.toml add one to it: each arm is confirm_bonus.toml's trial but for those
     settings (and its seeds and length)."""
     confirmed = _trials("confirm_bonus.toml")[0].config
     got: dict = {}

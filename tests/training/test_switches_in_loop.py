@@ -1,5 +1,6 @@
 """Each candidate switch of the config (n_step, alpha_min, reward_shaping, critic_privileged,
-critic_layernorm, critic_input, actor_average, spec_margin and its bonus mode, policy_delay) end to end in the real loop: it trains, and train(n) + resume(n) == train(2n).
+critic_layernorm, critic_input, actor_average, spec_margin and its bonus mode, policy_delay,
+noise_beta) end to end in the real loop: it trains, and train(n) + resume(n) == train(2n).
 
 The robot runs a shrunk paper spec (T = 12 steps, lock-step vector env); BandEnv (the serial
 path, episodes of 10 steps) checks the switches that do not need a spec.
@@ -52,8 +53,10 @@ SWITCHES: dict[str, dict[str, Any]] = {
                      "critic_input": "plant", "actor_average": 0.05},
     "policy_delay_plain": {"policy_delay": 3, "updates_per_step": 2, "update_order": "sequential",
                            "learner": "plain"},
+    "noise_beta": {"noise_beta": 1.0, "critic_input": "plant", "n_step": 2},
+    "noise_beta_plain": {"noise_beta": 2.0, "learner": "plain", "update_order": "sequential"},
 }
-BAND_SWITCHES = ("n_step", "n_step_plain_sequential", "alpha_min", "critic_layernorm")
+BAND_SWITCHES = ("n_step", "n_step_plain_sequential", "alpha_min", "critic_layernorm", "noise_beta_plain")
 
 
 def _run(out: Path, half: bool, env: str, changes: dict[str, Any], **kw: Any) -> Any:
