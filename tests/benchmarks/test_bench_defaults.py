@@ -28,7 +28,9 @@ from stlc.training.loop import train
 ROOT = Path(__file__).resolve().parents[2]
 STEPS, WARM_UP = 3_000, 200
 CONFIGS = {"default": lambda: TrainConfig(), "authors": lambda: preset("authors"),
-           "paper": lambda: preset("paper")}
+           "paper": lambda: preset("paper"),
+           # the candidate in screening (examples/beyond_paper/pink.toml): 4-step returns, pink noise
+           "nstep4_pink": lambda: TrainConfig().replace(n_step=4, noise_beta=1.0)}
 _SECONDS: dict[str, list[float]] = {}
 
 
@@ -51,10 +53,12 @@ def test_env_steps_of_a_config(benchmark: Any, tmp_path: Path, name: str) -> Non
 
 
 def test_ratios_to_the_presets() -> None:
-    """The defaults' env-steps/s over each preset's, medians of the runs above (same process)."""
+    """The defaults' (and the candidate's) env-steps/s over each preset's, medians of the runs above
+    (same process)."""
     if not all(name in _SECONDS for name in CONFIGS):
         pytest.skip("needs the benchmarks above enabled, in the same run")
     median = {name: statistics.median(s) for name, s in _SECONDS.items()}
-    for base in ("authors", "paper"):
-        print(f"\ndefault / {base}: {median[base] / median['default']:.2f}× the env-steps/s "
-              f"({STEPS / median['default']:.0f} vs {STEPS / median[base]:.0f})")
+    for name in ("default", "nstep4_pink"):
+        for base in ("authors", "paper"):
+            print(f"\n{name} / {base}: {median[base] / median[name]:.2f}× the env-steps/s "
+                  f"({STEPS / median[name]:.0f} vs {STEPS / median[base]:.0f})")
