@@ -55,6 +55,7 @@ sweep_table=(
   "beyond_paper/confirm_nstep.toml     confirm_nstep beyond_paper/results"
   "beyond_paper/floor_nstep.toml       floor_nstep beyond_paper/results"
   "beyond_paper/pink.toml              pink     beyond_paper/results"
+  "beyond_paper/confirm_pink.toml      confirm_pink beyond_paper/results"
 )
 files=() dirs=() results=()   # the table's columns, index by index
 for entry in "${sweep_table[@]}"; do

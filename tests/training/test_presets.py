@@ -132,10 +132,11 @@ def test_the_checks_run_the_confirmed_combination_but_for_their_one_change() -> 
                                             ("confirm_nstep.toml", {"confirm_nstep": {"n_step"}}),
                                             ("floor_nstep.toml", {"nstep4_floor": {"n_step", "alpha_min"}}),
                                             ("pink.toml", {"nstep4_pink": {"n_step", "noise_beta"},
-                                                           "pink": {"noise_beta"}})])
+                                                           "pink": {"noise_beta"}}),
+                                            ("confirm_pink.toml", {"confirm_pink": {"n_step", "noise_beta"}})])
 def test_the_screens_of_one_change_are_the_confirmed_combination_but_for_it(sweep: str, changes: dict) -> None:
     """floor.toml and rescue.toml screen one change each to the defaults, confirm_nstep.toml confirms
-    one, floor_nstep.toml and pink.toml add one to it: each arm is confirm_bonus.toml's trial but for those
+    one, floor_nstep.toml and pink.toml add one to it, confirm_pink.toml confirms that: each arm is confirm_bonus.toml's trial but for those
     settings (and its seeds and length)."""
     confirmed = _trials("confirm_bonus.toml")[0].config
     got: dict = {}
