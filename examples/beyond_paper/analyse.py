@@ -113,6 +113,16 @@ def cell(c: Curves, step: int) -> str:
     return f"{v.mean():.2f} [{v.min():.2f}{few}]"
 
 
+def cost_cell(base: Curves | None, base_rate: float, c: Curves, rate: float) -> str:
+    """The baseline's env-steps/s over the candidate's, where both ran on the same CPU (run.json's
+    ``cpu``; trials from before stlc recorded it count as one unnamed CPU)."""
+    if not (rate == rate and base_rate == base_rate) or base is None:
+        return "–"
+    if set(c.cpus) != set(base.cpus):
+        return "– (other CPU: " + ", ".join(sorted({cpu or "unrecorded" for cpu in c.cpus})) + ")"
+    return f"{base_rate / rate:.2f}×"
+
+
 def ablation_table(curves: list[Curves]) -> str:
     base = next((c for c in curves if c.name == BASELINE), None)
     base_rate = float(np.nanmedian(base.rate)) if base is not None and base.rate.size else float("nan")
@@ -128,7 +138,7 @@ def ablation_table(curves: list[Curves]) -> str:
                "never" if first is None else f"{first // 1000}k" + ("" if stays else " (not kept)"),
                per_seed_cell(c), "{} ({})".format(*falls(c)),
                f"{rate:.0f}" if rate == rate else "–", f"{wall / 60:.0f} min" if wall == wall else "–",
-               f"{base_rate / rate:.2f}×" if rate == rate and base_rate == base_rate else "–", target(c)]
+               cost_cell(base, base_rate, c, rate), target(c)]
         lines.append("| " + " | ".join(row) + " |")
     return "\n".join(lines)
 
@@ -269,7 +279,8 @@ def report(folder: Path) -> str:
                   + checks + "\n")
     return ("Success rate at each evaluation: mean over seeds [worst seed]; env-steps/s and wall time "
             "are the median trial's (the machine is shared and noisy); \"cost per step\" is the "
-            "baseline's env-steps/s over the candidate's (trials side by side on the same machine); "
+            "baseline's env-steps/s over the candidate's (trials side by side on the same machine; "
+            "none where they ran on different CPUs, as run.json's `cpu` records); "
             "\"falls\" counts the evaluations below 0.8 after a seed's first ≥ 0.8, and the seeds "
             "that had any.\n\n"
             f"{ablation_table(curves)}\n\n![success of each candidate](figures/screen_success.png)\n\n"

@@ -40,6 +40,7 @@ class Curves:
     wall: np.ndarray = field(default_factory=lambda: np.zeros(0))      # wall seconds per seed
     target: int | None = None          # the steps each trial is to reach (None: unknown)
     reference: bool = False
+    cpus: list[str] = field(default_factory=list)  # per seed: run.json's CPU ("" where unrecorded)
 
     def finished(self) -> list[bool]:
         """Per seed: whether it has reached the steps its trial is to reach (unknown target: yes)."""
@@ -85,8 +86,9 @@ def read_sweep(folder: Path) -> list[Curves]:
     out = []
     for variant, trials in groups.items():
         per_seed: dict[int, dict[int, tuple[float, float]]] = {}
-        rate, wall, target = [], [], None
+        rate, wall, target, cpus = [], [], None, []
         for seed, trial in sorted(trials.items()):
+            cpus.append(str(json.loads((trial / "run.json").read_text()).get("cpu", "")))
             path = trial / "progress.csv"
             rows = [r for r in (read_progress(path) if path.exists() else [])
                     if len(set(trials.values())) == len(trials) or r["seed"] == seed]
@@ -96,7 +98,7 @@ def read_sweep(folder: Path) -> list[Curves]:
             wall.append(rows[-1]["wall_time_s"] if rows else math.nan)
             target = _target_steps(trial) or target
         seeds, steps, succ, ret = _grid(per_seed)
-        out.append(Curves(variant, seeds, steps, succ, ret, np.array(rate), np.array(wall), target))
+        out.append(Curves(variant, seeds, steps, succ, ret, np.array(rate), np.array(wall), target, cpus=cpus))
     return out
 
 

@@ -24,6 +24,7 @@ from stlc.training.control import CHECK_EVERY, NonFiniteError, StopFlag, TrainRe
 from stlc.training.loop_state import LoopState, UpdateStats
 from stlc.training.reporting import Reporter
 from stlc.training.run_dir import ProgressLog, read_run_json, sha256_text, write_run_files
+from stlc.training.threads import cpu_model
 from stlc.training.session_io import identity_of, restore, resume_command, save_checkpoint
 
 
@@ -125,11 +126,14 @@ class Session:
             self.recent.extend(self.state.recent_returns)
             self.wall_base, self.t_open = self.state.wall_time_s, now()
         info = {**self.run_info, **self.identity, "obs_dim": self.obs_dim, "act_dim": self.act_dim,
-                "threads": threads, "flush_denormal": flushing()}
+                "threads": threads, "flush_denormal": flushing(), "cpu": cpu_model()}
         if resume:  # keep the command that started the run; list the resumes after it
             first = read_run_json(self.out)
             info["command"] = first.get("command", info.get("command"))
             info["resumed_by"] = [*first.get("resumed_by", []), self.run_info.get("command")]
+            before = first.get("cpu")
+            if before and not before.endswith(info["cpu"]):   # moved machines: both CPUs, in order
+                info["cpu"] = f"{before}, then {info['cpu']}"
         write_run_files(self.out, self.cfg, info, self.spec_text)
 
     def _privileged_dim(self, envs: EnvBatch) -> int:

@@ -9,6 +9,7 @@ alternating, and keeps 1 unless all cores are clearly faster (medians, ≥ 10 %)
 from __future__ import annotations
 
 import os
+import platform
 import statistics
 import time
 from typing import Any, Callable
@@ -25,6 +26,20 @@ def available_cores() -> int:
         return max(1, len(os.sched_getaffinity(0)))
     except AttributeError:  # pragma: no cover - macOS/Windows
         return max(1, os.cpu_count() or 1)
+
+
+def cpu_model(cpuinfo: str = "/proc/cpuinfo") -> str:
+    """The CPU's model name (as ``lscpu`` prints it), kept in run.json: training is deterministic
+    per seed on one CPU, not across CPUs, and speeds compare only on the same one."""
+    try:
+        with open(cpuinfo, encoding="utf-8", errors="replace") as f:
+            for line in f:
+                key, _, value = line.partition(":")
+                if key.strip() == "model name" and value.strip():
+                    return value.strip()
+    except OSError:
+        pass
+    return platform.processor() or platform.machine() or "unknown"
 
 
 def _time_updates(update: Callable[[], Any], threads: int, repeats: int) -> float:

@@ -108,3 +108,27 @@ def test_checks_table_pairs_each_check_with_its_section5_variant() -> None:
     assert "`--preset authors`" in lines[3] and "0:300" in lines[3]
     assert all("random delays" not in line for line in lines)
     assert analysis.checks_table([named("confirm", [[1.0] * 6])], theirs) == ""
+
+
+def test_the_cost_per_step_compares_trials_of_the_same_cpu_only() -> None:
+    def timed(name: str, rate: float, cpus: list[str]) -> Curves:
+        c = named(name, [[0.0, 1.0]] * len(cpus))
+        c.rate, c.cpus = np.full(len(cpus), rate), cpus
+        return c
+
+    base = timed(analysis.BASELINE, 300.0, ["", ""])                     # unrecorded: one unnamed CPU
+    same, other = timed("same", 150.0, [""]), timed("other", 150.0, ["AMD EPYC", "AMD EPYC"])
+    rows = analysis.ablation_table([base, same, other]).splitlines()[2:]
+    assert "| 2.00× |" in rows[1]
+    assert "| – (other CPU: AMD EPYC) |" in rows[2] and "×" not in rows[2].split("|")[-3]
+
+
+def test_a_sweep_reads_each_trial_s_cpu(tmp_path: Path) -> None:
+    from stlc.sweep.report import read_sweep
+
+    for seed, cpu in ((0, "Xeon"), (1, None)):
+        trial = tmp_path / "arm" / f"seed{seed}"
+        trial.mkdir(parents=True)
+        (trial / "run.json").write_text("{}" if cpu is None else '{"cpu": "%s"}' % cpu, encoding="utf-8")
+    (c,) = read_sweep(tmp_path)
+    assert c.cpus == ["Xeon", ""]
