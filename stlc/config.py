@@ -2,8 +2,10 @@
 
 The defaults are the paper's SAC (Sections IV–V: networks, learning rate, γ, β, …) with the
 changes that beat it on the paper's task (``examples/beyond_paper``): the authors' warm-up and
-update order, the plant critic, two critic steps per actor step, the slowly averaged actor and a
-buffer that keeps every step.  The presets ``paper`` and ``authors`` pin the paper's algorithm.
+update order, the plant critic, two critic steps per actor step, the slowly averaged actor, a
+buffer that keeps every step, the reward shaped toward what the window lacks with a bonus for room,
+4-step returns and pink exploration noise.  The presets ``paper`` and ``authors`` pin the paper's
+algorithm.
 
 Loadable from TOML (``[train]`` table or top level) and overridable from the
 command line; the resolved config is saved with every run as ``config.toml``.
@@ -135,12 +137,13 @@ class TrainConfig:
     0.03 → 0.99) while the policy before and after is good; the average rides over such dips
     (Polyak & Juditsky 1992; SWA, Izmailov et al. 2018).  0: the live actor (the paper); stlc: 1e-4,
     an average over ≈ 10k updates (5e-4 followed a bad spell of a few thousand updates almost whole)."""
-    noise_beta: float = 0.0
+    noise_beta: float = 1.0
     """Colour of the exploration noise: the training envs get tanh(μ + σ·ε_t) with ε_t a Gaussian
     sequence per episode whose power spectrum is ∝ 1/f^β (``stlc.training.colored_noise``; each step
     still N(0, 1)).  0: white, a fresh draw every step (SAC, the paper); 1: pink, which moves a broad
-    policy in long excursions instead of jitter (Eberhard et al., ICLR 2023); 2: red.  The SAC update
-    and the evaluations are unchanged."""
+    policy in long excursions instead of jitter (Eberhard et al., ICLR 2023; stlc's default: with it
+    the screen's seeds first reach 0.8 success at 40k–70k, examples/beyond_paper, pink.toml); 2: red.
+    The SAC update and the evaluations are unchanged."""
     critic_input: str = "auto"
     """What the critics read beside the action.  ``observation``: the agent's state ẑ (the paper).
     ``plant``: BPQL's β-critic (Kim et al., NeurIPS 2023) — the plant's own state and its window's
@@ -152,10 +155,12 @@ class TrainConfig:
     end together); rows are relabelled by :mod:`stlc.training.applied_state`.  ``auto``: ``plant``
     where stlc builds the τd-MDP (a plant and a spec: the envs report the plant's state), else
     ``observation`` (a ready-made env); the run's config.toml keeps the resolved choice (stlc's default)."""
-    n_step: int = 1
+    n_step: int = 4
     """n-step returns (Sutton 1988; Rainbow, Hessel et al. 2018): each replayed target is
     R = Σ_{i<k} γ^i r_{t+i} + γ^k(1 − d)(min Q⁻ − α log π')(s_{t+k}), k = n or fewer where the
-    episode ends (a truncation still bootstraps); 1 is the paper's one-step target."""
+    episode ends (a truncation still bootstraps); 1 is the paper's one-step target; stlc: 4 (with
+    the plant critic, the reward and the shaping's pull reach the critic 4 steps sooner:
+    examples/beyond_paper, rescue.toml)."""
     eval_every: int = 10_000
     """Evaluate the deterministic policy every this many steps (paper: 10,000)."""
     eval_episodes: int = 100

@@ -23,8 +23,8 @@ from stlc.sweep.report import Curves, evaluated_at, read_reference, read_sweep, 
 
 HERE = Path(__file__).resolve().parent
 BASELINE = "authors"
-DEFAULT = "confirm_bonus"
-"""The confirmation's variant: stlc's defaults on fresh seeds (confirm_bonus.toml; until all
+DEFAULT = "confirm_pink"
+"""The confirmation's variant: stlc's defaults on fresh seeds (confirm_pink.toml; until all
 CONFIRM_SEEDS of it have finished, the figure of the previous defaults, ``confirm``, stays)."""
 CONFIRM_SEEDS = 10
 AUTHORS_RESULTS = HERE.parent / "paper_section5" / "authors_results" / "tau_delta_preprocess"

@@ -4,7 +4,8 @@ The real loop (``stlc.training.loop.train``: the robot's τd-MDP of the paper's 
 d_ca = 4, bounds 5 + 5, one seed, 1 thread), past a short warm-up so that nearly every step
 updates.  The defaults take two critic steps and one actor step per env step (``updates_per_step
 = 2``, ``policy_delay = 2``) on a critic that reads the plant's state instead of ẑ, and shape the
-reward with the unmet potential over the flags of the spec and of its 0.1 m tightening; the
+reward with the unmet potential over the flags of the spec and of its 0.1 m tightening, and
+learn from 4-step returns with pink exploration noise (``previous_default``: without these two); the
 issue "Defaults that beat the paper" asks for no worse than half the env-steps/s of the paper's
 algorithm.  The ratios are printed from medians of this run only.
 
@@ -29,8 +30,8 @@ ROOT = Path(__file__).resolve().parents[2]
 STEPS, WARM_UP = 3_000, 200
 CONFIGS = {"default": lambda: TrainConfig(), "authors": lambda: preset("authors"),
            "paper": lambda: preset("paper"),
-           # the candidate in screening (examples/beyond_paper/pink.toml): 4-step returns, pink noise
-           "nstep4_pink": lambda: TrainConfig().replace(n_step=4, noise_beta=1.0)}
+           # the defaults before 4-step returns and pink noise (examples/beyond_paper/confirm_bonus.toml)
+           "previous_default": lambda: TrainConfig().replace(n_step=1, noise_beta=0.0)}
 _SECONDS: dict[str, list[float]] = {}
 
 
@@ -53,12 +54,12 @@ def test_env_steps_of_a_config(benchmark: Any, tmp_path: Path, name: str) -> Non
 
 
 def test_ratios_to_the_presets() -> None:
-    """The defaults' (and the candidate's) env-steps/s over each preset's, medians of the runs above
+    """The defaults' (and the previous defaults') env-steps/s over each preset's, medians of the runs above
     (same process)."""
     if not all(name in _SECONDS for name in CONFIGS):
         pytest.skip("needs the benchmarks above enabled, in the same run")
     median = {name: statistics.median(s) for name, s in _SECONDS.items()}
-    for name in ("default", "nstep4_pink"):
+    for name in ("default", "previous_default"):
         for base in ("authors", "paper"):
             print(f"\n{name} / {base}: {median[base] / median[name]:.2f}× the env-steps/s "
                   f"({STEPS / median[name]:.0f} vs {STEPS / median[base]:.0f})")

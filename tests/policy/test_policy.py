@@ -85,7 +85,9 @@ def test_act_matches_the_torch_actor(run):
     torch_actions = agent.act(obs, deterministic=True)[1]
     np.testing.assert_allclose(policy.act(obs[1]), torch_actions, atol=2e-6)
     assert policy.act(obs[1, 0]).shape == (policy.act_dim,)
-    np.testing.assert_array_equal(policy.act(obs[1, 0]), policy.act(obs[1])[0])
+    # a lone row and a batch's row agree to rounding only: BLAS may sum them in different orders
+    # (an AMD EPYC's OpenBLAS: 3e-8 apart; an Intel Xeon's: bit for bit)
+    np.testing.assert_allclose(policy.act(obs[1, 0]), policy.act(obs[1])[0], rtol=1e-6, atol=1e-7)
 
 
 def test_controller_reproduces_a_taud_mdp_episode(run):

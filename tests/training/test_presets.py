@@ -103,10 +103,10 @@ def _changed(config: TrainConfig, reference: TrainConfig) -> set[str]:
 
 
 def test_the_defaults_are_the_confirmed_combination() -> None:
-    """stlc's defaults train what examples/beyond_paper/confirm_bonus.toml confirms (the authors'
+    """stlc's defaults train what examples/beyond_paper/confirm_pink.toml confirms (the authors'
     preset and the winning switches), but for ``auto`` in place of the plant critic and the unmet
     shaping (the same on a τd-MDP that stlc builds) and the run's length."""
-    confirmed = _trials("confirm_bonus.toml")[0].config
+    confirmed = _trials("confirm_pink.toml")[0].config
     defaults = TrainConfig()
     assert defaults.resolve_critic_input(privileged_dim=5).critic_input == confirmed.critic_input == "plant"
     assert (defaults.reward_shaping, confirmed.reward_shaping) == ("auto", "unmet")
@@ -119,8 +119,8 @@ def test_the_defaults_are_the_confirmed_combination() -> None:
 
 def test_the_checks_run_the_confirmed_combination_but_for_their_one_change() -> None:
     """checks.toml (the τ-MDP ablation, per-step random delays) tests the defaults off the main task:
-    each arm is confirm_bonus.toml's trial but for the one setting it checks."""
-    confirmed = _trials("confirm_bonus.toml")[0].config
+    each arm is confirm_pink.toml's trial but for the one setting it checks."""
+    confirmed = _trials("confirm_pink.toml")[0].config
     changes = {}
     for trial in _trials("checks.toml"):
         changes[trial.variant] = _changed(trial.config, confirmed)
