@@ -102,7 +102,11 @@ def target(c: Curves) -> str:
     kept = [int(s) for s in early if worst_after(c, int(s), UNTIL) >= FLOOR]
     if not kept:
         return f"no (met at {int(early[0]) // 1000}k, a seed fell below {FLOOR} later)"
-    return f"yes, at {kept[0] // 1000}k" if steps.max() >= UNTIL else f"so far (met at {kept[0] // 1000}k)"
+    if steps.max() < UNTIL:
+        return f"so far (met at {kept[0] // 1000}k)"
+    if len(c.seeds) < CONFIRM_SEEDS:   # the target counts ≥ 10 seeds: fewer are a partial answer
+        return f"so far (met at {kept[0] // 1000}k on {len(c.seeds)} of {CONFIRM_SEEDS} seeds)"
+    return f"yes, at {kept[0] // 1000}k"
 
 
 def cell(c: Curves, step: int) -> str:

@@ -23,7 +23,8 @@ analysis = load_example("examples/beyond_paper/analyse.py")
 
 
 @pytest.mark.parametrize("rows, want", [
-    ([[0.0, 0.9, 1.0, 1.0, 1.0, 1.0], [0.0, 1.0, 1.0, 1.0, 1.0, 1.0]], "yes, at 100k"),
+    ([[0.0, 0.9, 1.0, 1.0, 1.0, 1.0]] * 5 + [[0.0, 1.0, 1.0, 1.0, 1.0, 1.0]] * 5, "yes, at 100k"),
+    ([[0.0, 0.9, 1.0, 1.0, 1.0, 1.0], [0.0, 1.0, 1.0, 1.0, 1.0, 1.0]], "so far (met at 100k on 2 of 10 seeds)"),
     ([[0.0, 0.9, 1.0, 1.0, 0.7, 1.0], [0.0, 1.0, 1.0, 1.0, 1.0, 1.0]], "no (met at 100k, a seed fell below 0.8 later)"),
     ([[0.0, 0.0, 0.0, 1.0, 1.0, 1.0], [0.0, 1.0, 1.0, 1.0, 1.0, 1.0]], "no"),      # first met at 200k
     ([[0.0, 0.85, 0.85, 1.0, 1.0, 1.0], [0.0, 0.9, 0.9, 1.0, 1.0, 1.0]], "no"),    # mean < 0.95 by 150k
@@ -36,7 +37,7 @@ def test_target(rows: list[list[float]], want: str) -> None:
 
 def test_target_met_again_after_a_dip_counts() -> None:
     dip = [0.0, 1.0, 0.7] + [1.0] * 9                       # evaluations every 25k, to 300k
-    assert analysis.target(curves([dip, [0.0] + [1.0] * 11], every=25_000)) == "yes, at 100k"
+    assert analysis.target(curves([dip] + [[0.0] + [1.0] * 11] * 9, every=25_000)) == "yes, at 100k"
 
 
 def test_every_seed_above_the_floor_from() -> None:
