@@ -59,25 +59,20 @@ class EpisodeNoise:
     def __init__(self, beta: float, dims: int, n_lanes: int, length: int = 1024) -> None:
         self.beta, self.dims, self.length = float(beta), int(dims), int(length)
         self._keys: list[tuple[int, int]] = [(0, 0)] * n_lanes
-        self._blocks: list[tuple[int, np.ndarray] | None] = [None] * n_lanes
+        self._index = np.full(n_lanes, -1)                  # the block each lane holds (−1: none)
+        self._blocks = np.zeros((n_lanes, self.length, self.dims))
+        self._lanes = np.arange(n_lanes)
 
     def reset(self, lanes: np.ndarray, seeds: list[int], episodes: list[int]) -> None:
         for lane, seed, episode in zip(np.flatnonzero(lanes), seeds, episodes):
             self._keys[lane] = (int(seed), int(episode))
-            self._blocks[lane] = None
-
-    def _block(self, lane: int, index: int) -> np.ndarray:
-        held = self._blocks[lane]
-        if held is None or held[0] != index:
-            seed, episode = self._keys[lane]
-            rng = np.random.default_rng([seed, NOISE_STREAM, episode, index])
-            held = (index, powerlaw_gaussian(self.beta, self.length, self.dims, rng))
-            self._blocks[lane] = held
-        return held[1]
+            self._index[lane] = -1
 
     def at(self, steps: np.ndarray) -> np.ndarray:
-        out = np.empty((len(self._keys), self.dims))
-        for lane, step in enumerate(np.asarray(steps, dtype=np.int64)):
-            index, offset = divmod(int(step), self.length)
-            out[lane] = self._block(lane, index)[offset]
-        return out
+        index, offset = np.divmod(np.asarray(steps, dtype=np.int64), self.length)
+        for lane in np.flatnonzero(index != self._index):   # only at an episode's start or a block's end
+            seed, episode = self._keys[lane]
+            rng = np.random.default_rng([seed, NOISE_STREAM, episode, int(index[lane])])
+            self._blocks[lane] = powerlaw_gaussian(self.beta, self.length, self.dims, rng)
+            self._index[lane] = index[lane]
+        return self._blocks[self._lanes, offset]
