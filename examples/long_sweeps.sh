@@ -17,6 +17,10 @@
 # SWEEPS (default ~/sweeps): the sweep folders (each with .code, the sha of its frozen code),
 # code/<sha>, logs/<folder>.log, and the cluster's temp dir ray/ and ray.log.
 # RAY_PORT (default 6390): the cluster's port; only the cluster this script started is stopped.
+# CORES (default: this machine's cores): the CPUs a cluster that start begins offers, so the trials
+# running at once; one more than the cores runs one more single-thread trial side by side, e.g. the
+# last trial of a sweep beside a pair that still has half its way to go (each runs slower, all end
+# sooner). A cluster already up keeps its size: stop every sweep first.
 # START_WAIT (default 15): seconds start waits before it looks for drivers that ended at once.
 # ONLY (default: every trial): with start, run only the trials that match these patterns of
 # `stlc sweep --only` (space-separated), e.g. ONLY='plant_avg_time/* */seed2' — the deciding trials
@@ -108,8 +112,10 @@ start_cluster() {  # this script's own cluster, on its own port and temp dir (ra
     echo "ray: using the cluster already at $address"
     return 0
   fi
-  local cores
-  cores=$(cd "$repo" && "$python" -c "from stlc.training.threads import available_cores as a; print(a())")
+  local cores=${CORES:-}
+  if [ -z "$cores" ]; then
+    cores=$(cd "$repo" && "$python" -c "from stlc.training.threads import available_cores as a; print(a())")
+  fi
   # Ray ≥ 2.5x starts clusters with token authentication: make this user's token (~/.ray/auth_token,
   # read by the cluster and by every driver of this user) unless there is one; older Rays lack the verb
   ray_cli get-auth-token --generate >/dev/null 2>&1 || true
@@ -190,6 +196,10 @@ fi
 
 case ${1:-} in
   start)
+    if [ -n "${CORES:-}" ] && ! [[ $CORES =~ ^[1-9][0-9]*$ ]]; then
+      echo "CORES must be a whole number of CPUs ≥ 1, got '$CORES'" >&2
+      exit 2
+    fi
     mkdir -p "$sweeps/logs"
     codes=()
     for i in "${!dirs[@]}"; do   # a sweep not named is left as it is (not frozen to today's code)

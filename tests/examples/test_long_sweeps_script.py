@@ -137,3 +137,48 @@ def test_start_with_only_passes_each_pattern_unexpanded_to_the_driver(tmp_path: 
     assert out.returncode == 0, out.stderr
     drivers = driver_calls(log)
     assert len(drivers) == 1 and drivers[0].endswith("--only plant_avg_time/* --only */seed2")
+
+
+# As FAKE_PYTHON, but no cluster is up until the script has started one.
+FAKE_PYTHON_NO_CLUSTER = FAKE_PYTHON.replace(
+    '*"ray.scripts.scripts status"*) exit 0 ;;',
+    '*"ray.scripts.scripts status"*) grep -q "scripts start --head" "$FAKE_LOG"; exit $? ;;')
+
+
+def _start_without_a_cluster(tmp_path: Path, cores: str | None) -> tuple[subprocess.CompletedProcess[str], Path]:
+    import os
+
+    fake, log, sweeps = tmp_path / "python", tmp_path / "calls.log", tmp_path / "sweeps"
+    fake.write_text(FAKE_PYTHON_NO_CLUSTER)
+    fake.chmod(0o755)
+    env = {**os.environ, "SWEEPS": str(sweeps), "PYTHON": str(fake), "FAKE_LOG": str(log),
+           "START_WAIT": "0"}
+    env.pop("CORES", None)
+    if cores is not None:
+        env["CORES"] = cores
+    out = subprocess.run(["bash", str(SCRIPT), "start", "timing"], capture_output=True, text=True,
+                         env=env, timeout=120)
+    return out, log
+
+
+def _cluster_starts(log: Path) -> list[str]:
+    return [line for line in log.read_text().splitlines() if "scripts start --head" in line]
+
+
+@pytest.mark.skipif(shutil.which("bash") is None or shutil.which("git") is None, reason="needs bash, git")
+@pytest.mark.parametrize(("cores", "expected"), [(None, "2"), ("3", "3")])
+def test_start_sizes_its_cluster_by_cores_or_the_machine(tmp_path: Path, cores: str | None,
+                                                         expected: str) -> None:
+    out, log = _start_without_a_cluster(tmp_path, cores)
+    assert out.returncode == 0, out.stderr
+    starts = _cluster_starts(log)
+    assert len(starts) == 1 and f"--num-cpus {expected} " in starts[0]
+    assert f"({expected} CPUs" in out.stdout
+
+
+@pytest.mark.skipif(shutil.which("bash") is None, reason="needs bash")
+@pytest.mark.parametrize("cores", ["0", "two", "-1", "1.5"])
+def test_start_refuses_a_bad_cores_before_doing_anything(tmp_path: Path, cores: str) -> None:
+    out, log = _start_without_a_cluster(tmp_path, cores)
+    assert out.returncode == 2 and f"CORES must be a whole number of CPUs ≥ 1, got '{cores}'" in out.stderr
+    assert not (tmp_path / "sweeps" / "logs").exists() and not log.exists()
