@@ -18,9 +18,8 @@
 # code/<sha>, logs/<folder>.log, and the cluster's temp dir ray/ and ray.log.
 # RAY_PORT (default 6390): the cluster's port; only the cluster this script started is stopped.
 # CORES (default: this machine's cores): the CPUs a cluster that start begins offers, so the trials
-# running at once; one more than the cores runs one more single-thread trial side by side, e.g. the
-# last trial of a sweep beside a pair that still has half its way to go (each runs slower, all end
-# sooner). A cluster already up keeps its size: stop every sweep first.
+# running at once, e.g. 1 on 2 cores to keep one free for other work. More than the cores gains
+# nothing (measured in DEVELOPERS.md). A cluster already up keeps its size: stop every sweep first.
 # START_WAIT (default 15): seconds start waits before it looks for drivers that ended at once.
 # ONLY (default: every trial): with start, run only the trials that match these patterns of
 # `stlc sweep --only` (space-separated), e.g. ONLY='plant_avg_time/* */seed2' — the deciding trials
