@@ -81,17 +81,25 @@ exit 0
 """
 
 
+def fake_python_env(tmp_path: Path, text: str = FAKE_PYTHON, **extra: str) -> tuple[dict[str, str], Path, Path]:
+    """The environment that runs the script with ``text`` as its python (every call logged), the
+    sweeps under tmp_path, no start wait and no CORES of the caller's; and the log and sweeps paths."""
+    import os
+
+    fake, log, sweeps = tmp_path / "python", tmp_path / "calls.log", tmp_path / "sweeps"
+    fake.write_text(text)
+    fake.chmod(0o755)
+    env = {**os.environ, "SWEEPS": str(sweeps), "PYTHON": str(fake), "FAKE_LOG": str(log),
+           "START_WAIT": "0"}
+    env.pop("CORES", None)
+    return {**env, **extra}, log, sweeps
+
+
 @pytest.mark.skipif(shutil.which("bash") is None or shutil.which("git") is None, reason="needs bash, git")
 def test_start_with_names_starts_and_freezes_only_those(tmp_path: Path) -> None:
     """Regression: `start timing margin_small` stopped on an unset array entry of the sweeps it
     was not given, and froze them to today's code."""
-    import os
-
-    fake, log, sweeps = tmp_path / "python", tmp_path / "calls.log", tmp_path / "sweeps"
-    fake.write_text(FAKE_PYTHON)
-    fake.chmod(0o755)
-    env = {**os.environ, "SWEEPS": str(sweeps), "PYTHON": str(fake), "FAKE_LOG": str(log),
-           "START_WAIT": "0"}
+    env, log, sweeps = fake_python_env(tmp_path)
     out = subprocess.run(["bash", str(SCRIPT), "start", "combos"], capture_output=True, text=True,
                          env=env, timeout=120)
     assert out.returncode == 0, out.stderr
@@ -123,15 +131,9 @@ def driver_calls(log: Path, wait_s: float = 30.0) -> list[str]:
 def test_start_with_only_passes_each_pattern_unexpanded_to_the_driver(tmp_path: Path) -> None:
     """ONLY='a/* */seed2' reaches `stlc sweep` as two --only patterns, not as the files a shell glob
     of the current folder would give."""
-    import os
-
-    fake, log, sweeps = tmp_path / "python", tmp_path / "calls.log", tmp_path / "sweeps"
-    fake.write_text(FAKE_PYTHON)
-    fake.chmod(0o755)
     (tmp_path / "plant_avg_time").mkdir()
     (tmp_path / "plant_avg_time" / "seed0").mkdir()         # what an expanded glob would find
-    env = {**os.environ, "SWEEPS": str(sweeps), "PYTHON": str(fake), "FAKE_LOG": str(log),
-           "START_WAIT": "0", "ONLY": "plant_avg_time/*  */seed2"}
+    env, log, _ = fake_python_env(tmp_path, ONLY="plant_avg_time/*  */seed2")
     out = subprocess.run(["bash", str(SCRIPT), "start", "timing"], capture_output=True, text=True,
                          env=env, timeout=120, cwd=tmp_path)
     assert out.returncode == 0, out.stderr
@@ -146,16 +148,8 @@ FAKE_PYTHON_NO_CLUSTER = FAKE_PYTHON.replace(
 
 
 def _start_without_a_cluster(tmp_path: Path, cores: str | None) -> tuple[subprocess.CompletedProcess[str], Path]:
-    import os
-
-    fake, log, sweeps = tmp_path / "python", tmp_path / "calls.log", tmp_path / "sweeps"
-    fake.write_text(FAKE_PYTHON_NO_CLUSTER)
-    fake.chmod(0o755)
-    env = {**os.environ, "SWEEPS": str(sweeps), "PYTHON": str(fake), "FAKE_LOG": str(log),
-           "START_WAIT": "0"}
-    env.pop("CORES", None)
-    if cores is not None:
-        env["CORES"] = cores
+    env, log, _ = fake_python_env(tmp_path, FAKE_PYTHON_NO_CLUSTER,
+                                  **({} if cores is None else {"CORES": cores}))
     out = subprocess.run(["bash", str(SCRIPT), "start", "timing"], capture_output=True, text=True,
                          env=env, timeout=120)
     return out, log
