@@ -235,6 +235,19 @@ def seeds_figure(curves: list[Curves], path: Path) -> Path:
     return path
 
 
+def draw_seeds_and_mean(ax, c: Curves, colour: str, label: str, until: int) -> None:
+    """Each seed of ``c`` a thin line, the mean over the seeds that have all been evaluated a thick
+    one, up to ``until`` steps: a mean alone hides a seed that never learns."""
+    keep = c.steps <= until
+    for row in c.success[:, keep]:
+        have = ~np.isnan(row)
+        ax.plot(c.steps[keep][have] / 1000, row[have], color=colour, lw=0.6, alpha=0.45)
+    idx = complete(c)
+    idx = idx[c.steps[idx] <= until]
+    ax.plot(c.steps[idx] / 1000, c.success[:, idx].mean(axis=0), color=colour, lw=2.4,
+            label=f"{label}: mean of {len(c.seeds)} seed{'s' * (len(c.seeds) != 1)} (thin: each seed)")
+
+
 def headline_figure(default: Curves, authors: Curves, path: Path, until: int = UNTIL) -> Path:
     """stlc's default (the confirmation's fresh seeds) beside the authors' published 15 seeds, each
     seed a thin line and the mean a thick one, to ``until`` steps: the one picture a user wants."""
@@ -246,14 +259,7 @@ def headline_figure(default: Curves, authors: Curves, path: Path, until: int = U
     fig, ax = plt.subplots(figsize=(6.8, 4.0))
     for c, colour, label in ((authors, "0.45", "the authors' code (published, Sec. V)"),
                              (default, "C0", "stlc's default")):
-        keep = c.steps <= until
-        for row in c.success[:, keep]:
-            have = ~np.isnan(row)
-            ax.plot(c.steps[keep][have] / 1000, row[have], color=colour, lw=0.6, alpha=0.45)
-        idx = complete(c)
-        idx = idx[c.steps[idx] <= until]
-        ax.plot(c.steps[idx] / 1000, c.success[:, idx].mean(axis=0), color=colour, lw=2.4,
-                label=f"{label}: mean of {len(c.seeds)} seeds (thin: each seed)")
+        draw_seeds_and_mean(ax, c, colour, label, until)
     ax.axhline(MEAN, color="0.5", lw=0.8, ls="--")
     ax.axvline(BY / 1000, color="0.5", lw=0.8, ls="--")
     ax.set_xlabel("environment steps (×1000)")
@@ -269,25 +275,62 @@ def headline_figure(default: Curves, authors: Curves, path: Path, until: int = U
     return path
 
 
+def checks_figure(curves: list[Curves], section5: list[Curves], path: Path) -> Path | None:
+    """One panel per check of checks.toml: the defaults' seeds beside the authors' preset on the
+    same setting and seeds, each to where it ran (None if no check has run)."""
+    ours = {c.name: c for c in curves}
+    theirs = {c.name: c for c in section5}
+    panels = [(setting, ours[arm], theirs.get(ref)) for arm, (setting, ref) in CHECKS.items() if arm in ours]
+    if not panels:
+        return None
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(1, len(panels), figsize=(5.2 * len(panels), 3.8), sharey=True, squeeze=False)
+    for ax, (setting, default, authors) in zip(axes[0], panels):
+        if authors is not None:
+            draw_seeds_and_mean(ax, authors, "0.45", "--preset authors (Sec. V)", int(authors.steps.max()))
+        draw_seeds_and_mean(ax, default, "C0", "stlc's default", int(default.steps.max(initial=0)))
+        ax.axhline(FLOOR, color="0.5", lw=0.6, ls=":")
+        ax.set_title(setting, fontsize=9)
+        ax.set_xlabel("environment steps (×1000)")
+        ax.set_ylim(-0.02, 1.02)
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=7, loc="best")
+    axes[0, 0].set_ylabel("success rate (100 evaluation episodes)")
+    fig.tight_layout()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
 def ordered(curves: list[Curves]) -> list[Curves]:
     """The baseline first, then the candidates by name."""
     return sorted(curves, key=lambda c: (c.name != BASELINE, c.name))
 
 
-def report(folder: Path) -> str:
-    curves = ordered(read_sweep(folder))
-    checks = checks_table(curves, read_sweep(SECTION5_RESULTS)) if SECTION5_RESULTS.is_dir() else ""
+def on_main_task(curves: list[Curves]) -> list[Curves]:
+    """The candidates of the paper's task: checks.toml's arms run other settings, so the target,
+    the cost per step and the screen's figures do not apply to them."""
+    return [c for c in curves if c.name not in CHECKS]
+
+
+def report(curves: list[Curves], section5: list[Curves]) -> str:
+    checks = checks_table(curves, section5)
     if checks:
         checks = ("\n\nOff the paper's main task ([`checks.toml`](checks.toml)), the defaults beside the "
                   "authors' preset of Section V on the same seeds and setting (its trials ran to 600k):\n\n"
-                  + checks + "\n")
+                  + checks + "\n\n![the checks, seed by seed](figures/checks.png)\n")
     return ("Success rate at each evaluation: mean over seeds [worst seed]; env-steps/s and wall time "
             "are the median trial's (the machine is shared and noisy); \"cost per step\" is the "
             "baseline's env-steps/s over the candidate's (trials side by side on the same machine; "
             "none where they ran on different CPUs, as run.json's `cpu` records); "
             "\"falls\" counts the evaluations below 0.8 after a seed's first ≥ 0.8, and the seeds "
             "that had any.\n\n"
-            f"{ablation_table(curves)}\n\n![success of each candidate](figures/screen_success.png)\n\n"
+            f"{ablation_table(on_main_task(curves))}\n\n![success of each candidate](figures/screen_success.png)\n\n"
             "Each seed of each candidate (grey: the baseline's mean; dotted: 0.8; dashed: 150k):\n\n"
             "![each seed of each candidate](figures/screen_seeds.png)\n" + checks)
 
@@ -298,10 +341,15 @@ def main() -> None:
     parser.add_argument("--figure", type=Path, default=HERE / "figures" / "screen_success.png")
     parser.add_argument("--readme", action="store_true", help="write the table into README.md")
     args = parser.parse_args()
-    text = report(args.folder)
     curves = ordered(read_sweep(args.folder))
-    print(figure(curves, args.figure))
-    print(seeds_figure(curves, args.figure.with_name("screen_seeds.png")))
+    section5 = read_sweep(SECTION5_RESULTS) if SECTION5_RESULTS.is_dir() else []
+    text = report(curves, section5)
+    screened = on_main_task(curves)
+    print(figure(screened, args.figure))
+    print(seeds_figure(screened, args.figure.with_name("screen_seeds.png")))
+    checks = checks_figure(curves, section5, args.figure.with_name("checks.png"))
+    if checks is not None:
+        print(checks)
     default = next((c for c in curves if c.name == DEFAULT), None)
     if default is not None and len(default.success) >= CONFIRM_SEEDS and AUTHORS_RESULTS.is_dir():
         authors = read_reference("authors' code", AUTHORS_RESULTS)

@@ -111,6 +111,22 @@ def test_checks_table_pairs_each_check_with_its_section5_variant() -> None:
     assert analysis.checks_table([named("confirm", [[1.0] * 6])], theirs) == ""
 
 
+
+def test_the_checks_stay_out_of_the_screen_s_table_and_get_a_figure_of_their_own(tmp_path: Path) -> None:
+    """A check runs another setting than the paper's task: a "target" or a cost per step beside the
+    screen's candidates would read as if it were one of them."""
+    base = named(analysis.BASELINE, [[0.0, 1.0]])
+    check = named("confirm_tau_mdp", [[0.0, 0.9, np.nan], [0.0, np.nan, np.nan]])   # half-done
+    theirs = [named("authors/tau_mdp", [[0.0, 0.0, 0.0, 0.0, 0.2, 0.9]])]
+    text = analysis.report([base, check], theirs)
+    table = text.split("\n\n")[1]
+    assert analysis.BASELINE in table and "confirm_tau_mdp" not in table
+    assert "figures/checks.png" in text and "τ-MDP ablation" in text
+    path = analysis.checks_figure([base, check], theirs, tmp_path / "checks.png")
+    assert path is not None and path.read_bytes()[:4] == b"\x89PNG" and path.stat().st_size > 1000
+    assert analysis.checks_figure([base], theirs, tmp_path / "none.png") is None
+    assert not (tmp_path / "none.png").exists()
+
 def test_the_cost_per_step_compares_trials_of_the_same_cpu_only() -> None:
     def timed(name: str, rate: float, cpus: list[str]) -> Curves:
         c = named(name, [[0.0, 1.0]] * len(cpus))
