@@ -67,18 +67,24 @@ def _grid(per_seed: dict[int, dict[int, tuple[float, float]]]) -> tuple[list[int
 
 
 def read_sweep(folder: Path) -> list[Curves]:
-    """Every trial under ``folder`` grouped by variant (its path relative to the folder)."""
-    import json
+    """Every trial under ``folder`` grouped by variant (its path relative to the folder); a
+    run.json that is not JSON (a copy cut short) is a UsageError that names it."""
+    from stlc.training.run_dir import read_run_json
 
     groups: dict[str, dict[int, Path]] = {}
+    infos: dict[Path, dict] = {}
     for run_json in sorted(folder.rglob("run.json")):
         trial = run_json.parent
         if "checkpoints" in trial.relative_to(folder).parts:
             continue
+        infos[trial] = info = read_run_json(trial)
         match = re.fullmatch(r"seed(\d+)", trial.name)
         variant = trial.parent.relative_to(folder).as_posix() if match else trial.relative_to(folder).as_posix()
         # a sweep trial holds one seed (its folder's); a plain run folder may hold several
-        seeds = [int(match.group(1))] if match else [int(s) for s in json.loads(run_json.read_text())["seeds"]]
+        try:
+            seeds = [int(match.group(1))] if match else [int(s) for s in info["seeds"]]
+        except (KeyError, TypeError, ValueError):
+            raise UsageError(f"{run_json}: no list of seeds in it (\"seeds\"); is it an stlc run?") from None
         for seed in seeds:
             groups.setdefault(variant, {})[seed] = trial
     if not groups:
@@ -88,7 +94,7 @@ def read_sweep(folder: Path) -> list[Curves]:
         per_seed: dict[int, dict[int, tuple[float, float]]] = {}
         rate, wall, target, cpus = [], [], None, []
         for seed, trial in sorted(trials.items()):
-            cpus.append(str(json.loads((trial / "run.json").read_text()).get("cpu", "")))
+            cpus.append(str(infos[trial].get("cpu", "")))
             path = trial / "progress.csv"
             rows = [r for r in (read_progress(path) if path.exists() else [])
                     if len(set(trials.values())) == len(trials) or r["seed"] == seed]

@@ -121,11 +121,15 @@ def write_run_files(out: Path, config: TrainConfig, run_info: Mapping[str, Any],
 
 def read_run_json(out: Path) -> dict[str, Any]:
     try:
-        return json.loads((out / "run.json").read_text(encoding="utf-8"))
+        info = json.loads((out / "run.json").read_text(encoding="utf-8"))
     except FileNotFoundError:
         raise UsageError(f"{out} is not an stlc run folder (run.json not found)") from None
     except (json.JSONDecodeError, UnicodeDecodeError) as exc:
         raise UsageError(f"{out / 'run.json'} is not valid JSON: {exc}") from None
+    if not isinstance(info, dict):
+        raise UsageError(f"{out / 'run.json'} is not an stlc run record (a JSON object), "
+                         f"it holds a {type(info).__name__}")
+    return info
 
 
 def read_config(out: Path) -> TrainConfig:

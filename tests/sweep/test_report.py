@@ -87,6 +87,22 @@ def test_cli_report_and_its_mistakes(tmp_path: Path, capsys: pytest.CaptureFixtu
     assert "no trials found" in capsys.readouterr().err
 
 
+
+@pytest.mark.parametrize("text, message", [
+    ('{"seeds": [0], "cpu":', "is not valid JSON"),                # a copy cut short
+    ("[0]", "is not an stlc run record (a JSON object), it holds a list"),
+    ('{"steps": 3}', 'no list of seeds in it ("seeds")'),        # a plain run folder's run.json
+])
+def test_a_broken_run_json_is_named_not_a_traceback(tmp_path: Path, capsys: pytest.CaptureFixture[str],
+                                                    text: str, message: str) -> None:
+    sweep = make_sweep(tmp_path / "sw")
+    trial = sweep / "group" / "odd" / ("seed0" if "cpu" in text or text == "[0]" else "run")
+    trial.mkdir(parents=True)
+    (trial / "run.json").write_text(text)
+    assert main(["sweep", "--report", str(sweep)]) == 2
+    err = capsys.readouterr().err
+    assert str(trial / "run.json") in err and message in err and "Traceback" not in err
+
 def test_read_sweep_groups_by_variant_path(tmp_path: Path) -> None:
     curves = read_sweep(make_sweep(tmp_path))
     assert [(c.name, c.seeds) for c in curves] == [("group/fast", [0, 1]), ("group/slow", [0, 3])]
