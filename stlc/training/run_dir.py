@@ -171,16 +171,24 @@ class ProgressLog:
             raise UsageError(f"could not append to {self.path}: {exc.strerror or exc}; "
                              "the checkpoints already written are intact") from None
 
-    def truncate_after(self, step: int) -> None:
-        """Drop rows written after ``step`` (they will be recomputed by the resumed run)."""
+    def truncate_after(self, step: int) -> Path | None:
+        """Drop rows written after ``step`` (the resumed run computes them again).  Lines that
+        cannot be read (torn by a crash, edited by hand) are dropped too, but the file as it was is
+        kept first as ``progress.csv.torn``, whose path is returned (None when nothing was torn)."""
         if not self.path.exists():
-            return
-        kept = [r for r in read_progress(self.path) if int(r["step"]) <= step]
+            return None
+        rows, torn = _read_progress(self.path)
+        kept = [r for r in rows if int(r["step"]) <= step]
+        kept_copy = None
+        if torn:
+            kept_copy = self.path.with_name(self.path.name + ".torn")
+            write_atomic(kept_copy, self.path.read_bytes())
         buf = io.StringIO()
         writer = csv.DictWriter(buf, PROGRESS_COLUMNS, lineterminator="\n")
         writer.writeheader()
         writer.writerows({k: _fmt(r.get(k)) for k in PROGRESS_COLUMNS} for r in kept)
         write_atomic(self.path, buf.getvalue().encode("utf-8"))
+        return kept_copy
 
 
 def _fmt(value: Any) -> Any:
@@ -191,15 +199,28 @@ def _fmt(value: Any) -> Any:
 
 def read_progress(path: Path) -> list[dict[str, Any]]:
     """Rows of a progress.csv as dicts of floats (ints for step/seed); torn lines skipped."""
+    return _read_progress(path)[0]
+
+
+def _read_progress(path: Path) -> tuple[list[dict[str, Any]], int]:
+    """The rows, and how many lines were torn: a line with more or fewer fields than the header,
+    a value that is not a number, or a last line without its newline (an append cut short ends a
+    number early, "0.170352" read as "0.1", which no field count shows)."""
+    lines = path.read_text(encoding="utf-8", errors="replace").splitlines(keepends=True)
+    torn = 0
+    if lines and not lines[-1].endswith("\n"):
+        lines, torn = lines[:-1], 1
     rows: list[dict[str, Any]] = []
-    with open(path, encoding="utf-8", newline="") as fh:
-        for raw in csv.DictReader(fh):
-            try:
-                row: dict[str, Any] = {k: float(v) if v not in ("", None) else float("nan")
-                                       for k, v in raw.items() if k in PROGRESS_COLUMNS}
-                row["step"] = int(row["step"])
-                row["seed"] = int(row.get("seed", 0)) if row.get("seed") == row.get("seed") else 0
-            except (TypeError, ValueError, KeyError):
-                continue
-            rows.append(row)
-    return rows
+    for raw in csv.DictReader(lines):
+        try:
+            if None in raw or None in raw.values():   # too many fields, or too few
+                raise ValueError
+            row: dict[str, Any] = {k: float(v) if v != "" else float("nan")
+                                   for k, v in raw.items() if k in PROGRESS_COLUMNS}
+            row["step"] = int(row["step"])
+            row["seed"] = int(row.get("seed", 0)) if row.get("seed") == row.get("seed") else 0
+        except (TypeError, ValueError, KeyError):
+            torn += 1
+            continue
+        rows.append(row)
+    return rows, torn

@@ -86,7 +86,7 @@ def restore(s: Any) -> None:
     ck = checkpoint.load_latest(s.out)
     if ck is None:
         note(f"{s.out}: no complete checkpoint yet; starting again from step 0")
-        s.progress.truncate_after(0)
+        _cut_progress(s, 0)
         return
     checkpoint.check_compatible(ck.meta, s.identity, ck.path.name)
     _check_config(ck.meta.get("config", {}), s.cfg.to_dict(), ck.path.name)
@@ -99,10 +99,18 @@ def restore(s: Any) -> None:
     s.stats.load_json(ck.meta.get("stats", {}), s.cfg.device)
     s.state.best = _best_on_disk(s.out, s.state.best)
     s.last_ckpt = ck.path
-    s.progress.truncate_after(s.state.step)
+    _cut_progress(s, s.state.step)
     if not ck.meta.get("episode_boundary", True):
         note(f"{ck.path.name} was taken mid-episode: the resumed run starts new episodes")
     note(f"resuming {s.out} from {ck.path.name} (step {s.state.step})")
+
+
+def _cut_progress(s: Any, step: int) -> None:
+    """progress.csv cut back to ``step``; a note if lines that could not be read were dropped."""
+    torn = s.progress.truncate_after(step)
+    if torn is not None:
+        note(f"{s.progress.path}: dropped lines that could not be read (torn or edited); "
+             f"the file as it was is kept in {torn}")
 
 
 def _best_on_disk(out: Path, best: list[float] | None) -> list[float] | None:

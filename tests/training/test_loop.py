@@ -79,6 +79,38 @@ def test_resume_matches_an_uninterrupted_run(tmp_path: Path) -> None:
     assert strip(rows(tmp_path / "full")) == strip(rows(tmp_path / "half"))
 
 
+
+@pytest.mark.parametrize("cut", ["mid_number", "field_count", "garbage"])
+def test_a_torn_progress_csv_resumes_with_the_file_kept(tmp_path: Path, cut: str,
+                                                        capsys: pytest.CaptureFixture[str]) -> None:
+    """A crash mid-append leaves a last line cut inside a number ("0.170352" as "0.1": the field
+    count alone cannot tell); a hand edit leaves a line with too few fields or a word.  The resumed
+    run drops such a line, never reads it as data, and keeps the file as it was beside it."""
+    run(tmp_path / "full", CFG.replace(steps=80), seeds=[0])
+    run(tmp_path / "half", CFG.replace(steps=40), seeds=[0])
+    path = tmp_path / "half" / "progress.csv"
+    before = path.read_text()
+    lines = before.splitlines(keepends=True)
+    if cut == "mid_number":
+        broken = before[:-2]                                 # the last row's last digit and newline
+    elif cut == "field_count":
+        broken = "".join(lines[:-1]) + ",".join(lines[-1].split(",")[:5]) + "\n"
+    else:
+        broken = "".join(lines[:-1]) + lines[-1].replace(lines[-1].split(",")[2], "oops", 1)
+    path.write_text(broken)
+    run(tmp_path / "half", CFG.replace(steps=80), seeds=[0], resume=True)
+    assert (tmp_path / "half" / "progress.csv.torn").read_text() == broken
+    assert "progress.csv.torn" in capsys.readouterr().err
+    rows = lambda p: [r[:8] for r in csv.reader(open(p / "progress.csv"))]  # noqa: E731
+    full, half = rows(tmp_path / "full"), rows(tmp_path / "half")
+    assert half == [r for r in full if r[0] != "40"]         # the torn row (step 40) is dropped
+
+
+def test_a_whole_progress_csv_resumes_without_a_torn_copy(tmp_path: Path) -> None:
+    run(tmp_path / "r", CFG.replace(steps=40), seeds=[0])
+    run(tmp_path / "r", CFG.replace(steps=60), seeds=[0], resume=True)
+    assert not (tmp_path / "r" / "progress.csv.torn").exists()
+
 def test_a_seed_trains_the_same_alone_or_with_others(tmp_path: Path) -> None:
     run(tmp_path / "one", seeds=[1])
     run(tmp_path / "two", seeds=[0, 1])
