@@ -32,7 +32,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--episodes", type=int, metavar="N", help="episodes per seed (default: the run's)")
     p.add_argument("--eval-seed", type=int, metavar="S", help="other initial states (default: the run's)")
     p.add_argument("--spec", metavar="FILE", help="the spec, if it moved since training")
-    p.add_argument("--paths", type=int, default=20, metavar="N", help="trajectories to draw")
+    p.add_argument("--paths", type=int, default=20, metavar="N",
+                   help="trajectories to draw (0: no trajectories.png)")
     p.add_argument("--seed", type=int, metavar="K", help="the seed to draw (default: the first)")
     p.add_argument("--out-dir", metavar="DIR", help="default: DIR/eval/<checkpoint>")
     p.add_argument("--gif", metavar="FILE.gif", help="animate one episode of the drawn seed")
@@ -57,11 +58,12 @@ def run(args: argparse.Namespace) -> int:
         raise UsageError(f"--episodes must be > 0, got {args.episodes}")
     if args.gif is not None and not str(args.gif).lower().endswith(".gif"):
         raise UsageError(f"--gif {args.gif}: the file name must end in .gif")
+    if args.paths < 0:
+        raise UsageError(f"--paths must be ≥ 0 (0: no trajectory figure), got {args.paths}")
+    _check_choices(args)
     ev = evaluate_run(args.run, args.checkpoint, episodes=args.episodes, spec_path=args.spec,
                       eval_seed=args.eval_seed)
     res = ev.result
-    if args.seed is not None and args.seed not in ev.seeds:
-        raise UsageError(f"--seed {args.seed}: the run's seeds are {ev.seeds}")
     per_seed = {str(seed): {"success_rate": float(res.success[i].mean()),
                             "return_mean": float(res.returns[i].mean()),
                             "robustness": robustness_summary(res.robustness[i])}
@@ -95,6 +97,20 @@ def _failures(ev: Any) -> FailureReport | None:
     return explain_failures(ev.spec, res.trajectories, res.success.reshape(-1).tolist())
 
 
+def _check_choices(args: argparse.Namespace) -> None:
+    """--seed and --episode against the run folder, before an evaluation that may take minutes."""
+    from stlc.errors import UsageError
+    from stlc.training.run_dir import read_config, read_run_json
+
+    seeds = list(read_run_json(Path(args.run)).get("seeds", []))
+    if args.seed is not None and args.seed not in seeds:
+        raise UsageError(f"--seed {args.seed}: the run's seeds are {seeds}")
+    if args.gif is not None:
+        episodes = args.episodes or read_config(Path(args.run)).eval_episodes
+        if not 0 <= args.episode < episodes:
+            raise UsageError(f"--episode {args.episode}: the evaluation runs episodes 0..{episodes - 1}")
+
+
 def _gif(ev: Any, args: argparse.Namespace) -> Path:
     from stlc.errors import UsageError
     from stlc.training.animation import animate_episode, episode_of
@@ -104,8 +120,6 @@ def _gif(ev: Any, args: argparse.Namespace) -> Path:
 
     res = ev.result
     episodes = res.success.shape[1]
-    if not 0 <= args.episode < episodes:
-        raise UsageError(f"--episode {args.episode}: the evaluation ran episodes 0..{episodes - 1}")
     if res.trajectories is None:
         raise UsageError("--gif: this env does not record its plant trajectory")
     i = ev.seeds.index(args.seed) if args.seed is not None else 0
@@ -127,7 +141,7 @@ def _figures(ev: Any, args: argparse.Namespace, out: Path) -> None:
     i = ev.seeds.index(args.seed) if args.seed is not None else 0
     name = f"{ev.checkpoint} (step {ev.step}), seed {ev.seeds[i]}"
     plot_robustness(res.robustness[i], out / "robustness.png", f"robustness: {name}")
-    if res.trajectories is None:
+    if res.trajectories is None or args.paths == 0:
         return
     episodes = res.success.shape[1]
     paths = res.trajectories[i * episodes:(i + 1) * episodes][: args.paths]

@@ -77,16 +77,20 @@ def parse_seeds(text: str) -> list[int]:
 def _overrides(args: argparse.Namespace) -> dict[str, Any]:
     from stlc.config import toml_value
 
-    values: dict[str, Any] = {k: getattr(args, k) for k in _OPTIONS if getattr(args, k) is not None}
-    if args.no_preprocess:
-        values["preprocess"] = False
-    if args.no_past_actions:
-        values["past_actions"] = False
-    if args.tensorboard:
-        values["tensorboard"] = True
+    flags: dict[str, tuple[str, Any]] = {   # field → (the flag as typed, its value)
+        k: (f"--{k.replace('_', '-')} {getattr(args, k)}", getattr(args, k))
+        for k in _OPTIONS if getattr(args, k) is not None}
+    for field, given, flag in (("preprocess", args.no_preprocess, "--no-preprocess"),
+                               ("past_actions", args.no_past_actions, "--no-past-actions"),
+                               ("tensorboard", args.tensorboard, "--tensorboard")):
+        if given:
+            flags[field] = (flag, field == "tensorboard")
+    values: dict[str, Any] = {k: v for k, (_, v) in flags.items()}
     for item in args.set:
         key, raw = _key_value(item, "--set")
         values[key] = toml_value(raw)
+        if key in flags and flags[key][1] != values[key]:   # neither may silently beat the other
+            raise UsageError(f"--set {item.strip()} and {flags[key][0]} disagree; give one of them")
     for field, items, flag in (("env_options", args.env_option, "--env-option"),
                                ("reset_options", args.reset_option, "--reset-option")):
         if not items:   # a table given with --set stays as it is (and is checked as a table)

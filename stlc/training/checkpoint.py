@@ -241,11 +241,22 @@ def recover_replaced(root: Path) -> None:
 
 def check_compatible(meta: Mapping[str, Any], expected: Mapping[str, Any], name: str) -> None:
     """Refuse a checkpoint written for another spec, env, spaces, seeds or stlc version."""
-    diffs = [f"  {key}: {name} has {_short(meta.get(key))}, this run has {_short(value)}"
-             for key, value in expected.items() if meta.get(key) != value]
+    differ = [key for key, value in expected.items() if meta.get(key) != value]
+    diffs = [f"  {key}: {name} has {_short(meta.get(key))}, this run has {_short(expected[key])}"
+             for key in differ]
+    hints = [_HINTS[key] for key in differ if key in _HINTS]
     if diffs:
         raise UsageError(f"{name} was written by a different run; refusing to resume:\n"
-                         + "\n".join(diffs))
+                         + "\n".join(diffs) + "".join(f"\nhint: {h}" for h in hints))
+
+
+_HINTS = {
+    "spec_sha256": "the spec given is not the one the run was trained on (its copy is the run "
+                   "folder's spec.stl): resume with `stlc train --resume DIR` and no spec, or train "
+                   "the new spec into a new --out folder",
+    "env_id": "resume without --env (the run keeps its env), or train the other env into a new folder",
+}
+"""What to do when a resume names another spec or env than the run's: the usual slip."""
 
 
 def _short(value: Any) -> str:

@@ -145,6 +145,9 @@ def evaluate_run(run_dir: str | Path, which: str = "latest", *, episodes: int | 
     where = spec_path or spec_file(run, info)
     spec, text = load_spec(where)
     if sha256_text(text) != info["spec_sha256"]:
+        if spec_path is not None:
+            raise UsageError(f"{where} is not the spec {run} was trained on (sha256 differs); leave "
+                             "out --spec to use the run's own copy, spec.stl")
         raise UsageError(f"{where} has changed since {run} was trained "
                          "(sha256 differs); pass --spec with the original spec file")
     seeds, episodes = list(info["seeds"]), episodes or cfg.eval_episodes

@@ -124,6 +124,9 @@ def read_run_json(out: Path) -> dict[str, Any]:
         info = json.loads((out / "run.json").read_text(encoding="utf-8"))
     except FileNotFoundError:
         raise UsageError(f"{out} is not an stlc run folder (run.json not found)") from None
+    except NotADirectoryError:
+        raise UsageError(f"{out} is a file, not a run folder (the folder `stlc train --out` "
+                         "wrote: run.json, config.toml, checkpoints/)") from None
     except (json.JSONDecodeError, UnicodeDecodeError) as exc:
         raise UsageError(f"{out / 'run.json'} is not valid JSON: {exc}") from None
     if not isinstance(info, dict):

@@ -137,6 +137,33 @@ def test_eval_and_plot(capsys: pytest.CaptureFixture[str], trained: Path, tmp_pa
     assert rc == 0 and (tmp_path / "fig.png").read_bytes()[:4] == b"\x89PNG"
 
 
+
+def test_eval_s_mistakes_are_named_before_the_evaluation(capsys: pytest.CaptureFixture[str],
+                                                        trained: Path, tmp_path: Path) -> None:
+    spec_file = trained.parent / "small.stl"
+    for args, message in (
+            (("eval", spec_file), f"{spec_file} is a file, not a run folder"),
+            (("eval", trained, "--paths", "-1"), "--paths must be ≥ 0"),
+            (("eval", trained, "--seed", "9"), "--seed 9: the run's seeds are [0]"),
+            (("eval", trained, "--gif", tmp_path / "a.gif", "--episode", "3"),
+             "--episode 3: the evaluation runs episodes 0..2")):
+        rc, err = stlc(capsys, *args)
+        assert rc == 2 and message in err, err
+    rc, _ = stlc(capsys, "eval", trained, "--paths", "0", "--out-dir", tmp_path / "ev")
+    assert rc == 0 and (tmp_path / "ev" / "robustness.png").exists()
+    assert not (tmp_path / "ev" / "trajectories.png").exists()
+
+
+def test_a_flag_and_set_that_disagree_are_refused(capsys: pytest.CaptureFixture[str], spec: Path,
+                                                  tmp_path: Path) -> None:
+    for args, message in ((("--steps", "300", "--set", "steps=100000"),
+                           "--set steps=100000 and --steps 300 disagree"),
+                          (("--no-preprocess", "--set", "preprocess=true"),
+                           "--set preprocess=true and --no-preprocess disagree")):
+        rc, err = stlc(capsys, "train", spec, "--out", tmp_path / "r", *args)
+        assert rc == 2 and message in err, err
+        assert not (tmp_path / "r").exists()
+
 def _copy(run: Path, dest: Path) -> Path:
     import shutil
 
@@ -165,6 +192,9 @@ def test_mismatched_checkpoint_is_refused(capsys: pytest.CaptureFixture[str], tr
     other.write_text(SMALL.replace("1.25 <= y", "1.5 <= y"))
     rc, err = stlc(capsys, "train", other, "--resume", run)
     assert rc == 2 and "spec_sha256: run.json has" in err
+    assert "not the one the run was trained on" in err and "no spec" in err
+    rc, err = stlc(capsys, "eval", run, "--spec", other)
+    assert rc == 2 and f"{other} is not the spec {run} was trained on" in err
 
 
 def test_resume_continues(capsys: pytest.CaptureFixture[str], trained: Path, tmp_path: Path) -> None:
