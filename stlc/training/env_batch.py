@@ -97,6 +97,8 @@ class SerialEnvs:
         self._obs_dim = int(np.prod(first.observation_space.shape))
         self.privileged_dim = int(getattr(first, "privileged_dim", 0))
         self.shaped = getattr(first, "shaping", None) is not None   # a τd-MDP whose reward is shaped
+        self.plant_observation_space = (first.env.observation_space if type(first).__name__ == "TauDMDP"
+                                        else None)   # the spec's signals' bounds (None: env given whole)
         self._priv = np.zeros((self.num_envs, self.privileged_dim), np.float32)
 
     def reset(self, seeds: Sequence[int], mask: np.ndarray | None = None) -> np.ndarray:
@@ -167,6 +169,7 @@ class VectorEnvs:
         self.single_action_space = vec.single_action_space
         self.privileged_dim = int(getattr(vec, "privileged_dim", 0))
         self.shaped = getattr(vec, "shaping", None) is not None
+        self.plant_observation_space = getattr(getattr(vec, "plant", None), "observation_space", None)
         self._priv: np.ndarray | None = None
 
     @classmethod

@@ -25,7 +25,8 @@ from stlc.training.loop_state import LoopState, UpdateStats
 from stlc.training.reporting import Reporter
 from stlc.training.run_dir import ProgressLog, read_run_json, sha256_text, write_run_files
 from stlc.training.threads import cpu_model
-from stlc.training.session_io import identity_of, restore, resume_command, save_checkpoint
+from stlc.training.margin_room import room_warning
+from stlc.training.session_io import identity_of, note, restore, resume_command, save_checkpoint
 
 
 
@@ -83,6 +84,7 @@ class Session:
         self.finite_at = 0  # the last step at which every update output was checked finite
         self.wall_base, self.t_open = 0.0, now()
         self.stop_requested = False
+        self.finished = False   # a resume found the run at its steps already: nothing to train
         self.priv_dim, self.priv = 0, None   # the critic's extra width; the lanes' privileged vectors
         self.applied: Any = None             # critic_input = "plant": the relabelled rows (applied_state)
         self.noise: EpisodeNoise | None = None  # noise_beta > 0: the lanes' coloured exploration draws
@@ -125,6 +127,14 @@ class Session:
             self.last_eval_step = self.finite_at = self.state.step
             self.recent.extend(self.state.recent_returns)
             self.wall_base, self.t_open = self.state.wall_time_s, now()
+            if self.state.step > self.cfg.steps:
+                raise UsageError(f"the checkpoint is at step {self.state.step}, beyond steps = "
+                                 f"{self.cfg.steps}; pass a larger --steps to continue")
+            if self.state.step == self.cfg.steps:   # nothing to do: leave the run's files as they are
+                self.finished = True
+                note(f"{self.out}: already finished at step {self.state.step} (steps = {self.cfg.steps}); "
+                     "nothing to train — pass a larger --steps to train on")
+                return
         info = {**self.run_info, **self.identity, "obs_dim": self.obs_dim, "act_dim": self.act_dim,
                 "threads": threads, "flush_denormal": flushing(), "cpu": cpu_model()}
         if resume:  # keep the command that started the run; list the resumes after it
@@ -211,14 +221,21 @@ class Session:
     # ------------------------------------------------------------------ loop
     def run(self, flag: StopFlag, progress: str | bool | None) -> TrainResult:
         st, cfg = self.state, self.cfg
-        if st.step > cfg.steps:
-            raise UsageError(f"the checkpoint is at step {st.step}, beyond steps = {cfg.steps}; "
-                             "pass a larger --steps to continue")
+        if self.finished:
+            return TrainResult(self.out, st.step, "done", self.last_ckpt)
         rep = Reporter(progress, cfg.steps, st.step, self.S,
                        tensorboard_dir=self.out / "tensorboard" if cfg.tensorboard else None)
         flag.note = rep.message
         if rep.mode != "none" and self.spec is not None and (cfg.spec_margin or cfg.spec_time_margin):
             rep.message(agent_spec_line(self.spec, cfg))
+            box = getattr(self.envs, "plant_observation_space", None)
+            crowded = room_warning(self.spec, cfg, box) if box is not None else None
+            if crowded:
+                rep.message(crowded)
+        if rep.mode != "none" and st.step < cfg.learning_starts:
+            rep.message(f"the first {cfg.learning_starts:,} steps are random warm-up (learning_starts): "
+                        + ("nothing is learned in this run's " if cfg.steps <= cfg.learning_starts
+                           else "learning starts after them; this run has ") + f"{cfg.steps:,} steps")
         if rep.mode != "none" and getattr(self.envs, "shaped", False):
             rep.message(shaping_line(cfg))
         try:

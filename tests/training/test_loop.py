@@ -111,6 +111,19 @@ def test_a_whole_progress_csv_resumes_without_a_torn_copy(tmp_path: Path) -> Non
     run(tmp_path / "r", CFG.replace(steps=60), seeds=[0], resume=True)
     assert not (tmp_path / "r" / "progress.csv.torn").exists()
 
+
+def test_resuming_a_finished_run_trains_nothing_and_leaves_its_files(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    run(tmp_path / "r", CFG.replace(steps=40), seeds=[0])
+    files = {name: (tmp_path / "r" / name).read_bytes() for name in ("run.json", "config.toml", "progress.csv")}
+    result = run(tmp_path / "r", CFG.replace(steps=40), seeds=[0], resume=True)
+    assert result.status == "done" and result.step == 40 and result.checkpoint is not None
+    assert "already finished at step 40" in capsys.readouterr().err
+    assert files == {name: (tmp_path / "r" / name).read_bytes() for name in files}
+    with pytest.raises(UsageError, match="at step 40, beyond steps = 20"):
+        run(tmp_path / "r", CFG.replace(steps=20), seeds=[0], resume=True)
+    assert files == {name: (tmp_path / "r" / name).read_bytes() for name in files}
+
 def test_a_seed_trains_the_same_alone_or_with_others(tmp_path: Path) -> None:
     run(tmp_path / "one", seeds=[1])
     run(tmp_path / "two", seeds=[0, 1])

@@ -1,0 +1,90 @@
+"""Predicates that ``spec_margin`` leaves no room for, inside the plant's observation box.
+
+The margin is in the spec's own units (metres for the paper's robot).  On another plant the
+default can ask for more room than the state space has — ``cos_th >= 0.95`` tightened by 0.1 is
+``cos_th >= 1.05`` on a plant whose cosine never exceeds 1 — and then the agent's tightened flags
+never rise and part of its reward is out of reach, silently.  A run says so at its start.
+
+The test is on samples of the box (its corners, where a linear predicate takes its extremes, and
+uniform draws), and only for predicates whose signals all have finite bounds, so it can miss a
+predicate but never blames one that has room: it names a predicate only when some sample holds it
+as written and none holds it tightened.
+
+    >>> import numpy as np, stlc
+    >>> from gymnasium import spaces
+    >>> spec = stlc.loads("signal c, s\\nspec G[0,2] (c >= 0.95 and s <= 0.5)")
+    >>> box = spaces.Box(-1.0, 1.0, shape=(2,), dtype=np.float32)
+    >>> predicates_without_room(spec, 0.1, box)
+    [('c >= 0.95', 'c >= 1.05', 'c ∈ [-1, 1]')]
+"""
+from __future__ import annotations
+
+import itertools
+from typing import Any
+
+import numpy as np
+
+SAMPLES = 4096
+MAX_CORNER_DIMS = 10
+
+
+def predicates_without_room(spec: Any, margin: float, box: Any,
+                            seed: int = 0) -> list[tuple[str, str, str]]:
+    """(predicate as written, as tightened, the bounds of its signals) for each predicate that
+    holds somewhere in ``box`` but nowhere with room ``margin``."""
+    from stlc.check.spec import CheckedSpec
+    from stlc.check.tighten import tighten_formula
+    from stlc.compile.api import compile_spec
+    from stlc.syntax.ast import Comparison, SignalRef
+    from stlc.syntax.printer import to_text
+    from stlc.syntax.walk import iter_nodes
+
+    low, high = (np.asarray(b, dtype=np.float64).ravel() for b in (box.low, box.high))
+    if margin <= 0 or low.size != len(spec.signals):
+        return []
+    checked = spec.checked
+    points = _samples(low, high, seed)
+    out, seen = [], set()
+    pairs = zip(iter_nodes(checked.formula), iter_nodes(tighten_formula(checked.formula, margin)))
+    for written, tight in pairs:   # the tightened formula has the same shape: nodes pair up
+        if not isinstance(written, Comparison) or (to_text(written), to_text(tight)) in seen:
+            continue
+        seen.add((to_text(written), to_text(tight)))
+        used = sorted({n.index for n in iter_nodes(written) if isinstance(n, SignalRef)})
+        if not used or not np.isfinite(low[used]).all() or not np.isfinite(high[used]).all():
+            continue
+        rho = [compile_spec(CheckedSpec(checked.module, checked.signals, checked.constants, node, 0,
+                                        None)).robustness(points) for node in (written, tight)]
+        sign = 1.0 if np.mean(rho[1] - rho[0]) < 0 else -1.0   # tightened against its polarity
+        holds_written, holds_tight = (bool(np.any(sign * r >= 0)) for r in rho)
+        if holds_written and not holds_tight:
+            bounds = ", ".join(f"{spec.signals[i]} ∈ [{low[i]:g}, {high[i]:g}]" for i in used)
+            out.append((to_text(written), to_text(tight), bounds))
+    return out
+
+
+def _samples(low: np.ndarray, high: np.ndarray, seed: int) -> np.ndarray:
+    """Traces of one step, (N, 1, n): the box's corners (up to 2^10) and uniform draws in it."""
+    finite_low = np.where(np.isfinite(low), low, 0.0)
+    finite_high = np.where(np.isfinite(high), high, 0.0)
+    draws = np.random.default_rng(seed).uniform(finite_low, finite_high, size=(SAMPLES, low.size))
+    if low.size <= MAX_CORNER_DIMS:
+        corners = np.array(list(itertools.product(*zip(finite_low, finite_high))))
+        draws = np.vstack([corners, draws])
+    return draws[:, None, :]
+
+
+def room_warning(spec: Any, cfg: Any, box: Any) -> str | None:
+    """The line a run prints at its start when its margin leaves a predicate no room (else None)."""
+    if not cfg.spec_margin:
+        return None
+    crowded = predicates_without_room(spec, cfg.spec_margin, box)
+    if not crowded:
+        return None
+    lost = ("the half of the reward for room (spec_margin_mode = \"bonus\")" if cfg.spec_margin_mode == "bonus"
+            else "the agent's whole reward")
+    listed = "; ".join(f"{text} → {tight} ({bounds})" for text, tight, bounds in crowded)
+    return (f"warning: spec_margin = {cfg.spec_margin} (in the spec's units) leaves no room inside the "
+            f"plant's observation space for: {listed}; the tightened predicate never holds, so {lost} "
+            f"is out of reach. Set spec_margin to a size in this spec's units, or 0 "
+            f"(--set spec_margin=0)")
