@@ -33,6 +33,17 @@ def require_boxes(observation_space: Any, action_space: Any) -> tuple[spaces.Box
     return observation_space, action_space
 
 
+def episode_limit(env: Any) -> int | None:
+    """The step count after which ``env`` truncates its episodes: the smallest TimeLimit in its
+    wrapper chain (a registered env's ``max_episode_steps`` is one), None if it has none."""
+    limits = []
+    while env is not None:
+        if isinstance(env, gymnasium.wrappers.TimeLimit):
+            limits.append(int(env._max_episode_steps))
+        env = getattr(env, "env", None) if isinstance(env, gymnasium.Wrapper) else None
+    return min(limits) if limits else None
+
+
 class TauDMDP(gymnasium.Wrapper, gymnasium.utils.RecordConstructorArgs):
     """Turn a plant (Box state = the spec's signals in order, Box input) into the τd-MDP for ``spec``.
 
@@ -76,6 +87,13 @@ class TauDMDP(gymnasium.Wrapper, gymnasium.utils.RecordConstructorArgs):
                                  obs_scale=obs_scale, idle_action=idle_action, delay_model=delay_model,
                                  spec_margin=spec_margin, spec_time_margin=spec_time_margin,
                                  spec_margin_mode=spec_margin_mode)
+        limit = episode_limit(env)
+        if limit is not None and limit < self.engine.T:
+            raise ValueError(
+                f"the plant ends every episode after {limit} steps (its gymnasium TimeLimit), before "
+                f"the spec's horizon T = {self.engine.T}: no episode could be judged; make the plant "
+                f"with max_episode_steps ≥ {self.engine.T} (stlc train: --env-option "
+                f"max_episode_steps={self.engine.T}) or shorten the spec's intervals")
         self.compiled_spec = self.engine.spec
         self.observation_space = self.engine.observation_space
         self._per_step_delays = self.engine.delays.model is not None

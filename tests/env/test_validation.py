@@ -113,3 +113,18 @@ def test_vector_env_validates_alike(small_robot_spec):
         TauDMDPVectorEnv(TwoWheeledRobotBatch(2), small_robot_spec, 0, 6, 2, 5)
     with pytest.raises(ValueError, match="num_envs must be >= 1, got 0"):
         TwoWheeledRobotBatch(0)
+
+
+@pytest.mark.parametrize("short_by, refused", [(None, False), (1, True), (0, False), (-500, False)])
+def test_a_time_limit_shorter_than_the_horizon_is_refused(small_robot_spec, short_by, refused):
+    """A plant that truncates every episode before step T leaves nothing to judge (every episode
+    a failure, whatever the agent does): said at construction, with the way out."""
+    T = small_robot_spec.horizon
+    plant = TwoWheeledRobot() if short_by is None else \
+        gymnasium.wrappers.TimeLimit(TwoWheeledRobot(), T - short_by)
+    if refused:
+        with pytest.raises(ValueError, match=rf"ends every episode after {T - 1} steps .* T = {T}.*"
+                                             rf"max_episode_steps={T}"):
+            TauDMDP(plant, small_robot_spec, 0, 0, 0, 0)
+    else:
+        TauDMDP(plant, small_robot_spec, 0, 0, 0, 0)
