@@ -35,7 +35,7 @@ class TrainResult:
 
 
 class StopFlag:
-    """Set by the first Ctrl-C; the second one raises KeyboardInterrupt (quit, no save)."""
+    """Set by the first Ctrl-C or SIGTERM; a second one raises KeyboardInterrupt (quit, no save)."""
 
     def __init__(self) -> None:
         self.requested = False
@@ -45,21 +45,29 @@ class StopFlag:
         if self.requested:
             raise KeyboardInterrupt
         self.requested = True
-        self.note("interrupt: finishing the current episode to save a checkpoint "
-                  "(Ctrl-C again quits at once; the last checkpoint stays intact)")
+        again = "Ctrl-C" if signum == signal.SIGINT else "another SIGTERM"
+        what = "interrupt" if signum == signal.SIGINT else "terminate (SIGTERM)"
+        self.note(f"{what}: finishing the current episode to save a checkpoint "
+                  f"({again} quits at once; the last checkpoint stays intact)")
+
+
+STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM)
+"""Ctrl-C, and what a scheduler, ``kill`` or a container's stop sends first: both end a run with a
+checkpoint at the next episode boundary instead of losing the steps since the last one."""
 
 
 @contextmanager
-def sigint_to(flag: StopFlag) -> Iterator[None]:
-    """Route SIGINT to ``flag`` while training (main thread only; restored afterwards)."""
+def stop_signals_to(flag: StopFlag) -> Iterator[None]:
+    """Route SIGINT and SIGTERM to ``flag`` while training (main thread only; restored afterwards)."""
     if threading.current_thread() is not threading.main_thread():
         yield
         return
-    previous = signal.signal(signal.SIGINT, flag.handle)
+    previous = {sig: signal.signal(sig, flag.handle) for sig in STOP_SIGNALS}
     try:
         yield
     finally:
-        signal.signal(signal.SIGINT, previous)
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
 
 
 def now() -> float:

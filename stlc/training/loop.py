@@ -24,7 +24,7 @@ from typing import Any, Callable, Sequence
 import torch
 
 from stlc.config import TrainConfig
-from stlc.training.control import StopFlag, TrainResult, sigint_to
+from stlc.training.control import StopFlag, TrainResult, stop_signals_to
 from stlc.training.denormals import denormals_flushed
 from stlc.training.run_dir import prepare
 from stlc.training.session import Session
@@ -55,7 +55,7 @@ def train(env_factory: Any, spec: Any, config: TrainConfig, out_dir: str | Path,
     try:
         with denormals_flushed(config.flush_denormal):   # what the caller's thread had comes back
             session.open(resume)
-            with sigint_to(flag):
+            with stop_signals_to(flag):
                 return session.run(flag, progress)
     finally:
         session.close()

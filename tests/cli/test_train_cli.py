@@ -71,6 +71,8 @@ def test_bad_config_key(capsys: pytest.CaptureFixture[str], spec: Path, tmp_path
     assert rc == 2 and "unknown key 'hiden'" in err
     rc, err = stlc(capsys, "train", spec, "--set", "gamma=2", "--out", tmp_path / "r")
     assert rc == 2 and "gamma must be in [0, 1)" in err
+    rc, err = stlc(capsys, "train", spec, "--set", "buffer_size=10", "--out", tmp_path / "r")
+    assert rc == 2 and "batch_size = 64 exceeds buffer_size = 10" in err
 
 
 def test_existing_folder(capsys: pytest.CaptureFixture[str], spec: Path, tmp_path: Path) -> None:
@@ -204,7 +206,9 @@ def test_resume_continues(capsys: pytest.CaptureFixture[str], trained: Path, tmp
     assert "resuming" in err and checkpoint.load_latest(run).step == 36  # type: ignore[union-attr]
 
 
-def test_ctrl_c_saves_and_prints_the_resume_command(tmp_path: Path) -> None:
+@pytest.mark.parametrize("stop", [signal.SIGINT, signal.SIGTERM], ids=["ctrl_c", "sigterm"])
+def test_ctrl_c_or_sigterm_saves_and_prints_the_resume_command(tmp_path: Path, stop: int) -> None:
+    """SIGTERM is what kill, a scheduler or a container's stop sends first: it saves as Ctrl-C does."""
     (tmp_path / "small.stl").write_text(SMALL)
     out = tmp_path / "run"
     args = [*TINY, "--steps", "100000", "--progress", "log"]
@@ -216,7 +220,7 @@ def test_ctrl_c_saves_and_prints_the_resume_command(tmp_path: Path) -> None:
     deadline = time.time() + 90
     while time.time() < deadline and not (out / "progress.csv").exists():
         time.sleep(0.1)
-    proc.send_signal(signal.SIGINT)
+    proc.send_signal(stop)
     _, err = proc.communicate(timeout=90)
     assert proc.returncode == 130, err
     assert f"resume with: stlc train --resume {out}" in err and "Traceback" not in err
