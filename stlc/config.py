@@ -357,6 +357,9 @@ def validate(cfg: TrainConfig) -> TrainConfig:
                          "(the joint update steps the actor and the critics as one)")
     if cfg.n_step > cfg.buffer_size:
         raise UsageError(f"config: n_step = {cfg.n_step} exceeds buffer_size = {cfg.buffer_size}")
+    if cfg.batch_size > cfg.buffer_size:
+        raise UsageError(f"config: batch_size = {cfg.batch_size} exceeds buffer_size = {cfg.buffer_size} "
+                         "(a batch would repeat rows of a buffer smaller than itself)")
     return cfg
 
 

@@ -302,13 +302,15 @@ def test_row07_huge_horizons_are_refused_before_allocating(capsys, tmp_path, tex
     (XY + "spec G[0,10] x <= nan\n", 2, 19, "unknown signal or constant `nan`", "stlc has no `nan`"),
     (XY + "spec G[0,10] x <= inf\n", 2, 19, "unknown signal or constant `inf`", "stlc has no `inf`"),
     (XY + "spec G[0,10] F[0,1] nan\n", 2, 21, "unknown formula `nan`", "every number must be finite"),
+    (XY + "spec F[0,inf] x <= 1\n", 2, 10, "unknown constant `inf`", "stlc has no `inf`"),
 ], ids=["5000_digits", "1e400", "minus_1e400", "const_1e400", "5000_digit_bound", "nan_name",
-        "inf_name", "nan_formula"])
+        "inf_name", "nan_formula", "inf_bound"])
 def test_row08_huge_literals_and_nan_inf_names(capsys, tmp_path, text, line, col, message, hint):
     path, err = spec_error(capsys, tmp_path, text)
     assert message in header_at(err, path, line, col)
     assert_located(err, path, line, col)
     assert hint in hint_of(err)
+    assert "const inf" not in err and "const nan" not in err   # the hint must not contradict itself
     assert len(err) < 1500  # a 5,000-digit literal is abbreviated, its line clipped
 
 

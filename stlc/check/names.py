@@ -113,7 +113,7 @@ def unknown_name(name: str, span: Span | None, table: Table, wanted: str) -> Spe
         _closest(name, [n for v in pools.values() for n in v])
     if close:
         hint += f"; did you mean `{close}`?"
-    elif wanted == "constant":
+    elif wanted == "constant" and name not in NOT_NUMBERS:   # `const inf = 10` would read as a joke
         hint += f"; declare it, e.g. `const {name} = 10`"
     return SpecNameError(f"unknown {what} `{name}`", span, hint=hint)
 

@@ -179,6 +179,19 @@ def event_distance(noevent: np.ndarray) -> np.ndarray:
     return np.where(rev.all(axis=1), noevent.shape[1], d)
 
 
+def smooth_temperature(temperature: Any) -> float:
+    """The smooth min/max's T as a float: T → 0 is the exact min (T·log-sum-exp(x/T) divides by
+    it), a negative T turns min into max, so only a finite T > 0 means what the caller asked."""
+    try:
+        t = float(temperature)
+    except (TypeError, ValueError):
+        raise ValueError(f"temperature must be a finite number > 0, got {temperature!r}") from None
+    if not (math.isfinite(t) and t > 0):
+        raise ValueError(f"temperature must be a finite number > 0 (omit it for the exact min/max), "
+                         f"got {temperature!r}")
+    return t
+
+
 def reward_values(kind: str, beta: float) -> tuple[float, float]:
     """(R_z if x^τ ⊨ φ, R_z otherwise), DESIGN.md: overflow-free for every beta > 0."""
     b = float(beta)
@@ -272,6 +285,8 @@ class Evaluator:
 
         ``temperature`` (torch only) replaces min/max by T·log-sum-exp (smooth, differentiable).
         """
+        if temperature is not None:
+            temperature = smooth_temperature(temperature)
         x, batched, torch = self._batch(traces, self.horizon + 1)
         R = x.shape[1] - self.horizon if all_times else 1
         (rho,) = self._run("rob", x, torch, batched, R, temperature)

@@ -143,3 +143,17 @@ def test_until_spec_from_the_examples():
 def test_temperature_needs_torch(paper):
     with pytest.raises(ValueError, match="torch"):
         paper.robustness(traces(1), temperature=0.1)
+
+
+@pytest.mark.parametrize("bad", [0.0, -1.0, float("nan"), float("inf"), "warm", None])
+def test_a_temperature_that_is_not_finite_and_positive_is_refused(paper, bad):
+    """T = 0 gave all-NaN and T < 0 a max for a min: refused before any work, numpy or torch."""
+    torch = pytest.importorskip("torch")
+    x = torch.from_numpy(traces(1))
+    if bad is None:                     # None is "no temperature": the exact min/max
+        assert paper.robustness(x, temperature=None).shape == (1,)
+        return
+    with pytest.raises(ValueError, match="temperature must be a finite number > 0"):
+        paper.robustness(x, temperature=bad)
+    with pytest.raises(ValueError, match="temperature must be a finite number > 0"):
+        paper.robustness(traces(1), temperature=bad)
