@@ -110,7 +110,7 @@ def load_policy(run_dir: str | Path, checkpoint: str | int = "best", seed: int |
     one-seed run (a sweep trial) may be the better choice.
     """
     from stlc.training import checkpoint as ckpt
-    from stlc.training.run_dir import read_config, read_run_json
+    from stlc.training.run_dir import check_config_of_checkpoint, read_config, read_run_json
 
     run = Path(run_dir)
     info, cfg = read_run_json(run), read_config(run)
@@ -122,6 +122,7 @@ def load_policy(run_dir: str | Path, checkpoint: str | int = "best", seed: int |
     ckpt.check_compatible(ck.meta, {k: info[k] for k in (
         "spec_sha256", "env_id", "observation_space", "action_space", "seeds") if k in info},
         ck.path.name)
+    check_config_of_checkpoint(ck.meta, cfg, run, ck.path.name)
     spec, text = _spec(run, info)
     space = info["action_space"]
     actor = Actor(_layers(ck.weights, seeds.index(int(chosen))),

@@ -83,7 +83,7 @@ def config_mismatches(trials: Any, out: Path) -> list[str]:
     would otherwise be skipped and its old results reported as the new variant's."""
     from stlc.config import TrainConfig
     from stlc.training.run_dir import read_config, read_run_json, sha256_text
-    from stlc.training.session_io import RESUMABLE
+    from stlc.training.run_dir import RESUMABLE
 
     problems = []
     for trial in trials:

@@ -133,7 +133,8 @@ def evaluate_run(run_dir: str | Path, which: str = "latest", *, episodes: int | 
     from stlc.errors import UsageError
     from stlc.training import checkpoint
     from stlc.training.envs import EnvFactory, batch_factory, for_evaluation
-    from stlc.training.run_dir import read_config, read_run_json, sha256_text, spec_file
+    from stlc.training.run_dir import (check_config_of_checkpoint, read_config, read_run_json,
+                                       sha256_text, spec_file)
     from stlc.training.run_setup import load_spec
 
     run = Path(run_dir)
@@ -142,6 +143,7 @@ def evaluate_run(run_dir: str | Path, which: str = "latest", *, episodes: int | 
     ck = ck or checkpoint.load(checkpoint.resolve(run, which))
     checkpoint.check_compatible(ck.meta, {k: info[k] for k in (
         "spec_sha256", "env_id", "observation_space", "action_space", "seeds")}, ck.path.name)
+    check_config_of_checkpoint(ck.meta, cfg, run, ck.path.name)
     where = spec_path or spec_file(run, info)
     spec, text = load_spec(where)
     if sha256_text(text) != info["spec_sha256"]:

@@ -147,6 +147,37 @@ def read_config(out: Path) -> TrainConfig:
     return from_mapping(saved, base=before_the_field_existed()).replace(preset=name)
 
 
+RESUMABLE = frozenset({"steps", "device", "threads", "flush_denormal", "eval_every", "checkpoint_every",
+                       "keep_checkpoints", "tensorboard"})
+"""Config fields a resumed run may change: run length, execution and bookkeeping, not the algorithm
+(a run started before ``flush_denormal`` existed resumes flushed unless told otherwise)."""
+
+
+def config_differences(saved: Mapping[str, Any], now: Mapping[str, Any], name: str,
+                       now_name: str = "now") -> list[str]:
+    """The algorithm fields (all but :data:`RESUMABLE`) on which a checkpoint's saved config and
+    ``now`` differ, one line each.  A field the checkpoint lacks was added to stlc after the run
+    started: the run has had the value it came in at (the paper's,
+    :func:`before_the_field_existed`) all along."""
+    saved = {**before_the_field_existed().to_dict(), **saved}
+    keys = (set(saved) | set(now)) - RESUMABLE
+    return [f"  {k}: {name} has {saved.get(k)!r}, {now_name} {now.get(k)!r}"
+            for k in sorted(keys) if saved.get(k) != now.get(k)]
+
+
+def check_config_of_checkpoint(meta: Mapping[str, Any], cfg: TrainConfig, run: Path, name: str) -> None:
+    """Refuse to load a checkpoint whose algorithm config.toml no longer describes (a file edited
+    or cut short: a missing field reads as the paper's value), before it builds the wrong
+    networks or the wrong agent's flags."""
+    if "config" not in meta:   # checkpoints from before stlc saved their config
+        return
+    diffs = config_differences(meta["config"], cfg.to_dict(), name, "config.toml")
+    if diffs:
+        raise UsageError(f"{run / 'config.toml'} does not describe {name} (edited or cut short?):\n"
+                         + "\n".join(diffs)
+                         + f"\nhint: put back the values {name} was trained with (listed above)")
+
+
 def before_the_field_existed() -> TrainConfig:
     """The paper preset's algorithm under stlc's run settings, named as no preset."""
     return dataclasses.replace(preset("paper"), preset="")

@@ -18,12 +18,9 @@ from stlc.errors import UsageError
 from stlc.training import checkpoint
 from stlc.training.control import NonFiniteError
 from stlc.training.loop_state import LoopState
-from stlc.training.run_dir import before_the_field_existed, read_run_json
+from stlc.training.run_dir import RESUMABLE, config_differences, read_run_json
 
-RESUMABLE = frozenset({"steps", "device", "threads", "flush_denormal", "eval_every", "checkpoint_every",
-                       "keep_checkpoints", "tensorboard"})
-"""Config fields a resumed run may change: run length, execution and bookkeeping, not the algorithm
-(a run started before ``flush_denormal`` existed resumes flushed unless told otherwise)."""
+
 
 
 def identity_of(run_info: Mapping[str, Any], obs_space: dict[str, Any],
@@ -62,13 +59,8 @@ def save_checkpoint(s: Any, name: str, *, with_buffer: bool) -> Path:
 
 
 def _check_config(saved: Mapping[str, Any], now: Mapping[str, Any], name: str) -> None:
-    """Refuse a resume whose algorithm differs.  A field the checkpoint lacks was added to stlc
-    after the run started: the run has been running with the value it came in at (the paper's,
-    :func:`~stlc.training.run_dir.before_the_field_existed`) all along."""
-    saved = {**before_the_field_existed().to_dict(), **saved}
-    keys = (set(saved) | set(now)) - RESUMABLE
-    diffs = [f"  {k}: {name} has {saved.get(k)!r}, now {now.get(k)!r}"
-             for k in sorted(keys) if saved.get(k) != now.get(k)]
+    """Refuse a resume whose algorithm differs (:func:`~stlc.training.run_dir.config_differences`)."""
+    diffs = config_differences(saved, now, name)
     if diffs:
         raise UsageError(f"config differs from the run being resumed ({name}):\n"
                          + "\n".join(diffs)

@@ -185,6 +185,23 @@ def test_corrupt_checkpoint_is_refused(capsys: pytest.CaptureFixture[str], train
         assert "ckpt_24 is corrupt (weights.safetensors: sha256 mismatch); last good is ckpt_12" in err
 
 
+
+def test_a_config_toml_that_no_longer_describes_the_checkpoint_is_refused(
+        capsys: pytest.CaptureFixture[str], trained: Path, tmp_path: Path) -> None:
+    """A line lost from config.toml reads as the paper's value: eval built another agent (a bare
+    "SAC state does not match") and export wrote a controller with the wrong flags, silently."""
+    run = _copy(trained, tmp_path / "run")
+    config = run / "config.toml"
+    lines = config.read_text().splitlines(keepends=True)
+    dropped = next(line for line in lines if line.startswith("actor_average"))
+    config.write_text("".join(line for line in lines if line != dropped))
+    for args in (("eval", run), ("export", run, "-o", tmp_path / "ctrl.py")):
+        rc, err = stlc(capsys, *args)
+        assert rc == 2, err
+        assert f"{config} does not describe" in err      # ckpt_24 for eval, best for export
+        assert "actor_average:" in err and "config.toml 0.0" in err
+    assert not (tmp_path / "ctrl.py").exists()
+
 def test_mismatched_checkpoint_is_refused(capsys: pytest.CaptureFixture[str], trained: Path,
                                           tmp_path: Path) -> None:
     run = _copy(trained, tmp_path / "run")
