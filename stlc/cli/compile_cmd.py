@@ -8,7 +8,6 @@ the same as one object (fragment-only values are null outside the fragment).
 from __future__ import annotations
 
 import argparse
-import importlib
 import json
 import os
 import tempfile
@@ -18,6 +17,7 @@ from typing import Any
 from stlc.check.spec import CheckedSpec
 from stlc.check.walk import children
 from stlc.cli.check_cmd import echo, load_checked
+from stlc.cli.module_file import module_file
 from stlc.errors import UsageError
 from stlc.syntax.ast import Node
 
@@ -42,6 +42,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    if args.output:
+        module_file(args.output)   # before any work: the module must be importable
     dims = _dims_args(args)
     checked = load_checked(args.file)
     if args.output or args.emit:
@@ -155,18 +157,9 @@ def _dim(value: int | None) -> str:
 # exists both options stop with a clean "not available" error (exit 2): nothing is
 # generated, and nothing pretends to be.
 def _generate(args: argparse.Namespace, checked: CheckedSpec) -> int:
-    try:
-        codegen = importlib.import_module("stlc.compile.codegen")
-    except ModuleNotFoundError as exc:
-        if exc.name not in ("stlc.compile.codegen", "stlc.compile"):
-            raise
-        raise UsageError("code generation is not available yet (stlc.compile.codegen is "
-                         "missing); `stlc compile FILE` without -o/--emit shows the summary")
-    emit = getattr(codegen, "emit_module", None)
-    if emit is None:
-        raise UsageError("code generation is not available yet "
-                         "(stlc.compile.codegen has no emit_module)")
-    source = emit(checked)
+    from stlc.compile.codegen import emit_module
+
+    source = emit_module(checked)
     if args.emit:
         echo(source)
     if args.output:

@@ -24,17 +24,13 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    from stlc.cli.module_file import module_file
     from stlc.errors import UsageError
     from stlc.policy.export import export_source
     from stlc.policy.policy import load_policy
     from stlc.training.run_dir import write_atomic
 
-    out = Path(args.output)
-    if out.suffix != ".py" or not out.stem.isidentifier():
-        raise UsageError(f"-o {args.output}: the module name must be a Python identifier ending "
-                         "in .py, e.g. controller.py")
-    if out.is_dir():
-        raise UsageError(f"-o {args.output} is a directory; name the module file")
+    out = module_file(args.output)
     policy = load_policy(args.run, args.checkpoint, args.seed)
     try:
         out.parent.mkdir(parents=True, exist_ok=True)  # -o nodes/robot/controller.py just works

@@ -1,7 +1,6 @@
 """``stlc compile FILE [--nu N --d D] [--json]``: the summary, Table I, and clean errors."""
 from __future__ import annotations
 
-import importlib.util
 import json
 from pathlib import Path
 
@@ -93,15 +92,12 @@ def test_invalid_spec_and_missing_file(capsys: pytest.CaptureFixture[str], tmp_p
     assert code == 2 and "no such file" in err
 
 
-@pytest.mark.skipif(importlib.util.find_spec("stlc.compile.codegen") is not None,
-                    reason="code generation exists: its own tests cover -o/--emit")
-@pytest.mark.parametrize("argv", [["-o", "module.py"], ["--emit", "python"]])
-def test_codegen_options_say_not_available(capsys: pytest.CaptureFixture[str], tmp_path: Path,
-                                           argv: list[str]) -> None:
-    argv = [str(tmp_path / a) if a.endswith(".py") else a for a in argv]
-    code, out, err = run(capsys, "compile", PAPER, *argv)
-    assert code == 2 and "not available" in err and out == ""
-    assert not (tmp_path / "module.py").exists()
+@pytest.mark.parametrize("name", ["my-spec.py", "spec.stl.py", "module.txt", "1st.py"])
+def test_a_module_name_python_cannot_import_is_refused(capsys: pytest.CaptureFixture[str],
+                                                       tmp_path: Path, name: str) -> None:
+    code, out, err = run(capsys, "compile", PAPER, "-o", str(tmp_path / name))
+    assert code == 2 and "must be a Python identifier ending in .py" in err and out == ""
+    assert list(tmp_path.iterdir()) == []
 
 
 def test_exponentially_shared_formula_is_summarised(capsys: pytest.CaptureFixture[str],
