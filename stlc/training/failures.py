@@ -50,7 +50,9 @@ class FailureReport:
 
     def lines(self) -> list[str]:
         """One line per sub-formula to blame: in how many failing episodes, and by how much."""
-        out = [f"{self.ended_early} episode(s) ended before the horizon: not judged"
+        out = [f"{self.ended_early} episode(s) ended before the spec's horizon (the plant ended "
+               "them): counted as failures, the spec cannot be judged on a path cut short — a plant "
+               "that stops at its goal can never satisfy a spec that runs past it"
                ] if self.ended_early else []
         if not self.failed:
             return out

@@ -9,6 +9,7 @@ from pathlib import Path
 import numpy as np
 from hypothesis import given
 
+import stlc
 from stlc.compile.api import compile_spec
 from stlc.syntax.ast import Eventually, interval_bounds
 from stlc.training.failures import explain_failures
@@ -67,3 +68,16 @@ def test_the_lines_say_which_sub_formula_missed_and_by_how_much():
     assert lines[2] == ("  φ_2 = F[0,1] y >= 1: 1 of 2, missed by 1 – 1 (median 1); "
                         "held again 2 – 2 steps late (median 2)")
     assert explain_failures(spec, [fine], [True]).lines() == []
+
+
+def test_paths_the_plant_cut_short_are_counted_apart_and_said_to_count_as_failures() -> None:
+    """A plant that ends its episode (MountainCar at its goal) leaves a path shorter than T + 1:
+    there is no first failing window to blame, and the line says why the success rate is 0."""
+    spec = stlc.loads("signal x\nspec G[0,4] (F[0,1] x >= 1)")
+    whole_fail = np.array([[1.0], [0.0], [0.0], [0.0], [1.0], [1.0]])
+    cut = np.array([[1.0], [1.0]])
+    report = explain_failures(spec, [whole_fail, cut, cut], [False, False, False])
+    assert (report.failed, report.ended_early) == (1, 2)
+    assert [m.episode for m in report.misses] == [0]
+    assert report.lines()[0].startswith("2 episode(s) ended before the spec's horizon")
+    assert "counted as failures" in report.lines()[0]
