@@ -816,8 +816,8 @@ def test_row22_a_checkpoint_of_another_spec_env_or_version_is_refused(capsys, ru
                                                                       monkeypatch):
     other = write_spec(tmp_path, SMALL_TEXT.replace("1.25 <= y", "1.5 <= y"), "other.stl")
     code, _, err = stlc_cli(capsys, "train", other, "--resume", run_copy)
-    assert code == 2 and "run.json was written by a different run; refusing to resume" in err
-    assert re.search(r"spec_sha256: run\.json has \"[0-9a-f]{64}\", this run has \"[0-9a-f]{64}\"", err)
+    assert code == 2 and f"{other} is not the spec {run_copy} was trained on (sha256 differs" in err
+    assert f"the run's copy is {run_copy / 'spec.stl'}" in err
     code, _, err = stlc_cli(capsys, "train", "--resume", run_copy, "--env", "Pendulum-v1")
     assert code == 2 and 'env_id: run.json has "stlc/TwoWheeledRobot-v0", this run has "Pendulum-v1"' in err
     assert "action_space: run.json has" in err

@@ -121,6 +121,10 @@ def plan_run(*, spec_path: str | None, env_id: str | None, seeds: Sequence[int] 
     config = from_mapping(overrides, config)
     check_device(config)
     spec, text = load_spec(str(spec_path))
+    if resume and saved.get("spec_sha256") not in (None, sha256_text(text)):
+        raise UsageError(f"{spec_path} is not the spec {out} was trained on (sha256 differs; the run's "
+                         f"copy is {out / SPEC_COPY}): resume with `stlc train --resume {out}` and no "
+                         "spec, or train the new spec into a new --out folder")
     factory = EnvFactory(env_id or ROBOT_ID)
     check_env(factory, spec, config)
     scale = factory.resolved_obs_scale(len(spec.signals))

@@ -210,8 +210,11 @@ def test_mismatched_checkpoint_is_refused(capsys: pytest.CaptureFixture[str], tr
     other = tmp_path / "other.stl"
     other.write_text(SMALL.replace("1.25 <= y", "1.5 <= y"))
     rc, err = stlc(capsys, "train", other, "--resume", run)
-    assert rc == 2 and "spec_sha256: run.json has" in err
-    assert "not the one the run was trained on" in err and "no spec" in err
+    assert rc == 2 and f"{other} is not the spec {run} was trained on" in err and "and no spec" in err
+    fewer = tmp_path / "fewer.stl"           # another signal count: still named as another spec,
+    fewer.write_text("signal x, y\nspec G[0,12] (F[0,2] x >= 1)\n")   # not as an env that does not fit
+    rc, err = stlc(capsys, "train", fewer, "--resume", run)
+    assert rc == 2 and f"{fewer} is not the spec" in err and "--env" not in err
     rc, err = stlc(capsys, "eval", run, "--spec", other)
     assert rc == 2 and f"{other} is not the spec {run} was trained on" in err
 
