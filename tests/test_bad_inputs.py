@@ -835,6 +835,9 @@ def test_row22_a_checkpoint_of_another_spec_env_or_version_is_refused(capsys, ru
     assert code == 2 and "ckpt_36 was written by a different run; refusing to resume" in err
     assert 'env_id: ckpt_36 has "Pendulum-v1", this run has "stlc/TwoWheeledRobot-v0"' in err
     assert "spec_sha256: ckpt_36 has" in err
+    code, _, err = stlc_cli(capsys, "eval", run_copy, "--checkpoint", "36")
+    assert code == 2 and "ckpt_36 was written by a different run; refusing to load" in err
+    assert "hint" not in err                                    # the resume's hints say nothing here
 
 
 @pytest.mark.parametrize("poison", ["alpha", "q"])

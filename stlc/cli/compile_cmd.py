@@ -9,20 +9,15 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
-import tempfile
 from pathlib import Path
 from typing import Any
 
 from stlc.check.spec import CheckedSpec
-from stlc.check.walk import children
 from stlc.cli.check_cmd import echo, load_checked
-from stlc.cli.module_file import module_file
+from stlc.cli.module_file import module_file, write_module
 from stlc.errors import UsageError
-from stlc.syntax.ast import Node
+from stlc.syntax.printer import printed
 
-#: Larger normalised formulas are summarised instead of printed (see printed()).
-MAX_PRINTED_NODES = 100_000
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -88,36 +83,6 @@ def summary(name: str, checked: CheckedSpec, dims: tuple[int, int] | None) -> di
     return info
 
 
-def printed(node: Node) -> str:
-    """The printer's text, unless inlining shared named formulas makes it absurdly long.
-
-    The checked formula is a DAG: ``b = a and a``, ``c = b and b``, ... doubles the
-    text per line while the evaluators, which share sub-trees, do not care.
-    """
-    from stlc.syntax.printer import to_text
-
-    if expanded_size(node, MAX_PRINTED_NODES) > MAX_PRINTED_NODES:
-        return f"<more than {MAX_PRINTED_NODES:,} nodes once named formulas are inlined>"
-    return to_text(node)
-
-
-def expanded_size(node: Node, cap: int) -> int:
-    """Nodes of ``node`` as a tree (a shared sub-tree counts at each use), capped at cap + 1."""
-    sizes: dict[int, int] = {}
-    stack: list[tuple[Node, bool]] = [(node, False)]
-    while stack:
-        n, expanded = stack.pop()
-        if id(n) in sizes:
-            continue
-        kids = children(n)
-        if kids and not expanded:
-            stack.append((n, True))
-            stack.extend((k, False) for k in kids if id(k) not in sizes)
-            continue
-        sizes[id(n)] = min(cap + 1, 1 + sum(sizes[id(k)] for k in kids))
-    return sizes[id(node)]
-
-
 def render(info: dict[str, Any]) -> str:
     """The human-readable form of :func:`summary`."""
     lines = [f"spec:      {info['file']}",
@@ -150,12 +115,6 @@ def _dim(value: int | None) -> str:
     return "n/a (outside the fragment)" if value is None else str(value)
 
 
-# ============================================================================ codegen hook
-# For the compiler engineer (issue 3): `stlc.compile.codegen` is expected to expose
-#     emit_module(checked: CheckedSpec) -> str      # the standalone module's source
-# `-o MODULE.py` writes it atomically; `--emit python` prints it.  Until that module
-# exists both options stop with a clean "not available" error (exit 2): nothing is
-# generated, and nothing pretends to be.
 def _generate(args: argparse.Namespace, checked: CheckedSpec) -> int:
     from stlc.compile.codegen import emit_module
 
@@ -163,24 +122,8 @@ def _generate(args: argparse.Namespace, checked: CheckedSpec) -> int:
     if args.emit:
         echo(source)
     if args.output:
-        _write_atomically(Path(args.output), source)
+        write_module(Path(args.output), source)
         echo(f"{args.file}: wrote {args.output}")
     return 0
 
 
-def _write_atomically(path: Path, text: str) -> None:
-    """Temp file + os.replace: an interrupted write never leaves half a module behind."""
-    try:
-        fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    except OSError as exc:
-        raise UsageError(f"{path}: cannot write it: {exc.strerror or exc}") from exc
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as out:
-            out.write(text)
-        os.replace(tmp, path)
-    except OSError as exc:
-        Path(tmp).unlink(missing_ok=True)
-        raise UsageError(f"{path}: cannot write it: {exc.strerror or exc}") from exc
-
-
-# ========================================================================== end of hook

@@ -24,19 +24,13 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from stlc.cli.module_file import module_file
-    from stlc.errors import UsageError
+    from stlc.cli.module_file import module_file, write_module
     from stlc.policy.export import export_source
     from stlc.policy.policy import load_policy
-    from stlc.training.run_dir import write_atomic
 
     out = module_file(args.output)
     policy = load_policy(args.run, args.checkpoint, args.seed)
-    try:
-        out.parent.mkdir(parents=True, exist_ok=True)  # -o nodes/robot/controller.py just works
-    except OSError as exc:
-        raise UsageError(f"-o {args.output}: cannot create {out.parent}: {exc.strerror or exc}") from None
-    write_atomic(out, export_source(policy).encode("utf-8"))
+    write_module(out, export_source(policy))
     print(f"{args.run}: wrote {out} ({policy.checkpoint}, step {policy.step}, seed {policy.seed})",
           file=sys.stdout)
     return 0

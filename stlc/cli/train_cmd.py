@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import argparse
 import shlex
+import signal
 import sys
 from pathlib import Path
 from typing import Any
@@ -86,11 +87,14 @@ def _overrides(args: argparse.Namespace) -> dict[str, Any]:
         if given:
             flags[field] = (flag, field == "tensorboard")
     values: dict[str, Any] = {k: v for k, (_, v) in flags.items()}
+    if getattr(args, "preset", None):
+        flags["preset"] = (f"--preset {args.preset}", args.preset)
     for item in args.set:
         key, raw = _key_value(item, "--set")
         values[key] = toml_value(raw)
-        if key in flags and flags[key][1] != values[key]:   # neither may silently beat the other
-            raise UsageError(f"--set {item.strip()} and {flags[key][0]} disagree; give one of them")
+        field = key.replace("-", "_")                        # the config reads d-sc as d_sc
+        if field in flags and flags[field][1] != values[key]:   # neither may silently beat the other
+            raise UsageError(f"--set {item.strip()} and {flags[field][0]} disagree; give one of them")
     for field, items, flag in (("env_options", args.env_option, "--env-option"),
                                ("reset_options", args.reset_option, "--reset-option")):
         if not items:   # a table given with --set stays as it is (and is checked as a table)
@@ -140,8 +144,8 @@ def run(args: argparse.Namespace) -> int:
     result = train(plan.env_factory, plan.spec, plan.config, out, seeds=plan.seeds,
                    resume=resume, progress=args.progress, overwrite=args.overwrite,
                    run_info=plan.run_info, spec_text=plan.spec_text)
-    if result.status == "interrupted":
-        return 130
+    if result.status == "interrupted":   # the shell's 128 + signal: 130 for Ctrl-C, 143 for SIGTERM
+        return 128 + (result.stopped_by or signal.SIGINT)
     print(f"done: {result.step} steps; checkpoint {result.checkpoint}\n"
           f"evaluate with: stlc eval {shlex.quote(str(out))}", file=sys.stderr)
     return 0

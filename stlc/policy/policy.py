@@ -121,7 +121,7 @@ def load_policy(run_dir: str | Path, checkpoint: str | int = "best", seed: int |
     ck = _checkpoint(run, checkpoint)
     ckpt.check_compatible(ck.meta, {k: info[k] for k in (
         "spec_sha256", "env_id", "observation_space", "action_space", "seeds") if k in info},
-        ck.path.name)
+        ck.path.name, "load")
     check_config_of_checkpoint(ck.meta, cfg, run, ck.path.name)
     spec, text = _spec(run, info)
     space = info["action_space"]

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import os
 import shutil
+import signal
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -135,7 +136,8 @@ def run_trial(trial: Any, out: str | Path, *, command: str, progress: str = "non
                 "command": command, "sweep_trial": trial.name, "host": os.uname().nodename}
         result = train(factory, spec, config, folder, seeds=[trial.seed], resume=resume,
                        progress=progress, run_info=info, spec_text=trial.spec_text,
-                       stop_when=lambda: (out / STOP_FILE).exists())
+                       stop_when=lambda: (out / STOP_FILE).exists(),
+                       stop_signals=(signal.SIGINT,))   # a terminated worker dies: Ray retries it
     except (UsageError, SpecError, TraceError) as exc:
         return TrialResult(trial.name, "failed", finished_step(folder) or 0, str(exc),
                            time.perf_counter() - t0)

@@ -28,6 +28,40 @@ _BINARY = {ast.Implies: ("implies", IMPLIES), ast.Or: ("or", OR), ast.And: ("and
 _CHAIN_LINKS = (ast.Name, ast.SignalRef)  # "3.75 <= x <= 5" yes, "x <= 1 <= y" no
 
 
+MAX_PRINTED_NODES = 100_000
+"""Formulas larger than this once shared named formulas are inlined are summarised, not printed."""
+
+
+def printed(node: Any, cap: int = MAX_PRINTED_NODES) -> str:
+    """:func:`to_text`, unless inlining shared named formulas makes it absurdly long.
+
+    The checked formula is a DAG: ``b = a and a``, ``c = b and b``, ... doubles the
+    text per line while the evaluators, which share sub-trees, do not care.
+    """
+    if expanded_size(node, cap) > cap:
+        return f"<more than {cap:,} nodes once named formulas are inlined>"
+    return to_text(node)
+
+
+def expanded_size(node: Any, cap: int) -> int:
+    """Nodes of ``node`` as a tree (a shared sub-tree counts at each use), capped at cap + 1."""
+    from stlc.syntax.walk import children
+
+    sizes: dict[int, int] = {}
+    stack: list[tuple[Any, bool]] = [(node, False)]
+    while stack:
+        n, expanded = stack.pop()
+        if id(n) in sizes:
+            continue
+        kids = children(n)
+        if kids and not expanded:
+            stack.append((n, True))
+            stack.extend((k, False) for k in kids if id(k) not in sizes)
+            continue
+        sizes[id(n)] = min(cap + 1, 1 + sum(sizes[id(k)] for k in kids))
+    return sizes[id(node)]
+
+
 def to_text(node: Any) -> str:
     """Source text for a Module, a statement, a formula, an expression or an interval."""
     if isinstance(node, ast.Module):

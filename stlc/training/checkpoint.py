@@ -239,14 +239,16 @@ def recover_replaced(root: Path) -> None:
             os.replace(old, root / name)
 
 
-def check_compatible(meta: Mapping[str, Any], expected: Mapping[str, Any], name: str) -> None:
-    """Refuse a checkpoint written for another spec, env, spaces, seeds or stlc version."""
+def check_compatible(meta: Mapping[str, Any], expected: Mapping[str, Any], name: str,
+                     doing: str = "resume") -> None:
+    """Refuse a checkpoint written for another spec, env, spaces, seeds or stlc version
+    (``doing``: what is refused, "resume" or "load"; the hints are for a resume)."""
     differ = [key for key, value in expected.items() if meta.get(key) != value]
     diffs = [f"  {key}: {name} has {_short(meta.get(key))}, this run has {_short(expected[key])}"
              for key in differ]
-    hints = [_HINTS[key] for key in differ if key in _HINTS]
+    hints = [_HINTS[key] for key in differ if key in _HINTS] if doing == "resume" else []
     if diffs:
-        raise UsageError(f"{name} was written by a different run; refusing to resume:\n"
+        raise UsageError(f"{name} was written by a different run; refusing to {doing}:\n"
                          + "\n".join(diffs) + "".join(f"\nhint: {h}" for h in hints))
 
 

@@ -12,7 +12,7 @@ import time
 from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Callable, Iterator
+from typing import Any, Callable, Iterator, Sequence
 
 from stlc.errors import UsageError
 
@@ -32,6 +32,8 @@ class TrainResult:
     step: int
     status: str
     checkpoint: Path | None
+    stopped_by: int | None = None
+    """The signal that stopped an "interrupted" run (None: a stop request, or not stopped)."""
 
 
 class StopFlag:
@@ -39,12 +41,13 @@ class StopFlag:
 
     def __init__(self) -> None:
         self.requested = False
+        self.signum: int | None = None
         self.note: Callable[[str], None] = lambda text: print(text, file=sys.stderr, flush=True)
 
     def handle(self, signum: int, frame: Any) -> None:
         if self.requested:
             raise KeyboardInterrupt
-        self.requested = True
+        self.requested, self.signum = True, signum
         again = "Ctrl-C" if signum == signal.SIGINT else "another SIGTERM"
         what = "interrupt" if signum == signal.SIGINT else "terminate (SIGTERM)"
         self.note(f"{what}: finishing the current episode to save a checkpoint "
@@ -57,12 +60,12 @@ checkpoint at the next episode boundary instead of losing the steps since the la
 
 
 @contextmanager
-def stop_signals_to(flag: StopFlag) -> Iterator[None]:
-    """Route SIGINT and SIGTERM to ``flag`` while training (main thread only; restored afterwards)."""
+def stop_signals_to(flag: StopFlag, signals: Sequence[int] = STOP_SIGNALS) -> Iterator[None]:
+    """Route ``signals`` to ``flag`` while training (main thread only; restored afterwards)."""
     if threading.current_thread() is not threading.main_thread():
         yield
         return
-    previous = {sig: signal.signal(sig, flag.handle) for sig in STOP_SIGNALS}
+    previous = {sig: signal.signal(sig, flag.handle) for sig in signals}
     try:
         yield
     finally:

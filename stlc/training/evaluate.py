@@ -142,7 +142,7 @@ def evaluate_run(run_dir: str | Path, which: str = "latest", *, episodes: int | 
     ck = checkpoint.load_latest(run) if which == "latest" else None  # names the last good one
     ck = ck or checkpoint.load(checkpoint.resolve(run, which))
     checkpoint.check_compatible(ck.meta, {k: info[k] for k in (
-        "spec_sha256", "env_id", "observation_space", "action_space", "seeds")}, ck.path.name)
+        "spec_sha256", "env_id", "observation_space", "action_space", "seeds")}, ck.path.name, "load")
     check_config_of_checkpoint(ck.meta, cfg, run, ck.path.name)
     where = spec_path or spec_file(run, info)
     spec, text = load_spec(where)

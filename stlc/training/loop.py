@@ -24,7 +24,7 @@ from typing import Any, Callable, Sequence
 import torch
 
 from stlc.config import TrainConfig
-from stlc.training.control import StopFlag, TrainResult, stop_signals_to
+from stlc.training.control import STOP_SIGNALS, StopFlag, TrainResult, stop_signals_to
 from stlc.training.denormals import denormals_flushed
 from stlc.training.run_dir import prepare
 from stlc.training.session import Session
@@ -35,7 +35,8 @@ def train(env_factory: Any, spec: Any, config: TrainConfig, out_dir: str | Path,
           progress: str | bool | None = "auto", *, overwrite: bool = False,
           run_info: dict[str, Any] | None = None, make_agent: Callable[..., Any] | None = None,
           make_buffer: Callable[..., Any] | None = None, spec_text: str | None = None,
-          stop_when: Callable[[], bool] | None = None) -> TrainResult:
+          stop_when: Callable[[], bool] | None = None,
+          stop_signals: Sequence[int] = STOP_SIGNALS) -> TrainResult:
     """Train S = len(seeds) SAC agents on the τd-MDP of ``spec``; write a run folder.
 
     ``env_factory`` is an :class:`~stlc.training.envs.EnvFactory` or a zero-argument
@@ -44,7 +45,9 @@ def train(env_factory: Any, spec: Any, config: TrainConfig, out_dir: str | Path,
     command line) goes into ``run.json``; ``make_agent``/``make_buffer`` replace
     :class:`SACAgent`/:class:`ReplayBuffer` (tests inject fakes).  ``spec_text`` is kept as the
     run's ``spec.stl``; ``stop_when`` is polled every 1,000 steps and, once true, stops the run
-    at the next episode boundary with a checkpoint, as Ctrl-C does (sweeps use it).  ``progress`` is
+    at the next episode boundary with a checkpoint, as Ctrl-C does (sweeps use it).  ``stop_signals``
+    do the same (Ctrl-C and SIGTERM; a sweep's trial takes SIGINT only, so that a worker its
+    scheduler terminates dies and is retried from its checkpoint).  ``progress`` is
     "auto" (bar on a terminal, log lines otherwise), "bar", "log" or "none".
     """
     out = prepare(out_dir, resume=resume, overwrite=overwrite)
@@ -55,7 +58,7 @@ def train(env_factory: Any, spec: Any, config: TrainConfig, out_dir: str | Path,
     try:
         with denormals_flushed(config.flush_denormal):   # what the caller's thread had comes back
             session.open(resume)
-            with stop_signals_to(flag):
+            with stop_signals_to(flag, stop_signals):
                 return session.run(flag, progress)
     finally:
         session.close()

@@ -43,16 +43,15 @@ def predicates_without_room(spec: Any, margin: float, box: Any,
     if margin <= 0 or low.size != len(spec.signals):
         return []
     checked = spec.checked
-    points = _samples(low, high, seed)
     out, seen = [], set()
-    pairs = zip(iter_nodes(checked.formula), iter_nodes(tighten_formula(checked.formula, margin)))
-    for written, tight in pairs:   # the tightened formula has the same shape: nodes pair up
-        if not isinstance(written, Comparison) or (to_text(written), to_text(tight)) in seen:
+    for written, tight in _predicate_pairs(checked.formula, tighten_formula(checked.formula, margin)):
+        if (to_text(written), to_text(tight)) in seen:
             continue
         seen.add((to_text(written), to_text(tight)))
         used = sorted({n.index for n in iter_nodes(written) if isinstance(n, SignalRef)})
         if not used or not np.isfinite(low[used]).all() or not np.isfinite(high[used]).all():
             continue
+        points = _samples(low, high, used, seed)
         rho = [compile_spec(CheckedSpec(checked.module, checked.signals, checked.constants, node, 0,
                                         None)).robustness(points) for node in (written, tight)]
         sign = 1.0 if np.mean(rho[1] - rho[0]) < 0 else -1.0   # tightened against its polarity
@@ -63,15 +62,37 @@ def predicates_without_room(spec: Any, margin: float, box: Any,
     return out
 
 
-def _samples(low: np.ndarray, high: np.ndarray, seed: int) -> np.ndarray:
-    """Traces of one step, (N, 1, n): the box's corners (up to 2^10) and uniform draws in it."""
-    finite_low = np.where(np.isfinite(low), low, 0.0)
-    finite_high = np.where(np.isfinite(high), high, 0.0)
-    draws = np.random.default_rng(seed).uniform(finite_low, finite_high, size=(SAMPLES, low.size))
-    if low.size <= MAX_CORNER_DIMS:
-        corners = np.array(list(itertools.product(*zip(finite_low, finite_high))))
-        draws = np.vstack([corners, draws])
-    return draws[:, None, :]
+def _predicate_pairs(written: Any, tight: Any) -> list[tuple[Any, Any]]:
+    """The predicates of ``written`` beside their tightened selves: the tightened formula has the
+    same shape, so a walk of both pairs them up; a pair is visited once, so a formula whose named
+    parts are shared (a DAG, exponentially large as a tree) costs its size."""
+    from stlc.syntax.ast import Comparison
+    from stlc.syntax.walk import children
+
+    pairs, seen, stack = [], set(), [(written, tight)]
+    while stack:
+        w, t = stack.pop()
+        if (id(w), id(t)) in seen:
+            continue
+        seen.add((id(w), id(t)))
+        if isinstance(w, Comparison):
+            pairs.append((w, t))
+            continue
+        stack.extend(zip(children(w), children(t)))
+    return pairs
+
+
+def _samples(low: np.ndarray, high: np.ndarray, used: list[int], seed: int) -> np.ndarray:
+    """Traces of one step, (N, 1, n): the corners of the box of the ``used`` signals (where a
+    linear predicate takes its extremes; up to 2^10 of them) and uniform draws in that box; the
+    other signals sit at 0, which the predicate does not read."""
+    points = np.zeros((SAMPLES, low.size))
+    points[:, used] = np.random.default_rng(seed).uniform(low[used], high[used], size=(SAMPLES, len(used)))
+    if len(used) <= MAX_CORNER_DIMS:
+        corners = np.zeros((2 ** len(used), low.size))
+        corners[:, used] = np.array(list(itertools.product(*zip(low[used], high[used]))))
+        points = np.vstack([corners, points])
+    return points[:, None, :]
 
 
 def room_warning(spec: Any, cfg: Any, box: Any) -> str | None:
@@ -82,7 +103,7 @@ def room_warning(spec: Any, cfg: Any, box: Any) -> str | None:
     if not crowded:
         return None
     lost = ("the half of the reward for room (spec_margin_mode = \"bonus\")" if cfg.spec_margin_mode == "bonus"
-            else "the agent's whole reward")
+            else "the reward for what it asks (the agent learns the tightened spec only)")
     listed = "; ".join(f"{text} → {tight} ({bounds})" for text, tight, bounds in crowded)
     return (f"warning: spec_margin = {cfg.spec_margin} (in the spec's units) leaves no room inside the "
             f"plant's observation space for: {listed}; the tightened predicate never holds, so {lost} "

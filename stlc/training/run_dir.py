@@ -17,6 +17,7 @@ import csv
 import dataclasses
 import hashlib
 import io
+import itertools
 import json
 import os
 import shutil
@@ -211,11 +212,12 @@ class ProgressLog:
         kept first as ``progress.csv.torn``, whose path is returned (None when nothing was torn)."""
         if not self.path.exists():
             return None
-        rows, torn = _read_progress(self.path)
+        rows, torn = _read_progress(self.path, unterminated_is_torn=True)
         kept = [r for r in rows if int(r["step"]) <= step]
         kept_copy = None
-        if torn:
-            kept_copy = self.path.with_name(self.path.name + ".torn")
+        if torn:   # a second tear gets a copy of its own: .torn, .torn2, …
+            names = (self.path.name + ".torn" + (str(k) if k > 1 else "") for k in itertools.count(1))
+            kept_copy = next(self.path.with_name(n) for n in names if not self.path.with_name(n).exists())
             write_atomic(kept_copy, self.path.read_bytes())
         buf = io.StringIO()
         writer = csv.DictWriter(buf, PROGRESS_COLUMNS, lineterminator="\n")
@@ -233,24 +235,30 @@ def _fmt(value: Any) -> Any:
 
 def read_progress(path: Path) -> list[dict[str, Any]]:
     """Rows of a progress.csv as dicts of floats (ints for step/seed); torn lines skipped."""
-    return _read_progress(path)[0]
+    return _read_progress(path, unterminated_is_torn=False)[0]
 
 
-def _read_progress(path: Path) -> tuple[list[dict[str, Any]], int]:
-    """The rows, and how many lines were torn: a line with more or fewer fields than the header,
-    a value that is not a number, or a last line without its newline (an append cut short ends a
-    number early, "0.170352" read as "0.1", which no field count shows)."""
+def _read_progress(path: Path, unterminated_is_torn: bool) -> tuple[list[dict[str, Any]], int]:
+    """The rows, and how many lines were torn: a line with more or fewer fields than the header or
+    a value that is not a number.  With ``unterminated_is_torn`` (resume) a last line without its
+    newline is torn too: an append cut short ends a number early ("0.170352" read as "0.1"), which
+    no field count shows; a reader keeps such a line when it parses (an editor may drop the last
+    newline).  The file holds numbers only, so a line splits at its commas: no quoting to go wrong."""
     lines = path.read_text(encoding="utf-8", errors="replace").splitlines(keepends=True)
     torn = 0
-    if lines and not lines[-1].endswith("\n"):
+    if lines and not lines[-1].endswith("\n") and unterminated_is_torn:
         lines, torn = lines[:-1], 1
+    if not lines:
+        return [], torn
+    header = lines[0].rstrip("\r\n").split(",")
     rows: list[dict[str, Any]] = []
-    for raw in csv.DictReader(lines):
+    for line in lines[1:]:
+        fields = line.rstrip("\r\n").split(",")
         try:
-            if None in raw or None in raw.values():   # too many fields, or too few
+            if len(fields) != len(header):
                 raise ValueError
             row: dict[str, Any] = {k: float(v) if v != "" else float("nan")
-                                   for k, v in raw.items() if k in PROGRESS_COLUMNS}
+                                   for k, v in zip(header, fields) if k in PROGRESS_COLUMNS}
             row["step"] = int(row["step"])
             row["seed"] = int(row.get("seed", 0)) if row.get("seed") == row.get("seed") else 0
         except (TypeError, ValueError, KeyError):

@@ -103,6 +103,7 @@ def plan_run(*, spec_path: str | None, env_id: str | None, seeds: Sequence[int] 
              overrides: Mapping[str, Any], config_file: str | None, out: Path, resume: bool,
              command: str) -> RunPlan:
     """Resolve a new run, or a resumed one (whose saved choices fill what is not given)."""
+    given_spec = spec_path is not None
     if resume:
         saved = read_run_json(out)
         config = read_config(out)
@@ -121,7 +122,8 @@ def plan_run(*, spec_path: str | None, env_id: str | None, seeds: Sequence[int] 
     config = from_mapping(overrides, config)
     check_device(config)
     spec, text = load_spec(str(spec_path))
-    if resume and saved.get("spec_sha256") not in (None, sha256_text(text)):
+    if resume and given_spec and saved.get("spec_sha256") not in (None, sha256_text(text)):
+        # (the run's own copy changed: check_compatible names the sha256s at the resume)
         raise UsageError(f"{spec_path} is not the spec {out} was trained on (sha256 differs; the run's "
                          f"copy is {out / SPEC_COPY}): resume with `stlc train --resume {out}` and no "
                          "spec, or train the new spec into a new --out folder")

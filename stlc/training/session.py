@@ -32,13 +32,13 @@ from stlc.training.session_io import identity_of, note, restore, resume_command,
 
 def agent_spec_line(spec: Any, cfg: Any) -> str:
     """What the agent learns when the margins tighten the spec (printed at the start of a run)."""
-    from stlc.syntax.printer import to_text
+    from stlc.syntax.printer import printed
 
     tight = cfg.agent_spec(spec)
     how = ("beside the spec (half the reward for each; flags of both)" if cfg.spec_margin_mode == "bonus"
            else "instead of the spec")
     return (f"the agent learns the spec with spec_margin = {cfg.spec_margin}, spec_time_margin = "
-            f"{cfg.spec_time_margin} {how}: {to_text(tight.checked.formula)}; success is judged on the "
+            f"{cfg.spec_time_margin} {how}: {printed(tight.checked.formula)}; success is judged on the "
             "spec as written")
 
 
@@ -246,7 +246,7 @@ class Session:
                 obs = self._step(obs)
                 self.train_time += now() - t0
                 self._after_step(rep)
-            return self._finish(rep, interrupted=st.step < cfg.steps)
+            return self._finish(rep, interrupted=st.step < cfg.steps, stopped_by=flag.signum)
         except ValueError:  # TraceError included: a NaN policy surfaces as a bad action/state
             self._check_finite()
             raise
@@ -344,7 +344,7 @@ class Session:
         """Seconds of training in this folder, across resumes (time lost to a crash excluded)."""
         return self.wall_base + (now() - self.t_open)
 
-    def _finish(self, rep: Reporter, interrupted: bool) -> TrainResult:
+    def _finish(self, rep: Reporter, interrupted: bool, stopped_by: int | None = None) -> TrainResult:
         if not interrupted and self.last_eval_step != self.state.step:
             self._evaluate(rep)
         if self._ckpt_step() != self.state.step or self.last_ckpt is None:
@@ -353,7 +353,7 @@ class Session:
             rep.message(f"stopped at step {self.state.step}; checkpoint {self.last_ckpt}\n"
                         f"resume with: {resume_command(self.out)}")
         return TrainResult(self.out, self.state.step, "interrupted" if interrupted else "done",
-                           self.last_ckpt)
+                           self.last_ckpt, stopped_by if interrupted else None)
 
     # ------------------------------------------------------------------ checks, eval, save
     def _check_finite(self) -> None:

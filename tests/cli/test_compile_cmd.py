@@ -92,7 +92,7 @@ def test_invalid_spec_and_missing_file(capsys: pytest.CaptureFixture[str], tmp_p
     assert code == 2 and "no such file" in err
 
 
-@pytest.mark.parametrize("name", ["my-spec.py", "spec.stl.py", "module.txt", "1st.py"])
+@pytest.mark.parametrize("name", ["my-spec.py", "spec.stl.py", "module.txt", "1st.py", "class.py"])
 def test_a_module_name_python_cannot_import_is_refused(capsys: pytest.CaptureFixture[str],
                                                        tmp_path: Path, name: str) -> None:
     code, out, err = run(capsys, "compile", PAPER, "-o", str(tmp_path / name))

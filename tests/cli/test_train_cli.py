@@ -161,7 +161,10 @@ def test_a_flag_and_set_that_disagree_are_refused(capsys: pytest.CaptureFixture[
     for args, message in ((("--steps", "300", "--set", "steps=100000"),
                            "--set steps=100000 and --steps 300 disagree"),
                           (("--no-preprocess", "--set", "preprocess=true"),
-                           "--set preprocess=true and --no-preprocess disagree")):
+                           "--set preprocess=true and --no-preprocess disagree"),
+                          (("--d-sc", "2", "--set", "d-sc=3"), "--set d-sc=3 and --d-sc 2 disagree"),
+                          (("--preset", "paper", "--set", "preset=authors"),
+                           "--set preset=authors and --preset paper disagree")):
         rc, err = stlc(capsys, "train", spec, "--out", tmp_path / "r", *args)
         assert rc == 2 and message in err, err
         assert not (tmp_path / "r").exists()
@@ -242,7 +245,7 @@ def test_ctrl_c_or_sigterm_saves_and_prints_the_resume_command(tmp_path: Path, s
         time.sleep(0.1)
     proc.send_signal(stop)
     _, err = proc.communicate(timeout=90)
-    assert proc.returncode == 130, err
+    assert proc.returncode == 128 + stop, err          # 130 for Ctrl-C, 143 for SIGTERM
     assert f"resume with: stlc train --resume {out}" in err and "Traceback" not in err
     assert checkpoint.load_latest(out) is not None
 

@@ -220,3 +220,23 @@ def test_a_trial_queued_behind_a_stop_does_not_start(two_by_two: Path, tmp_path:
     run_serial(trials, out, command="test", say=print)
     assert "proposed/seed0: not started: the sweep is stopping" in capsys.readouterr().out
     assert not any(t.folder(out).exists() for t in trials)
+
+
+def test_a_trial_leaves_sigterm_to_its_worker(two_by_two: Path, tmp_path: Path,
+                                              monkeypatch: pytest.MonkeyPatch) -> None:
+    """`stlc train` saves on SIGTERM; a sweep's trial must not: a worker its scheduler terminates
+    dies, and Ray retries it from its checkpoint (a trial that returned "interrupted" would not be)."""
+    from stlc.sweep.sweep_file import load
+    from stlc.sweep.trial import run_trial
+    from stlc.training import loop
+    from stlc.training.control import TrainResult
+
+    seen = {}
+
+    def fake_train(*args, **kwargs):  # type: ignore[no-untyped-def]
+        seen.update(kwargs)
+        return TrainResult(Path(args[3]), 0, "done", None)
+
+    monkeypatch.setattr(loop, "train", fake_train)
+    run_trial(load(two_by_two).trials[0], tmp_path / "out", command="test")
+    assert tuple(seen["stop_signals"]) == (signal.SIGINT,)

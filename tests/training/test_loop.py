@@ -112,6 +112,23 @@ def test_a_whole_progress_csv_resumes_without_a_torn_copy(tmp_path: Path) -> Non
     assert not (tmp_path / "r" / "progress.csv.torn").exists()
 
 
+def test_a_second_tear_keeps_its_own_copy_and_readers_survive_odd_lines(tmp_path: Path) -> None:
+    from stlc.training.run_dir import read_progress
+
+    run(tmp_path / "r", CFG.replace(steps=40), seeds=[0])
+    path = tmp_path / "r" / "progress.csv"
+    for steps in (60, 80):
+        path.write_text(path.read_text() + '1,"oops\n')       # a stray quote: the rows after it stay rows
+        run(tmp_path / "r", CFG.replace(steps=steps), seeds=[0], resume=True)
+    assert (tmp_path / "r" / "progress.csv.torn").exists() and (tmp_path / "r" / "progress.csv.torn2").exists()
+    assert [r["step"] for r in read_progress(path)] == [20, 40, 60, 80]
+    text = path.read_text()
+    path.write_text(text.rstrip("\n") + "\n" + "9," * 3000 + "\0" * 200000)   # NUL bytes, a huge field
+    assert [r["step"] for r in read_progress(path)] == [20, 40, 60, 80]
+    path.write_text(text.rstrip("\n"))       # an editor dropped the last newline: a reader keeps the row
+    assert [r["step"] for r in read_progress(path)] == [20, 40, 60, 80]
+
+
 def test_resuming_a_finished_run_trains_nothing_and_leaves_its_files(
         tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     run(tmp_path / "r", CFG.replace(steps=40), seeds=[0])

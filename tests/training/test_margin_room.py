@@ -55,3 +55,14 @@ def test_the_run_s_warning_names_the_predicate_and_what_is_lost() -> None:
     assert "spec_margin = 0.1" in line and "bonus" in line
     assert room_warning(spec, TrainConfig().replace(spec_margin=0.02), box) is None
     assert room_warning(spec, TrainConfig().replace(spec_margin=0.0), box) is None
+
+
+def test_a_shared_formula_and_many_signals_cost_their_size() -> None:
+    """b = a and a, c = b and b, …: 2^40 predicates as a tree, one as a DAG; and a predicate of one
+    signal among twelve is judged on its own signal's bounds (corners included)."""
+    lines = ["signal " + ", ".join(f"s{i}" for i in range(12)), "a0 = F[0,1] s3 >= 0.95"]
+    lines += [f"a{i} = a{i - 1} and a{i - 1}" for i in range(1, 41)]
+    spec = stlc.loads("\n".join(lines + ["spec G[0,5] a40", ""]))
+    box = spaces.Box(-1.0, 1.0, shape=(12,), dtype=np.float32)
+    assert predicates_without_room(spec, 0.1, box) == [("s3 >= 0.95", "s3 >= 1.05", "s3 ∈ [-1, 1]")]
+    assert predicates_without_room(spec, 0.05, box) == []      # exactly 1.0 at the box's corner
