@@ -33,6 +33,8 @@ CHECKS = {"confirm_tau_mdp": ("the τ-MDP ablation (no past actions in the state
           "confirm_random_delays": ("per-step random delays, d_sc, d_ca ∈ [0, 5]", "random_delays/proposed")}
 """checks.toml's arms, what each changes, and the Section V variant (authors' preset, same seeds and
 setting, 600k) it is compared with."""
+CHECK_SEEDS = 5
+"""Seeds per arm of checks.toml (0–4, Section V's): a table of fewer says how many have finished."""
 COLUMNS = (50_000, 100_000, 150_000, 200_000, 300_000)
 FLOOR, MEAN, BY, UNTIL = 0.8, 0.95, 150_000, 300_000
 """The target: every seed ≥ FLOOR and the mean ≥ MEAN at an evaluation ≤ BY, then every seed ≥ FLOOR to UNTIL."""
@@ -160,7 +162,8 @@ def checks_table(curves: list[Curves], section5: list[Curves]) -> str:
         for label, c in (("stlc's default", ours[arm]), ("`--preset authors`", theirs.get(reference))):
             if c is None:
                 continue
-            lines.append("| " + " | ".join([setting, label, f"{c.done()}/{len(c.seeds)}",
+            planned = max(len(c.seeds), CHECK_SEEDS if c is ours[arm] else 0)
+            lines.append("| " + " | ".join([setting, label, f"{c.done()}/{planned}",
                                             *(cell(c, s) for s in COLUMNS), per_seed_cell(c),
                                             "{} ({})".format(*falls(c))]) + " |")
     return "\n".join(lines) if len(lines) > 2 else ""

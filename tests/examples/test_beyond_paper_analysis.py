@@ -106,7 +106,8 @@ def test_checks_table_pairs_each_check_with_its_section5_variant() -> None:
     lines = table.splitlines()
     assert len(lines) == 4                       # header, rule, the check and its reference only
     assert "stlc's default" in lines[2] and "0:100" in lines[2] and "0.90 [0.90]" in lines[2]
-    assert "`--preset authors`" in lines[3] and "0:300" in lines[3]
+    assert "| 1/5 |" in lines[2]                 # one seed of checks.toml's five has finished
+    assert "`--preset authors`" in lines[3] and "0:300" in lines[3] and "| 1/1 |" in lines[3]
     assert all("random delays" not in line for line in lines)
     assert analysis.checks_table([named("confirm", [[1.0] * 6])], theirs) == ""
 
