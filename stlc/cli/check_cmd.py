@@ -12,7 +12,7 @@ from pathlib import Path
 from typing import TextIO
 
 from stlc.check.spec import CheckedSpec
-from stlc.errors import SpecError, UsageError
+from stlc.errors import SpecError, SpecErrors, UsageError
 from stlc.syntax.ast import Module
 
 
@@ -22,13 +22,47 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         description="Check a .stl spec (a text file, not a 3D mesh). Exit 0 when the spec is "
                     "valid, 2 when it is not; the output says whether the τd-MDP can use it.")
     parser.add_argument("file", metavar="FILE", help="the .stl spec file")
+    parser.add_argument("--json", action="store_true",
+                        help="the verdict as JSON on stdout, errors included (for editors and CI)")
     parser.set_defaults(func=run)
 
 
 def run(args: argparse.Namespace) -> int:
+    if args.json:
+        return _run_json(args.file)
     checked = load_checked(args.file)
     echo("\n".join(summary_lines(args.file, checked)))
     return 0
+
+
+def _run_json(path: str) -> int:
+    """One JSON object whatever the spec holds: a spec error is data here, not a message on
+    stderr (a file that cannot be read still is one: there is no spec to speak of)."""
+    import json
+
+    try:
+        checked = load_checked(path)
+    except SpecError as err:
+        errors = err.errors if isinstance(err, SpecErrors) else [err]
+        echo(json.dumps({"file": path, "valid": False, "errors": [diagnostic(e) for e in errors]},
+                        indent=2, ensure_ascii=False))
+        return 2
+    frag = checked.fragment
+    echo(json.dumps({
+        "file": path, "valid": True, "in_fragment": frag is not None, "horizon": checked.horizon,
+        "fragment": None if frag is None else {"kind": frag.kind, "outer_end": frag.outer_end,
+                                               "tau": frag.tau, "M": frag.M},
+        "fragment_problems": [diagnostic(p) for p in checked.fragment_problems or []],
+    }, indent=2, ensure_ascii=False))
+    return 0
+
+
+def diagnostic(err: SpecError) -> dict[str, object]:
+    """A problem as an editor wants it: the message, 1-based start and end, the hint."""
+    span = err.span
+    where = {} if span is None else {"line": span.line, "column": span.column,
+                                     "end_line": span.end_line, "end_column": span.end_column}
+    return {"message": err.message, **where, "hint": err.hint}
 
 
 def summary_lines(name: str, checked: CheckedSpec) -> list[str]:

@@ -96,3 +96,29 @@ def test_real_process_prints_no_traceback(tmp_path: Path) -> None:
         assert done.returncode == code, done.stderr
         assert "Traceback" not in done.stdout + done.stderr
     assert "horizon cap" in done.stderr or "directory" in done.stderr
+
+
+def test_json_gives_every_problem_with_its_place(capsys: pytest.CaptureFixture[str], tmp_path: Path) -> None:
+    """For editors and CI: one JSON object on stdout, spec errors included (exit 2), each with
+    its 1-based start and end and its hint; only a file that cannot be read stays a message."""
+    import json
+
+    path = write(tmp_path, "signal x, y\nspec G[0,10] z <= 1 and G[10,0] y\n")
+    code, out, err = run(capsys, "check", path, "--json")
+    report = json.loads(out)
+    assert code == 2 and err == "" and report["valid"] is False
+    assert [(e["line"], e["column"], e["end_column"]) for e in report["errors"]] == [(2, 14, 15), (2, 26, 32), (2, 33, 34)]
+    assert report["errors"][0]["message"] == "unknown signal or constant `z`"
+    assert report["errors"][1]["hint"] == "write [0, 10]"
+    code, out, _ = run(capsys, "check", write(tmp_path, "signal x\nspec G[0,3] (x <=\n", "syntax.stl"), "--json")
+    assert code == 2 and json.loads(out)["errors"][0]["line"] == 2
+    code, out, _ = run(capsys, "check", str(PAPER), "--json")
+    report = json.loads(out)
+    assert code == 0 and report["in_fragment"] and report["horizon"] == 999
+    assert report["fragment"] == {"kind": "G", "outer_end": 900, "tau": 100, "M": 2}
+    code, out, _ = run(capsys, "check", write(tmp_path, "signal x\nspec G[0,9] not F[0,5] x <= 1\n", "neg.stl"), "--json")
+    report = json.loads(out)
+    assert code == 0 and not report["in_fragment"] and report["fragment"] is None
+    assert report["fragment_problems"][0]["hint"].startswith("push the negation inside")
+    code, out, err = run(capsys, "check", str(tmp_path / "missing.stl"), "--json")
+    assert code == 2 and out == "" and "no such file" in err
