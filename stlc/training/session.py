@@ -17,7 +17,7 @@ from stlc.training import checkpoint
 from stlc.config import TrainConfig
 from stlc.training.colored_noise import EpisodeNoise
 from stlc.training.env_batch import TRAIN_STREAM, EnvBatch, episode_seed
-from stlc.training.envs import batch_factory, describe_space, for_evaluation
+from stlc.training.envs import batch_factory, describe_space, for_evaluation, plant_options
 from stlc.training.evaluate import evaluate
 from stlc.training.denormals import flushing
 from stlc.training.control import CHECK_EVERY, NonFiniteError, StopFlag, TrainResult, now
@@ -238,6 +238,11 @@ class Session:
                            else "learning starts after them; this run has ") + f"{cfg.steps:,} steps")
         if rep.mode != "none" and getattr(self.envs, "shaped", False):
             rep.message(shaping_line(cfg))
+        unused = set(cfg.env_options) - set(plant_options(str(self.run_info.get("env_id")), cfg))
+        if rep.mode != "none" and unused and self.run_info.get("env_id") not in (None, "<callable>"):
+            rep.message(f"env_options {', '.join(sorted(unused))} (the robot's, from the preset or the "
+                        f"defaults) are not passed to {self.run_info['env_id']}; config.toml lists them "
+                        "as resolved")
         try:
             obs = self._reset_lanes(np.ones(self.S, dtype=bool))
             while st.step < cfg.steps and not ((flag.requested or self.stop_requested)

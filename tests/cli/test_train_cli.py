@@ -280,3 +280,16 @@ def test_tensorboard_missing_package_is_a_clean_error(monkeypatch: pytest.Monkey
     monkeypatch.setattr(builtins, "__import__", no_tensorboard)
     with pytest.raises(UsageError, match="stlc\\[tensorboard\\]"):
         open_tensorboard(Path("unused"))
+
+
+def test_a_plant_that_does_not_take_the_robot_s_env_options_is_told_so(
+        capsys: pytest.CaptureFixture[str], tmp_path: Path) -> None:
+    """config.toml keeps the resolved env_options (wrap_angle, the robot's); the run says it is
+    not passed to another plant, so the file does not read as what the plant got."""
+    rc, err = stlc(capsys, "train", ROOT / "specs" / "pendulum_swing_up.stl", "--env", "Pendulum-v1",
+                   "--out", tmp_path / "p", *TINY, "--progress", "log")
+    assert rc == 0, err
+    assert "env_options wrap_angle (the robot's, from the preset or the defaults) are not passed to Pendulum-v1" in err
+    (tmp_path / "small.stl").write_text(SMALL)
+    rc, err = stlc(capsys, "train", tmp_path / "small.stl", "--out", tmp_path / "r", *TINY, "--progress", "log")
+    assert rc == 0 and "are not passed to" not in err
