@@ -46,7 +46,27 @@ class Policy:
 
     def act(self, obs: Any) -> np.ndarray:
         """Deterministic action(s) tanh(mu) in the action bounds for ẑ (obs_dim,) or (N, obs_dim)."""
-        return self.actor(obs)
+        try:
+            return self.actor(obs)
+        except TraceError as err:
+            width = np.shape(obs)[-1] if np.ndim(obs) else None
+            if width is None or width == self.obs_dim:
+                raise
+            raise TraceError(f"{err}: this policy reads the state of its run's τd-MDP ({self.obs_dim} "
+                             f"entries; {self.agent_spec.M} flags with spec_margin = "
+                             f"{self.config.spec_margin}, mode {self.config.spec_margin_mode!r}); "
+                             "build that env with policy.make_env(), or feed raw plant samples to "
+                             "policy.controller()") from None
+
+    def make_env(self, plant: Any = None) -> Any:
+        """The τd-MDP this policy was evaluated in (the run's delays, bounds, flags, margins and
+        observation scaling; the spec's own reward) around ``plant`` — by default a new plant of
+        the run's env id with its options — so that ``act`` reads what it was trained on."""
+        from stlc.training.envs import EnvFactory, for_evaluation, plant_options, wrap
+
+        if plant is None:
+            plant = EnvFactory(self.env_id).make_plant(plant_options(self.env_id, self.config))
+        return wrap(plant, self.spec, for_evaluation(self.config), self.obs_scale)
 
     @property
     def agent_spec(self) -> Any:

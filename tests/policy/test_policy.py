@@ -163,6 +163,24 @@ def test_bad_inputs_are_clear_errors(run):
         policy.act(np.full(policy.obs_dim, np.inf))
 
 
+
+def test_make_env_is_the_run_s_taud_mdp_and_a_wrong_width_says_so(run):
+    """A user's own TauDMDP without the run's margins has fewer flags than the actor reads: the
+    error names make_env, and make_env's episode is the one evaluation ran."""
+    policy = run.policy()
+    obs, actions, traj, success = episode(policy, seed=5)
+    env = policy.make_env()
+    seen, _ = env.reset(seed=5)
+    got = []
+    for a in actions:
+        got.append(seen)
+        seen, _, term, trunc, info = env.step(policy.act(seen))
+    np.testing.assert_array_equal(np.array(got), obs)
+    np.testing.assert_array_equal(env.trajectory, traj)
+    assert bool(info["is_success"]) == success and (term or trunc)
+    with pytest.raises(TraceError, match=r"build that env with policy\.make_env\(\)"):
+        policy.act(np.zeros(policy.obs_dim - 2))
+
 def test_load_policy_refuses_what_is_not_there(run, tmp_path):
     with pytest.raises(UsageError, match=r"seeds are \[0, 1\]"):
         stlc.load_policy(run.folder, seed=7)
