@@ -31,7 +31,8 @@ RULE_INNER = "φ ::= G[ts,te] ϕ | F[ts,te] ϕ | φ ∧ φ | φ ∨ φ"
 RULE_STATE = "ϕ ::= ψ | ¬ϕ | ϕ ∧ ϕ | ϕ ∨ ϕ"
 #: More sub-formulae than this means a spec blown up through shared named formulas.
 MAX_SUBFORMULAS = 100_000
-GENERAL = "it is valid STL: evaluate it with the general evaluator (`stlc.load(path)`)"
+GENERAL = ("it is valid STL: `robustness` and `satisfied` evaluate it; only `flags`, `reward`, "
+           "the τd-MDP and training need the fragment")
 
 Show = Callable[[Node], str]
 

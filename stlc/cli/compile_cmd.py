@@ -38,7 +38,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 def run(args: argparse.Namespace) -> int:
     if args.output:
-        module_file(args.output)   # before any work: the module must be importable
+        module_file(args.output, "robot_spec.py")   # before any work: the module must be importable
     dims = _dims_args(args)
     checked = load_checked(args.file)
     if args.output or args.emit:

@@ -13,15 +13,26 @@ from pathlib import Path
 from stlc.errors import UsageError
 
 
-def module_file(option: str) -> Path:
+def module_file(option: str, example: str = "controller.py") -> Path:
     """``option`` as a Path, refused unless its name is a Python identifier (not a keyword:
-    ``import class`` fails too) + ``.py`` and it is not a directory."""
+    ``import class`` fails too) + ``.py``, it is not a directory, and it would not shadow an
+    installed module (``numpy.py`` beside the user's code breaks ``import numpy`` there)."""
+    import importlib.util
+
     out = Path(option)
     if out.suffix != ".py" or not out.stem.isidentifier() or keyword.iskeyword(out.stem):
         raise UsageError(f"-o {option}: the module name must be a Python identifier ending "
-                         "in .py, e.g. controller.py")
+                         f"in .py, e.g. {example}")
     if out.is_dir():
         raise UsageError(f"-o {option} is a directory; name the module file")
+    try:
+        found = importlib.util.find_spec(out.stem)
+    except (ImportError, ValueError):
+        found = None
+    origin = getattr(found, "origin", None)
+    if found is not None and (origin is None or Path(origin).resolve() != out.resolve()):
+        raise UsageError(f"-o {option}: `{out.stem}` is already a module here ({origin or 'built in'}); "
+                         f"a {out.name} would shadow it — pick another name, e.g. {example}")
     return out
 
 

@@ -22,14 +22,40 @@ def compile_spec(checked: CheckedSpec) -> CompiledSpec:
 def loads(text: str, filename: str | None = None) -> CompiledSpec:
     """Parse, check and compile spec text; errors are ``SpecError`` s located in ``filename``."""
     from stlc.check.checker import check
+    from stlc.errors import SpecError
     from stlc.syntax.parser import parse
 
-    return compile_spec(check(parse(text, filename)))
+    try:
+        return compile_spec(check(parse(text, filename)))
+    except SpecError as err:
+        if isinstance(text, str) and looks_like_a_path(text):   # the usual slip: a path for text
+            err.hint = (f"{err.hint}; " if err.hint else "") + (
+                f"{text!r} looks like a file path: stlc.load(path) reads a file, stlc.loads(text) "
+                "takes the spec's text")
+            err.args = (err.render(),)
+        raise
 
 
 def load(path: str | os.PathLike[str]) -> CompiledSpec:
     """Parse, check and compile a ``.stl`` file (plain text, not a 3D mesh)."""
     from stlc.check.checker import check
+    from stlc.errors import UsageError
     from stlc.syntax.parser import parse_file
 
-    return compile_spec(check(parse_file(path)))
+    try:
+        module = parse_file(path)
+    except UsageError as err:
+        if isinstance(path, str) and not looks_like_a_path(path):   # spec text for a path
+            raise UsageError(f"{err}; this looks like spec text, not a path: use stlc.loads(text)") from None
+        raise
+    return compile_spec(check(module))
+
+
+def looks_like_a_path(text: str) -> bool:
+    """One line that names a file, ends in .stl, or has a folder separator and no spaces: what
+    a user passes to the wrong one of load/loads (only a hint is drawn from it)."""
+    line = text.strip()
+    if not line or "\n" in line:
+        return False
+    return (os.path.exists(line) or line.lower().endswith(".stl")
+            or (any(sep in line for sep in "/\\") and " " not in line))

@@ -155,7 +155,10 @@ class CompiledSpec:
 
     def robustness(self, traces: Any, all_times: bool = False, temperature: float | None = None) -> Any:
         """ρ(x_{0:}, Φ) per trace ((batch,) or a scalar), or with ``all_times`` the signal
-        ρ(x_{t:}, Φ) for t ∈ [0, N−1−horizon].  ``temperature`` (torch): smooth min/max."""
+        ρ(x_{t:}, Φ) for t ∈ [0, N−1−horizon].  ``temperature`` T > 0 (torch only) replaces every
+        min/max by T·log-sum-exp, differentiable everywhere: an approximation, not a bound — each
+        min over n values moves by up to T·log n (down for min, up for max), so over a long
+        window the sign of ρ can differ from the exact one; T → 0 gives the exact value back."""
         return self._eval.robustness(traces, all_times, temperature)
 
     def satisfied(self, traces: Any, all_times: bool = False) -> Any:
@@ -177,7 +180,8 @@ class CompiledSpec:
         for a fragment spec, every sub-formula with ``time_margin`` steps of slack
         (:mod:`stlc.check.tighten`); compiled once per pair, and (0, 0) gives this spec back.
         ``mode = "bonus"``: the fragment spec outer(φ ∧ φ') instead, whose flags are those of the spec
-        and of its tightening (``spec_margin_mode``)."""
+        and of its tightening (``spec_margin_mode``).  A negative ``margin`` loosens the spec
+        (ρ' = ρ + |margin|); the τd-MDP's ``spec_margin`` refuses one."""
         from stlc.check.tighten import check_margin, check_steps, tighten, tighten_time, with_room_bonus
 
         if mode not in ("replace", "bonus"):

@@ -7,8 +7,8 @@ exactly like :class:`stlc.compile.compiled.CompiledSpec`.
 Rules applied here, in one place:
 
 * **Input.** ``(batch, time, signal)`` or ``(time, signal)`` (the result is then
-  unbatched); lists, bool and integer arrays become float64, float16 becomes
-  float32; anything else non-numeric, a wrong rank, a wrong signal count or too
+  unbatched); lists, bool and integer arrays become float64, float16 (and torch's
+  bfloat16) becomes float32; anything else non-numeric, a wrong rank, a wrong signal count or too
   few time steps raises the spec's ``TraceError`` naming the expected shape.
 * **NaN/inf** anywhere in a trace raises ``TraceError`` naming the batch index,
   signal and time step.  The check costs one reduction (a sum is finite only if
@@ -28,6 +28,7 @@ Rules applied here, in one place:
 from __future__ import annotations
 
 import math
+import numbers
 from typing import Any, Callable, NamedTuple, Sequence
 
 import numpy as np
@@ -194,6 +195,8 @@ def smooth_temperature(temperature: Any) -> float:
 
 def reward_values(kind: str, beta: float) -> tuple[float, float]:
     """(R_z if x^τ ⊨ φ, R_z otherwise), DESIGN.md: overflow-free for every beta > 0."""
+    if isinstance(beta, (bool, str, bytes)) or not isinstance(beta, numbers.Real):   # '100' is text, not β
+        raise ValueError(f"beta must be a positive finite number, got {beta!r}")
     b = float(beta)
     if not (math.isfinite(b) and b > 0):
         raise ValueError(f"beta must be a positive finite number, got {beta!r}")
@@ -210,6 +213,8 @@ def tensor_batch(t: Any, signals: Sequence[str], steps: int, exact: bool, error:
         raise error(f"{what} must be numeric, got dtype {t.dtype}")
     if not t.dtype.is_floating_point:
         t = t.double()
+    elif t.dtype.itemsize < 4:   # float16 / bfloat16: as numpy's float16, computed in float32
+        t = t.float()
     problem = shape_problem(tuple(t.shape), signals, steps, exact, what)
     if problem:
         raise error(problem)
@@ -301,7 +306,8 @@ class Evaluator:
 
     def _window(self, windows: Any) -> tuple[np.ndarray, bool, Any]:
         if self.tau is None:
-            raise self.error("flags and reward need a spec in the τd-MDP fragment")
+            raise self.error("flags and reward need a spec in the τd-MDP fragment (robustness and "
+                             "satisfied evaluate any spec); `stlc check` says which rule it breaks")
         like = windows if is_tensor(windows) else None
         if like is not None:
             windows = windows.detach().cpu().numpy()

@@ -53,7 +53,10 @@ class TauDMDP(gymnasium.Wrapper, gymnasium.utils.RecordConstructorArgs):
     ``info["is_success"]`` of the true plant trajectory.  ``d_sc``/``d_ca`` are ints or inclusive
     (lo, hi) ranges drawn per episode from a stream seeded by ``reset(seed=...)``; ``delay_model``
     ("step" or a :class:`~stlc.env.delays.DelayModel`) redraws them at every decision, with the
-    latest-packet rule of :mod:`stlc.env.delays`.  ``obs_scale=(shift, scale)`` normalises the
+    latest-packet rule of :mod:`stlc.env.delays`.  The true delays are in ``info["d_sc"]`` and
+    ``info["d_ca"]``: in the reset's info when they hold for the episode, in every step's info (those of
+    the decision just sent) when they are redrawn per decision — none before the first decision.
+    ``obs_scale=(shift, scale)`` normalises the
     observed state as (x − shift)/scale.  The plant's own reward is ignored; its own
     terminated/truncated end the episode early (then ``info["robustness"]`` is nan).
     ``shaping`` (a :class:`~stlc.env.shaping.RobustnessShaping`, for training only) adds

@@ -211,7 +211,7 @@ def resolve(run: Path, which: str) -> Path:
             raise UsageError(f"{run}: no complete checkpoint in {checkpoints_dir(run)}")
         return steps[-1]
     if not which.isdigit():
-        raise UsageError(f"--checkpoint must be latest, best or a step number, got {which!r}")
+        raise UsageError(f"the checkpoint must be 'latest', 'best' or a step number, got {which!r}")
     for p in steps:
         if step_of(p) == int(which):
             return p

@@ -92,12 +92,26 @@ def test_invalid_spec_and_missing_file(capsys: pytest.CaptureFixture[str], tmp_p
     assert code == 2 and "no such file" in err
 
 
-@pytest.mark.parametrize("name", ["my-spec.py", "spec.stl.py", "module.txt", "1st.py", "class.py"])
+@pytest.mark.parametrize("name, message", [
+    *[(bad, "must be a Python identifier ending in .py, e.g. robot_spec.py")
+      for bad in ("my-spec.py", "spec.stl.py", "module.txt", "1st.py", "class.py")],
+    *[(shadow, "would shadow it") for shadow in ("numpy.py", "torch.py", "json.py", "stlc.py")],
+])
 def test_a_module_name_python_cannot_import_is_refused(capsys: pytest.CaptureFixture[str],
-                                                       tmp_path: Path, name: str) -> None:
+                                                       tmp_path: Path, name: str, message: str) -> None:
     code, out, err = run(capsys, "compile", PAPER, "-o", str(tmp_path / name))
-    assert code == 2 and "must be a Python identifier ending in .py" in err and out == ""
+    assert code == 2 and message in err and out == ""
     assert list(tmp_path.iterdir()) == []
+
+
+def test_a_module_written_before_may_be_written_again(capsys: pytest.CaptureFixture[str],
+                                                      tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """Regenerating robot_spec.py in the folder that imports it is not "shadowing" it."""
+    monkeypatch.chdir(tmp_path)
+    monkeypatch.syspath_prepend(str(tmp_path))
+    for _ in range(2):
+        code, _, err = run(capsys, "compile", PAPER, "-o", "robot_spec.py")
+        assert code == 0, err
 
 
 def test_exponentially_shared_formula_is_summarised(capsys: pytest.CaptureFixture[str],

@@ -157,3 +157,38 @@ def test_a_temperature_that_is_not_finite_and_positive_is_refused(paper, bad):
         paper.robustness(x, temperature=bad)
     with pytest.raises(ValueError, match="temperature must be a finite number > 0"):
         paper.robustness(traces(1), temperature=bad)
+
+
+def test_a_path_given_as_text_and_text_given_as_a_path_are_named(tmp_path):
+    """stlc.loads(path) and stlc.load(text): the error says which of the two was meant."""
+    from stlc.errors import SpecSyntaxError, UsageError
+
+    for path in (str(ROOT / "specs" / "two_wheeled_robot.stl"), "specs/two_wheeled_robot", "runs\\spec.STL"):
+        with pytest.raises(SpecSyntaxError, match="looks like a file path: stlc.load"):
+            stlc.loads(path)
+    with pytest.raises(UsageError, match=r"looks like spec text, not a path: use stlc.loads\(text\)"):
+        stlc.load("signal x\nspec G[0,2] x <= 1")
+    with pytest.raises(SpecSyntaxError) as caught:                # real text: no such hint
+        stlc.loads("signal x\nspec G[0,2] x <=")
+    assert "looks like a file path" not in str(caught.value)
+    spec_file = tmp_path / "Robot.STL"
+    spec_file.write_text("signal x\nspec G[0,2] x <= 1\n")
+    from stlc.env.engine import as_compiled_spec
+
+    assert as_compiled_spec(str(spec_file)).horizon == 2         # an upper-case suffix is a path too
+
+
+@pytest.mark.parametrize("beta", ["100", True, None])
+def test_reward_refuses_a_beta_that_is_not_a_number(paper, beta):
+    windows = traces(2, steps=paper.tau)
+    with pytest.raises(ValueError, match="beta must be a positive finite number"):
+        paper.reward(windows, beta=beta)
+    assert paper.reward(windows, beta=np.float32(100)).shape == (2,)
+
+
+def test_flags_of_a_spec_outside_the_fragment_say_what_still_works():
+    spec = stlc.loads("signal x\nspec (x <= 1) U[0,3] (x >= 2)")
+    with pytest.raises(SpecFragmentError) as caught:
+        spec.flags(np.zeros((1, 4, 1)))
+    assert "`robustness` and `satisfied` evaluate it" in str(caught.value)
+    assert float(spec.robustness(np.zeros((4, 1)))) == pytest.approx(-2.0)   # x >= 2 never holds

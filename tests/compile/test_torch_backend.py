@@ -88,3 +88,17 @@ def test_paper_gradient_flows_to_the_selected_steps(paper):
     assert x.grad is not None and torch.isfinite(x.grad).all()
     assert (x.grad != 0).sum(dim=(1, 2)).tolist() == [1, 1]       # exact min/max: one element
     assert (x.grad[..., 2] == 0).all()                               # theta is never read
+
+
+@pytest.mark.parametrize("half", ["float16", "bfloat16"])
+def test_half_precision_tensors_are_computed_in_float32(paper, half):
+    """numpy's float16 is promoted to float32; torch's halves are too (bfloat16 kept its 8-bit
+    mantissa through every min and max: 0.0938 for an exact 0.0835)."""
+    x = torch.from_numpy(np.random.default_rng(3).uniform(0, 5, (3, paper.horizon + 1, 3)))
+    low = x.to(getattr(torch, half))
+    got = paper.robustness(low)
+    assert got.dtype == torch.float32
+    torch.testing.assert_close(got, paper.robustness(low.float()), rtol=0, atol=0)
+    grad_in = low.clone().requires_grad_()
+    paper.robustness(grad_in, temperature=0.1).sum().backward()
+    assert grad_in.grad is not None and grad_in.grad.dtype == low.dtype

@@ -79,6 +79,8 @@ def test_non_box_spaces_are_refused(small_robot_spec):
     (dict(idle_action=[0.0]), r"idle_action must have the action shape \(2,\)"),
     (dict(idle_action=[2.0, 0.0]), r"idle_action \[2.0, 0.0\] is outside the action space"),
     (dict(delay_model="sometimes"), "delay_model must be None, 'episode', 'step' or a DelayModel"),
+    (dict(spec_margin=-0.1, spec_margin_mode="bonus"), "spec_margin must be >= 0"),
+    (dict(spec_margin=-0.1), "would loosen the spec it learns"),
 ])
 def test_other_arguments(small_robot_spec, kw, message):
     with pytest.raises(ValueError, match=message):

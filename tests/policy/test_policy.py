@@ -186,7 +186,7 @@ def test_load_policy_refuses_what_is_not_there(run, tmp_path):
         stlc.load_policy(run.folder, seed=7)
     with pytest.raises(UsageError, match="no checkpoint at step 5; available steps"):
         stlc.load_policy(run.folder, checkpoint=5)
-    with pytest.raises(UsageError, match="latest, best or a step"):
+    with pytest.raises(UsageError, match="'latest', 'best' or a step"):
         stlc.load_policy(run.folder, checkpoint="newest")
     with pytest.raises(UsageError, match="not an stlc run folder"):
         stlc.load_policy(tmp_path)
