@@ -87,7 +87,7 @@ def _overrides(args: argparse.Namespace) -> dict[str, Any]:
         if given:
             flags[field] = (flag, field == "tensorboard")
     values: dict[str, Any] = {k: v for k, (_, v) in flags.items()}
-    if getattr(args, "preset", None):
+    if args.preset:
         flags["preset"] = (f"--preset {args.preset}", args.preset)
     for item in args.set:
         key, raw = _key_value(item, "--set")

@@ -82,9 +82,7 @@ def config_mismatches(trials: Any, out: Path) -> list[str]:
     """Trials whose existing folder was trained with another algorithm or spec than the sweep
     file now asks for (the run-length and bookkeeping fields may differ).  A finished trial
     would otherwise be skipped and its old results reported as the new variant's."""
-    from stlc.config import TrainConfig
-    from stlc.training.run_dir import read_config, read_run_json, sha256_text
-    from stlc.training.run_dir import RESUMABLE
+    from stlc.training.run_dir import differing_fields, read_config, read_run_json, sha256_text
 
     problems = []
     for trial in trials:
@@ -92,14 +90,13 @@ def config_mismatches(trials: Any, out: Path) -> list[str]:
         if not (folder / "run.json").is_file():
             continue
         try:
-            saved = {**TrainConfig().to_dict(), **read_config(folder).to_dict()}
+            saved = read_config(folder).to_dict()   # every field: a missing one reads as it ran
             info = read_run_json(folder)
         except UsageError as exc:
             problems.append(f"  {trial.name}: {exc}")
             continue
         now = trial.config.resolve_critic_input(privileged_dim=1).to_dict()   # a trial's τd-MDP is stlc's
-        diffs = [f"{k} {saved.get(k)!r} → {now.get(k)!r}" for k in sorted(set(saved) | set(now))
-                 if k not in RESUMABLE and saved.get(k) != now.get(k)]
+        diffs = [f"{k} {saved.get(k)!r} → {now.get(k)!r}" for k in differing_fields(saved, now)]
         if info.get("spec_sha256") not in (None, sha256_text(trial.spec_text)):
             diffs.append("the spec's text changed")
         if diffs:

@@ -45,9 +45,10 @@ def predicates_without_room(spec: Any, margin: float, box: Any,
     checked = spec.checked
     out, seen = [], set()
     for written, tight in _predicate_pairs(checked.formula, tighten_formula(checked.formula, margin)):
-        if (to_text(written), to_text(tight)) in seen:
+        texts = (to_text(written), to_text(tight))
+        if texts in seen:
             continue
-        seen.add((to_text(written), to_text(tight)))
+        seen.add(texts)
         used = sorted({n.index for n in iter_nodes(written) if isinstance(n, SignalRef)})
         if not used or not np.isfinite(low[used]).all() or not np.isfinite(high[used]).all():
             continue
@@ -58,7 +59,7 @@ def predicates_without_room(spec: Any, margin: float, box: Any,
         holds_written, holds_tight = (bool(np.any(sign * r >= 0)) for r in rho)
         if holds_written and not holds_tight:
             bounds = ", ".join(f"{spec.signals[i]} ∈ [{low[i]:g}, {high[i]:g}]" for i in used)
-            out.append((to_text(written), to_text(tight), bounds))
+            out.append((*texts, bounds))
     return out
 
 

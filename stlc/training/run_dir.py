@@ -161,9 +161,13 @@ def config_differences(saved: Mapping[str, Any], now: Mapping[str, Any], name: s
     started: the run has had the value it came in at (the paper's,
     :func:`before_the_field_existed`) all along."""
     saved = {**before_the_field_existed().to_dict(), **saved}
-    keys = (set(saved) | set(now)) - RESUMABLE
     return [f"  {k}: {name} has {saved.get(k)!r}, {now_name} {now.get(k)!r}"
-            for k in sorted(keys) if saved.get(k) != now.get(k)]
+            for k in differing_fields(saved, now)]
+
+
+def differing_fields(saved: Mapping[str, Any], now: Mapping[str, Any]) -> list[str]:
+    """The algorithm fields (all but :data:`RESUMABLE`) whose values differ, sorted."""
+    return [k for k in sorted((set(saved) | set(now)) - RESUMABLE) if saved.get(k) != now.get(k)]
 
 
 def check_config_of_checkpoint(meta: Mapping[str, Any], cfg: TrainConfig, run: Path, name: str) -> None:

@@ -238,8 +238,10 @@ class Session:
                            else "learning starts after them; this run has ") + f"{cfg.steps:,} steps")
         if rep.mode != "none" and getattr(self.envs, "shaped", False):
             rep.message(shaping_line(cfg))
-        unused = set(cfg.env_options) - set(plant_options(str(self.run_info.get("env_id")), cfg))
-        if rep.mode != "none" and unused and self.run_info.get("env_id") not in (None, "<callable>"):
+        env_id = self.run_info.get("env_id")
+        unused = (set(cfg.env_options) - set(plant_options(str(env_id), cfg))
+                  if rep.mode != "none" and env_id not in (None, "<callable>") else set())
+        if unused:
             rep.message(f"env_options {', '.join(sorted(unused))} (the robot's, from the preset or the "
                         f"defaults) are not passed to {self.run_info['env_id']}; config.toml lists them "
                         "as resolved")
