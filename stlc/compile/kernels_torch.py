@@ -276,6 +276,15 @@ def _run_block(fn: Callable[..., tuple], x: Tensor, R: int, roots: Sequence[tupl
         if torch.is_tensor(v):
             outs.append(v[:, off:off + c])
         else:
-            outs.append(torch.full((x.shape[0], c), v, dtype=torch.bool if sat else x.dtype,
-                                   device=x.device))
+            out = torch.full((x.shape[0], c), v, dtype=torch.bool if sat else x.dtype,
+                             device=x.device)
+            if not sat and x.requires_grad:
+                out = out + _zero_from(x)
+            outs.append(out)
     return outs
+
+
+def _zero_from(x: Tensor) -> Tensor:
+    """A (B, 1) zero that depends on ``x``, so a spec that folds to a constant still has a
+    robustness autograd can differentiate (a zero gradient, not "does not require grad")."""
+    return torch.nan_to_num(x[:, :1, 0] * 0, nan=0.0, posinf=0.0, neginf=0.0)

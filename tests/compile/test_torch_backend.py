@@ -90,6 +90,22 @@ def test_paper_gradient_flows_to_the_selected_steps(paper):
     assert (x.grad[..., 2] == 0).all()                               # theta is never read
 
 
+@pytest.mark.parametrize("text", ["G[0,2] true", "F[1,3] (x >= 0 or true)", "false U[0,2] false",
+                                  "G[0,1] (y <= 1 and false)"])
+@pytest.mark.parametrize("all_times", [False, True])
+@pytest.mark.parametrize("temperature", [None, 0.1])
+def test_a_spec_that_folds_to_a_constant_still_differentiates(text, all_times, temperature):
+    """A loss built on such a spec gets a zero gradient, not "does not require grad"."""
+    spec = stlc.loads(f"signal x, y\nspec {text}")
+    x = torch.rand((3, spec.horizon + 4, 2), dtype=torch.float64, requires_grad=True)
+    rho = spec.robustness(x, all_times=all_times, temperature=temperature)
+    np.testing.assert_array_equal(rho.detach().numpy(), spec.robustness(
+        x.detach().numpy(), all_times=all_times))      # a constant: the same at any temperature
+    rho.sum().backward()
+    assert x.grad is not None and (x.grad == 0).all()
+    assert not spec.robustness(x.detach(), all_times=all_times).requires_grad
+
+
 @pytest.mark.parametrize("half", ["float16", "bfloat16"])
 def test_half_precision_tensors_are_computed_in_float32(paper, half):
     """numpy's float16 is promoted to float32; torch's halves are too (bfloat16 kept its 8-bit
