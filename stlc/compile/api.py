@@ -51,11 +51,18 @@ def load(path: str | os.PathLike[str]) -> CompiledSpec:
     return compile_spec(check(module))
 
 
+def names_a_spec_file(text: str) -> bool:
+    """One line that ends in .stl or names a file: read as a path where a path or spec text may
+    be given (the τd-MDP's ``spec``)."""
+    line = text.strip()
+    return "\n" not in line and (line.lower().endswith(".stl") or os.path.isfile(line))
+
+
 def looks_like_a_path(text: str) -> bool:
-    """One line that names a file, ends in .stl, or has a folder separator and no spaces: what
-    a user passes to the wrong one of load/loads (only a hint is drawn from it)."""
+    """:func:`names_a_spec_file`, or one line that names a folder or has a folder separator and
+    no spaces: what a user passes to the wrong one of load/loads (only a hint is drawn from it)."""
     line = text.strip()
     if not line or "\n" in line:
         return False
-    return (os.path.exists(line) or line.lower().endswith(".stl")
+    return (names_a_spec_file(line) or os.path.exists(line)
             or (any(sep in line for sep in "/\\") and " " not in line))

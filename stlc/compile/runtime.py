@@ -195,9 +195,8 @@ def smooth_temperature(temperature: Any) -> float:
 
 def reward_values(kind: str, beta: float) -> tuple[float, float]:
     """(R_z if x^τ ⊨ φ, R_z otherwise), DESIGN.md: overflow-free for every beta > 0."""
-    if isinstance(beta, (bool, str, bytes)) or not isinstance(beta, numbers.Real):   # '100' is text, not β
-        raise ValueError(f"beta must be a positive finite number, got {beta!r}")
-    b = float(beta)
+    # '100' (text) and True are not a β, though float() would take them
+    b = float(beta) if isinstance(beta, numbers.Real) and not isinstance(beta, bool) else math.nan
     if not (math.isfinite(b) and b > 0):
         raise ValueError(f"beta must be a positive finite number, got {beta!r}")
     if kind == "G":

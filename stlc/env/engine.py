@@ -31,8 +31,7 @@ def as_compiled_spec(spec: Any) -> Any:
     if isinstance(spec, (str, os.PathLike)):
         from stlc.compile import api
 
-        if isinstance(spec, os.PathLike) or ("\n" not in spec and (spec.strip().lower().endswith(".stl")
-                                                                  or os.path.isfile(spec.strip()))):
+        if isinstance(spec, os.PathLike) or api.names_a_spec_file(spec):
             return api.load(spec)
         return api.loads(spec)
     if not hasattr(spec, "flag_tracker"):
@@ -99,7 +98,7 @@ class TauDEngine:
         # "bonus": flags of the spec and of its tightening, the reward half of each one's R_z.  The
         # tightening is a strengthening (φ' ⇒ φ), so the agent's tracker of φ ∧ φ' holds when φ' does
         # and only the spec's own needs a tracker of its own.
-        if isinstance(spec_margin, (int, float)) and not isinstance(spec_margin, bool) and spec_margin < 0:
+        if isinstance(spec_margin, numbers.Real) and not isinstance(spec_margin, bool) and spec_margin < 0:
             raise ValueError(f"spec_margin must be >= 0 (the room the agent learns to keep), got "
                              f"{spec_margin!r}; a negative one would loosen the spec it learns")
         self.agent_spec = spec.tightened(spec_margin, spec_time_margin, spec_margin_mode)
