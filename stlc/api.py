@@ -56,7 +56,7 @@ def _spec_path(spec: Any) -> str:
                                                              "first" if isinstance(spec, str) else ""))
 
 
-def _command(spec: str, env: str | None, seeds: list[int] | None, steps: int | None,
+def _command(spec: str, env: Any, seeds: list[int] | None, steps: int | None,
              out: Path, config: dict[str, Any]) -> str:
     """The call, written as Python, for run.json's ``command``."""
     parts = [repr(spec)] + [f"{k}={v!r}" for k, v in (("env", env), ("seeds", seeds),
@@ -66,7 +66,7 @@ def _command(spec: str, env: str | None, seeds: list[int] | None, steps: int | N
     return f"stlc.train({', '.join(parts)})"
 
 
-def train(spec: str | os.PathLike[str] | None, *, out: str | os.PathLike[str], env: str | None = None,
+def train(spec: str | os.PathLike[str] | None, *, out: str | os.PathLike[str], env: Any = None,
           seeds: Iterable[int] | None = None, steps: int | None = None,
           config_file: str | os.PathLike[str] | None = None, resume: bool = False,
           overwrite: bool = False, progress: str = "none", **config: Any) -> Run:
@@ -74,12 +74,18 @@ def train(spec: str | os.PathLike[str] | None, *, out: str | os.PathLike[str], e
 
     ``spec`` may be None with ``resume=True`` (the run's own copy is used).
     ``config`` are :class:`~stlc.config.TrainConfig` fields (``eval_every=5_000``,
-    ``preset="authors"``, ``threads=1``, ...), checked as ``--set`` is; ``env`` is a gymnasium id
-    (default: the paper's robot).  An existing ``out`` is refused unless ``resume`` or
-    ``overwrite``.  Errors are :class:`~stlc.errors.UsageError` / ``SpecError`` s.
+    ``preset="authors"``, ``threads=1``, ...), checked as ``--set`` is.  ``env`` is the plant
+    (default: the paper's robot): an id as ``--env`` takes it (``"Pendulum-v1"``,
+    ``"plants:Rover-v0"``, ``"plants:Rover"``), a ``gymnasium.Env`` subclass (the same as
+    ``"module:ClassName"``), a ``gymnasium.Env`` instance (deep-copied for each env the run
+    needs) or a zero-argument callable returning one (called for each).  A run on an instance or
+    a callable cannot rebuild its plant from its folder: ``stlc eval`` refuses it, and
+    ``run.policy().make_env(plant)`` takes the plant again.  An existing ``out`` is refused unless
+    ``resume`` or ``overwrite``.  Errors are :class:`~stlc.errors.UsageError` / ``SpecError`` s.
     """
     from stlc.training.loop import train as train_loop
     from stlc.training.run_dir import check_out
+    from stlc.training.envs import EnvFactory, env_factory
     from stlc.training.run_setup import plan_run
 
     path = _spec_path(spec) if spec is not None else None
@@ -91,10 +97,13 @@ def train(spec: str | os.PathLike[str] | None, *, out: str | os.PathLike[str], e
     overrides = dict(config)
     if steps is not None:
         overrides["steps"] = steps
+    if env is not None and not isinstance(env, str):
+        env = env_factory(env)              # an instance is copied once, here
+    label = env.env_id if isinstance(env, EnvFactory) else env
     plan = plan_run(spec_path=path, env_id=env, seeds=seed_list, overrides=overrides,
                     config_file=None if config_file is None else os.fspath(config_file),
                     out=folder, resume=resume,
-                    command=_command(path or "", env, seed_list, steps, folder, config))
+                    command=_command(path or "", label, seed_list, steps, folder, config))
     result = train_loop(plan.env_factory, plan.spec, plan.config, folder, seeds=plan.seeds,
                         resume=resume, progress=progress, overwrite=overwrite,
                         run_info=plan.run_info, spec_text=plan.spec_text)

@@ -56,14 +56,21 @@ class TrainConfig:
     Haarnoja et al.'s tuned-α follow-ups and DrQ-v2-style schedules); 0: no floor (the paper)."""
     beta: float = 100.0
     """STL reward parameter β."""
-    spec_margin: float = 0.1
+    spec_margin: float = 0.02
     """Robustness margin m the agent learns to keep: its flags and reward R_z come from the spec
-    tightened by m (every predicate must hold with room m; ρ' = ρ − m, ``stlc.check.tighten``), in
-    training, evaluation and the exported controller alike, while success and ρ are still judged on
-    the spec as written.  The indicator reward pays nothing for room to spare, so policies trained
-    on the bare spec sit at ρ ≈ 0, where a small drift breaks a window.  0.1 (stlc's default, with
-    the bonus below) is in the spec's units — 0.1 m on the paper's regions, 1.25 m wide; 0: the
-    spec itself (the paper)."""
+    tightened by m (every predicate must hold with room m, ``stlc.check.tighten``), in training,
+    evaluation and the exported controller alike, while success and ρ are judged on the spec as
+    written (the indicator reward pays nothing for room to spare, so policies trained on the bare
+    spec sit at ρ ≈ 0, where a small drift breaks a window).  In units of each predicate's span
+    (``spec_units``): 0.02 is 2 % of it, 0.1 m on the paper's 5 m arena; in the spec's own units
+    where ``spec_units = "none"``.  0: the spec itself (the paper)."""
+    spec_units: Any = "auto"
+    """The units of ``spec_margin`` and ``shaping_rho_scale``.  ``auto`` (stlc): the span of each
+    predicate's robustness over the signals' ranges (a finite observation box, else the initial
+    states and the spec's thresholds: ``stlc.training.spec_units``), so one default means the same
+    in metres, radians or volts; resolved at the start of a run into ``[[low, high], …]`` per
+    signal, which config.toml keeps.  ``none``: the spec's own units (the paper).  A list: those
+    ranges."""
     spec_time_margin: int = 0
     """Slack in time, in steps, the agent learns to keep (fragment specs): each sub-formula
     F[ts,te] ϕ of its spec becomes F[ts+k,te] ϕ, G[ts,te] ϕ becomes G[max(ts−k, 0),te] ϕ
@@ -90,10 +97,10 @@ class TrainConfig:
     shaping_scale: float = 1.0
     """Size of the shaping potential Φ (``reward_shaping = "robustness"``, ``"unmet"``, ``"auto"``)
     per sub-formula: with the default bonus the paper's spec has four, so Φ ∈ [−4, 0]."""
-    shaping_rho_scale: float = 2.0
-    """Robustness that saturates Φ, in the spec's units.  The robot starts up to ~3.75 m from
-    region 1 (ρ in metres): with 2.0 (the default, measured) a sub-formula's pull is at its floor
-    until the state is within 2 m.  A spec in other units wants a size in its own."""
+    shaping_rho_scale: float = 0.4
+    """Robustness that saturates Φ, in the units of ``spec_margin`` (``spec_units``): 0.4 of a
+    predicate's span, 2 m on the paper's 5 m arena, where the robot starts up to ~3.75 m from
+    region 1 (a sub-formula's pull is at its floor until the state is within 2 m; measured)."""
     shaping_and: str = "sum"
     """How the ``unmet`` potential combines the sub-formulae under ∧: ``min`` (as robustness does)
     or ``sum`` (the default).  With ``min`` and two regions both missing, Φ = −(the larger
@@ -183,6 +190,18 @@ class TrainConfig:
     """``fixed``: the delays are d_sc and d_ca (the paper).  ``episode``: drawn uniformly from
     [0, d_sc_max] and [0, d_ca_max] at each reset.  ``step``: redrawn at every decision from those
     ranges, packets that arrive out of order handled by the newest-packet rule (stlc.env.delays)."""
+    horizon_end: str = "terminal"
+    """What the step that reaches the spec's horizon T is.  ``terminal`` (stlc): the spec is decided
+    there and nothing after it is rewarded, so the last transition is not bootstrapped.
+    ``truncate`` (the paper, the authors' code): a time limit, bootstrapped from a state no
+    transition starts from — on a spec of horizon 10–25 that is a tenth of the buffer and the
+    critic diverges (docs/DESIGN.md, "The spec's horizon")."""
+    time_left: bool = False
+    """Append the fraction of the episode left, (T − k)/T, to the agent's state (and the plant
+    critic's), which makes a terminal horizon Markov (Pardo et al. 2018).  Off by default: on a
+    double integrator (T = 15, 2 + 2 steps of delay) the terminal horizon alone learned sooner on
+    both seeds paired (success at 30k 0.96 and 0.56 against 0.61 and 0.12 with the time left;
+    docs/DESIGN.md, "The spec's horizon")."""
     preprocess: bool = True
     """Use the preprocessed state ẑ (flags) instead of the raw window z."""
     past_actions: bool = True
@@ -201,10 +220,15 @@ class TrainConfig:
     setting, like ``threads``: it may change on resume.  False: IEEE gradual underflow."""
     tensorboard: bool = False
     """Also log each evaluation to DIR/tensorboard (needs the `stlc[tensorboard]` extra)."""
-    env_options: Mapping[str, Any] = dataclasses.field(default_factory=lambda: {"wrap_angle": True})
-    """Keyword arguments of the plant (``gym.make(env, **env_options)``; the batched robot takes
-    the same), e.g. ``{wrap_angle = true}`` for the robot.  A preset's own env options (the authors'
-    ``wrap_angle``) are the robot's: other plants do not get them (``stlc.training.envs.plant_options``)."""
+    env_options: Mapping[str, Any] = dataclasses.field(default_factory=dict)
+    """Keyword arguments of the plant (``gym.make(env, **env_options)``; a batched plant takes the
+    same), laid over the plant's own options for the preset (``stlc_env_options``: the robot wraps its
+    heading except under ``paper``); config.toml keeps what the plant got."""
+    obs_scale: str = "auto"
+    """What the agent sees of the state, (x − shift)/scale: ``auto`` (the plant's declared scaling,
+    else its finite observation bounds mapped onto [−1, 1], else the spec's constants),
+    ``plant`` (the declared one, else none), ``none``, or ``"SHIFT;SCALE"`` given, each a number or
+    one per signal (``"2.5,2.5,0;1"``); see ``stlc.training.obs_scaling``."""
     reset_options: Mapping[str, Any] = dataclasses.field(default_factory=dict)
     """Options of every reset of the plant, training and evaluation alike (``env.reset(options=…)``),
     which set the task's initial states: e.g. ``{x_init = 0.3, y_init = 0.5}`` starts Pendulum-v1
@@ -237,9 +261,19 @@ class TrainConfig:
         ``unmet`` (also what ``auto`` is there), or None for the bare R_z."""
         return {"none": None, "robustness": "window"}.get(self.reward_shaping, "unmet")
 
+    def signal_ranges(self) -> Any:
+        """The resolved ``spec_units`` as the τd-MDP takes them: (low, high) per signal, or None for
+        the spec's own units (``none``; ``auto`` before a run has resolved it, which
+        :func:`stlc.training.spec_units.resolve` does)."""
+        return None if isinstance(self.spec_units, str) else [tuple(r) for r in self.spec_units]
+
+    def units_spec(self, spec: Any) -> Any:
+        """``spec`` in the units of the margins (``spec_units``): what the margins tighten."""
+        return spec.normalized(self.signal_ranges())
+
     def agent_spec(self, spec: Any) -> Any:
         """The spec the agent learns under this config: ``spec`` tightened by the margins."""
-        return spec.tightened(self.spec_margin, self.spec_time_margin, self.spec_margin_mode)
+        return self.units_spec(spec).tightened(self.spec_margin, self.spec_time_margin, self.spec_margin_mode)
 
     def resolved_target_entropy(self, act_dim: int) -> float:
         return float(-act_dim) if self.target_entropy is None else float(self.target_entropy)
@@ -261,21 +295,22 @@ key by key instead of replacing them."""
 PRESETS: dict[str, dict[str, Any]] = {
     "paper": {"hidden": 256, "buffer_size": 100_000, "batch_size": 64, "lr": 3e-4, "tau_soft": 0.01,
               "gamma": 0.99, "target_entropy": None, "alpha_init": 1.0, "beta": 100.0,
-              "spec_margin": 0.0, "spec_time_margin": 0, "spec_margin_mode": "replace",
+              "spec_margin": 0.0, "spec_units": "none", "spec_time_margin": 0, "spec_margin_mode": "replace",
               "learning_starts": 0, "updates_per_step": 1, "policy_delay": 1, "update_order": "joint",
-              "alpha_loss": "alpha", "env_options": {}, "delay_model": "fixed",
+              "alpha_loss": "alpha", "env_options": {}, "obs_scale": "plant", "delay_model": "fixed",
               "n_step": 1, "alpha_min": 0.0, "reward_shaping": "none", "critic_privileged": False,
               "critic_layernorm": False, "critic_input": "observation", "actor_average": 0.0,
-              "noise_beta": 0.0,
+              "noise_beta": 0.0, "horizon_end": "truncate", "time_left": False,
               "preprocess": True, "past_actions": True},
     "authors": {"learning_starts": 10_000, "update_order": "sequential",
-                "alpha_loss": "log_alpha", "env_options": {"wrap_angle": True}},
+                "alpha_loss": "log_alpha", "env_options": {}},
 }
 """Named starting points.  ``paper``: the text of Sections IV–V (Algorithm 2, Eq. (example)); it
 pins every field of the algorithm (all but :data:`RUN_SETTINGS`), so it stays the paper's whatever
 stlc's defaults become.  ``authors``: what their published code runs (pondbooks/STL_SAC_NCSs_Ver2),
-on top of ``paper`` (:data:`PRESET_BASES`): a 10,000-step random warm-up, the heading wrapped to
-[−π, π), the sequential SB3-style update with the loss on log α."""
+on top of ``paper`` (:data:`PRESET_BASES`): a 10,000-step random warm-up, the sequential SB3-style
+update with the loss on log α (and, the robot's own option for this preset, its heading wrapped
+to [−π, π))."""
 PRESET_BASES: dict[str, str] = {"authors": "paper"}
 """The preset each preset is laid over (none: stlc's defaults)."""
 RUN_SETTINGS = frozenset({
@@ -290,7 +325,7 @@ both run the same update) and the shaping's sizes (inert while a preset's ``rewa
 _CHOICES = {"update_order": ("joint", "sequential"), "alpha_loss": ("alpha", "log_alpha"),
             "delay_model": ("fixed", "episode", "step"), "reward_shaping": ("none", "robustness", "unmet", "auto"), "shaping_and": ("min", "sum"),
             "learner": ("fast", "plain"), "critic_input": ("observation", "plant", "auto"),
-            "spec_margin_mode": ("replace", "bonus")}
+            "spec_margin_mode": ("replace", "bonus"), "horizon_end": ("truncate", "terminal")}
 
 
 _POSITIVE_INT = ("steps", "hidden", "buffer_size", "batch_size", "updates_per_step", "policy_delay", "n_step",
@@ -401,6 +436,20 @@ def _plain_scalar(value: Any) -> Any:
     return value
 
 
+def _spec_units(value: Any) -> Any:
+    """``spec_units`` checked: ``auto``, ``none`` or a list of [low, high] pairs, low < high, finite."""
+    if value in ("auto", "none"):
+        return value
+    ok = isinstance(value, list) and value and all(
+        isinstance(r, list) and len(r) == 2 and all(isinstance(v, (int, float)) and not isinstance(v, bool)
+                                                    and math.isfinite(v) for v in r) and r[0] < r[1]
+        for r in value)
+    if not ok:
+        raise UsageError(f"config: spec_units must be \"auto\", \"none\" or a list of [low, high] pairs "
+                         f"(one per signal, low < high), got {value!r}")
+    return [[float(lo), float(hi)] for lo, hi in value]
+
+
 def _toml_able(value: Any) -> bool:
     """Whether config.toml can hold ``value``: booleans, numbers, strings, lists and tables of those."""
     if isinstance(value, (bool, int, float, str)):
@@ -429,7 +478,9 @@ def _overlay(values: Mapping[str, Any], base: TrainConfig) -> TrainConfig:
                 raise UsageError(f"config: {name} must be an integer, got {value!r}")
         if isinstance(default, float) and isinstance(value, int) and not isinstance(value, bool):
             value = float(value)
-        if isinstance(default, str) and not isinstance(value, str):
+        if name == "spec_units":
+            value = _spec_units(value)
+        elif isinstance(default, str) and not isinstance(value, str):
             raise UsageError(f"config: {name} must be a string, got {value!r}")
         if name in TABLE_FIELDS:
             if not isinstance(value, Mapping):

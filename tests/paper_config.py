@@ -23,9 +23,11 @@ OTHER_DEFAULTS = dict(
     target_entropy=-1.0, alpha_init=0.5, alpha_min=0.01, beta=10.0, reward_shaping="robustness",
     learning_starts=500, update_order="sequential", alpha_loss="log_alpha", updates_per_step=2, policy_delay=2,
     critic_layernorm=True, actor_average=0.001, critic_input="plant", n_step=4,
-    delay_model="step", env_options={"wrap_angle": True, "other": 1}, critic_privileged=True,
+    delay_model="step", env_options={"wrap_angle": True, "other": 1}, obs_scale="none",
+    critic_privileged=True,
     preprocess=False, past_actions=False, spec_margin=0.2, spec_time_margin=3,
-    spec_margin_mode="bonus", noise_beta=1.0)
+    spec_margin_mode="bonus", noise_beta=1.0, horizon_end="terminal", time_left=True,
+    spec_units=[[0.0, 2.0]])
 """A different value of every algorithm field: what a future default might be."""
 
 

@@ -30,6 +30,7 @@ from __future__ import annotations
 import math
 import numbers
 from dataclasses import replace
+from typing import Callable
 
 from stlc.check.fragment import fragment_of
 from stlc.check.spec import CheckedSpec, Fragment
@@ -62,7 +63,7 @@ def tighten(checked: CheckedSpec, margin: float) -> CheckedSpec:
     margin = check_margin(margin)
     if margin == 0:
         return checked
-    return _with_formula(checked, tighten_formula(checked.formula, margin))
+    return with_formula(checked, tighten_formula(checked.formula, margin))
 
 
 def tighten_time(checked: CheckedSpec, steps: int) -> CheckedSpec:
@@ -76,7 +77,7 @@ def tighten_time(checked: CheckedSpec, steps: int) -> CheckedSpec:
     outer = checked.formula
     frag = checked.require_fragment()
     retimed: dict[int, Node] = {id(sub): _retime(sub, steps) for sub in frag.subformulas}
-    return _with_formula(checked, replace(outer, operand=_replace_leaves(frag.inner, retimed)))
+    return with_formula(checked, replace(outer, operand=_replace_leaves(frag.inner, retimed)))
 
 
 def with_room_bonus(checked: CheckedSpec, tightened: CheckedSpec) -> CheckedSpec:
@@ -84,10 +85,10 @@ def with_room_bonus(checked: CheckedSpec, tightened: CheckedSpec) -> CheckedSpec
     "bonus"``): its sub-formulae are those of φ and of φ', so its flags tell the agent both how the
     window stands on the spec and how on its tightening (the two halves of the bonus reward)."""
     outer, frag, tight = checked.formula, checked.require_fragment(), tightened.require_fragment()
-    return _with_formula(checked, replace(outer, operand=And(frag.inner, tight.inner)))
+    return with_formula(checked, replace(outer, operand=And(frag.inner, tight.inner)))
 
 
-def _with_formula(checked: CheckedSpec, formula: Node) -> CheckedSpec:
+def with_formula(checked: CheckedSpec, formula: Node) -> CheckedSpec:
     fragment: Fragment | None = None
     if checked.fragment is not None:
         view = fragment_of(formula)
@@ -130,10 +131,23 @@ def _replace_leaves(inner: Node, new: dict[int, Node]) -> Node:
 
 
 def tighten_formula(formula: Node, margin: float) -> Node:
-    """The resolved ``formula`` with its predicates shifted by ``margin`` against their polarity.
+    """The resolved ``formula`` with its predicates shifted by ``margin`` against their polarity."""
+    return tighten_each(formula, lambda predicate: margin)
 
-    Iterative and keyed by (node, polarity), so deep and shared (DAG) formulas cost their size.
-    """
+
+def tighten_each(formula: Node, margin_of: Callable[[Comparison], float]) -> Node:
+    """``formula`` with each predicate shifted by its own ``margin_of(predicate)`` against its polarity."""
+    def shift(node: Comparison, positive: bool) -> Node:
+        margin = margin_of(node)
+        return _shift(node, -margin if positive else margin)
+
+    return map_predicates(formula, shift)
+
+
+def map_predicates(formula: Node, rewrite: Callable[[Comparison, bool], Node]) -> Node:
+    """``formula`` with each predicate replaced by ``rewrite(predicate, polarity)`` (True: under an
+    even number of negations).  Iterative and keyed by (node, polarity), so deep and shared (DAG)
+    formulas cost their size."""
     done: dict[tuple[int, bool], Node] = {}
     stack: list[tuple[Node, bool, bool]] = [(formula, True, False)]
     while stack:
@@ -142,7 +156,7 @@ def tighten_formula(formula: Node, margin: float) -> Node:
         if key in done:
             continue
         if isinstance(node, Comparison):
-            done[key] = _shift(node, -margin if positive else margin)
+            done[key] = rewrite(node, positive)
             continue
         sides = _SIDES.get(type(node))
         if sides is None:                   # true/false: ±inf either way
@@ -184,4 +198,3 @@ def _number(value: float) -> Number:
 
 def _integer(value: int) -> Number:
     return Number(float(value), str(value))
-

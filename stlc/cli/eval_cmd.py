@@ -114,7 +114,6 @@ def _check_choices(args: argparse.Namespace) -> None:
 def _gif(ev: Any, args: argparse.Namespace) -> Path:
     from stlc.errors import UsageError
     from stlc.training.animation import animate_episode, episode_of
-    from stlc.training.envs import ROBOT_ID
     from stlc.training.plots import regions_of
     from stlc.training.run_dir import read_config
 
@@ -127,14 +126,21 @@ def _gif(ev: Any, args: argparse.Namespace) -> Path:
     ep = episode_of(res.trajectories[i * episodes + args.episode],
                     cfg.agent_spec(ev.spec),   # the flags the agent read
                     cfg.d_sc, cfg.d_ca, bool(res.success[i, args.episode]))
-    robot = ev.env_id == ROBOT_ID and len(ev.spec.signals) >= 2
-    return animate_episode(ep, Path(args.gif), regions=regions_of(ev.spec.checked.formula) if robot else (),
-                           path_view=robot, arena=(0.0, 5.0, 0.0, 5.0) if robot else None,
+    arena = _arena(ev) if len(ev.spec.signals) >= 2 else None   # a plane the plant declares
+    return animate_episode(ep, Path(args.gif), regions=regions_of(ev.spec.checked.formula) if arena else (),
+                           path_view=arena is not None, arena=arena,
                            title=f"{ev.checkpoint}, seed {ev.seeds[i]}, episode {args.episode}:")
 
 
+def _arena(ev: Any) -> Any:
+    """The plot arena the run's plant declares (``stlc_arena``), or None."""
+    from stlc.env.plant_interface import declared_arena
+    from stlc.training.plant_source import PYTHON, plant_class
+
+    return None if ev.env_id.startswith(PYTHON) else declared_arena(plant_class(ev.env_id))
+
+
 def _figures(ev: Any, args: argparse.Namespace, out: Path) -> None:
-    from stlc.training.envs import ROBOT_ID
     from stlc.training.plots import plot_robustness, plot_trajectories, regions_of
 
     res = ev.result
@@ -152,7 +158,7 @@ def _figures(ev: Any, args: argparse.Namespace, out: Path) -> None:
     plot_trajectories(paths, res.success[i][: args.paths].tolist(),
                       regions_of(ev.spec.checked.formula) if len(ev.spec.signals) >= 2 else [],
                       out / "trajectories.png", signals=signals,
-                      arena=(0.0, 5.0, 0.0, 5.0) if ev.env_id == ROBOT_ID else None,
+                      arena=_arena(ev),
                       title=f"{len(paths)} paths: {name}")
 
 

@@ -1,7 +1,8 @@
 """``stlc train SPEC --out DIR``: SAC on the τd-MDP of a spec, into a run folder.
 
-Defaults are the paper's robot and delays; ``--env ID`` takes any registered gymnasium
-env with Box spaces whose state components are the spec's signals.  ``--resume DIR``
+Defaults are the paper's robot and delays; ``--env`` takes any gymnasium env with Box spaces
+whose state components are the spec's signals: a registered id, ``module:EnvId`` or
+``module:ClassName`` (:mod:`stlc.training.plant_source`).  ``--resume DIR``
 continues an interrupted run from its newest good checkpoint (the saved config,
 spec and env are reused; only the run length and bookkeeping may change).
 """
@@ -14,11 +15,12 @@ import sys
 from pathlib import Path
 from typing import Any
 
+from stlc import DEFAULT_ENV
 from stlc.errors import UsageError
 
 # CLI option → TrainConfig field; None defaults mean "not given", so a resume keeps the saved value
 _OPTIONS = {"d_sc": int, "d_ca": int, "d_sc_max": int, "d_ca_max": int, "steps": int,
-            "eval_every": int, "device": str}
+            "eval_every": int, "device": str, "obs_scale": str}
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -27,7 +29,18 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         description="Train SAC on the τd-MDP of SPEC (paper, Algorithm 2) and write a run "
                     "folder: config.toml, run.json, progress.csv, checkpoints/.")
     p.add_argument("spec", nargs="?", metavar="SPEC", help="the .stl spec (optional with --resume)")
-    p.add_argument("--env", help="gymnasium env id (default: stlc/TwoWheeledRobot-v0)")
+    p.add_argument("--env", metavar="ENV",
+                   help="the plant: a registered gymnasium id (Pendulum-v1); module:EnvId, whose "
+                        "module registers EnvId when imported (gymnasium's form: plants:Rover-v0); "
+                        "or module:ClassName, a gymnasium.Env subclass built with the env options "
+                        "(plants:Rover). The module is looked for in the current folder first, "
+                        "then on PYTHONPATH and in the installed packages "
+                        f"(default: {DEFAULT_ENV}, the paper's robot)")
+    p.add_argument("--obs-scale", dest="obs_scale", metavar="auto|plant|none|SHIFT;SCALE",
+                   help="what the agent sees of the state, (x - shift)/scale: auto (default: the "
+                        "plant's declared scaling, else its finite observation bounds onto [-1, 1], "
+                        "else the spec's constants), plant (the declared one, else none), none, or "
+                        "given, each a number or one per signal: --obs-scale '2.5,2.5,0;1'")
     for name in ("d_sc", "d_ca", "d_sc_max", "d_ca_max"):
         p.add_argument("--" + name.replace("_", "-"), dest=name, type=int, metavar="N")
     p.add_argument("--no-preprocess", action="store_true", help="raw window z instead of flags ẑ")

@@ -114,6 +114,7 @@ class CompiledSpec:
         self.checked = checked
         self._tightened: dict[tuple[float, int], CompiledSpec] = {}
         self._bonus: dict[tuple[float, int], CompiledSpec] = {}
+        self._normalized: dict[tuple[tuple[float, float], ...], CompiledSpec] = {}
         self.signals: tuple[str, ...] = tuple(checked.signals)
         self.horizon: int = int(checked.horizon)
         self.jobs, self.fragment = plan_jobs(checked)
@@ -197,6 +198,36 @@ class CompiledSpec:
         if key not in self._bonus:
             self._bonus[key] = CompiledSpec(with_room_bonus(self.checked, self._tightened[key].checked))
         return self._bonus[key]
+
+    def normalized(self, signal_ranges: Any) -> "CompiledSpec":
+        """This spec with each predicate divided by the span of its robustness over the box of
+        ``signal_ranges`` ((lo, hi) per signal; :mod:`stlc.check.normalize`): the same verdicts and
+        flags, robustness in units of each predicate's span.  None gives this spec back."""
+        if signal_ranges is None:
+            return self
+        key = tuple((float(lo), float(hi)) for lo, hi in signal_ranges)
+        if len(key) != len(self.signals):
+            raise ValueError(f"spec_units needs one (low, high) range per signal ({len(self.signals)}: "
+                             f"{', '.join(self.signals)}), got {len(key)}")
+        if key not in self._normalized:
+            from stlc.check.normalize import normalize
+
+            self._normalized[key] = CompiledSpec(normalize(self.checked, lambda p: self.predicate_span(p, key)))
+        return self._normalized[key]
+
+    def predicate_span(self, predicate: Any, signal_ranges: Any) -> float:
+        """max − min of one of this spec's predicates' robustness over the box of ``signal_ranges``
+        ((lo, hi) per signal; :mod:`stlc.compile.predicate_range`); nan where it reads no signal."""
+        from stlc.compile.predicate_range import predicate_range
+        from stlc.syntax.ast import SignalRef
+        from stlc.syntax.walk import iter_nodes
+
+        low = np.array([float(r[0]) for r in signal_ranges])
+        high = np.array([float(r[1]) for r in signal_ranges])
+        used = sorted({n.index for n in iter_nodes(predicate) if isinstance(n, SignalRef)})
+        c = self.checked
+        alone = CompiledSpec(CheckedSpec(c.module, c.signals, c.constants, predicate, 0, None))
+        return predicate_range(alone, used, low, high)
 
     def flag_tracker(self, batch_size: int, dtype: Any = np.float64) -> Any:
         """An online :class:`~stlc.compile.tracker.FlagTracker` for ``batch_size`` streams."""

@@ -70,6 +70,11 @@ def _idle_action(idle_action: Any, space: spaces.Box) -> np.ndarray:
     return idle
 
 
+HORIZON_ENDS = ("truncate", "terminal")
+"""What the step that reaches the spec's horizon T is: ``truncate`` (the paper, the authors' code: a
+time limit, bootstrapped as if the task went on) or ``terminal`` (the spec is decided there)."""
+
+
 class TauDEngine:
     """Definition 1 for N envs: extended state, delays, flags, reward and the recorded trajectory."""
 
@@ -77,7 +82,9 @@ class TauDEngine:
                  d_sc: Any, d_ca: Any, d_sc_max: Any, d_ca_max: Any, *, preprocess: bool = True,
                  past_actions: bool = True, beta: float = 100.0, obs_scale: ObsScale = None,
                  idle_action: Any = None, delay_model: Any = None, spec_margin: float = 0.0,
-                 spec_time_margin: int = 0, spec_margin_mode: str = "replace") -> None:
+                 spec_time_margin: int = 0, spec_margin_mode: str = "replace",
+                 horizon_end: str = "truncate", time_left: bool = False,
+                 signal_ranges: Any = None) -> None:
         self.spec = spec = as_compiled_spec(spec)
         fragment = spec.checked.require_fragment()          # SpecFragmentError: the checker's reasons
         self.signals: tuple[str, ...] = tuple(spec.signals)
@@ -101,14 +108,21 @@ class TauDEngine:
         if isinstance(spec_margin, numbers.Real) and not isinstance(spec_margin, bool) and spec_margin < 0:
             raise ValueError(f"spec_margin must be >= 0 (the room the agent learns to keep), got "
                              f"{spec_margin!r}; a negative one would loosen the spec it learns")
-        self.agent_spec = spec.tightened(spec_margin, spec_time_margin, spec_margin_mode)
+        # ``signal_ranges``: the agent's spec in units of each predicate's span (stlc.check.normalize),
+        # so the margin and the shaping's saturation are fractions of it; verdicts and flags unchanged.
+        units = spec.normalized(signal_ranges)
+        self.agent_spec = units.tightened(spec_margin, spec_time_margin, spec_margin_mode)
         self.tracker = self.agent_spec.flag_tracker(n_envs)
-        self._spec_tracker = (spec.flag_tracker(n_envs) if self.agent_spec is not spec
+        self._spec_tracker = (spec.flag_tracker(n_envs) if self.agent_spec is not units
                               and spec_margin_mode == "bonus" else None)
         M = int(self.agent_spec.M)          # the agent's flags: 2M with spec_margin_mode = "bonus"
+        if horizon_end not in HORIZON_ENDS:
+            raise ValueError(f"horizon_end must be one of {', '.join(HORIZON_ENDS)}, got {horizon_end!r}")
+        self.horizon_end, self.time_left = horizon_end, bool(time_left)
         self.state = ExtendedState(n_envs, n_x, n_u, fragment.tau, bounds.d, M,
                                    preprocess=self.preprocess, past_actions=bool(past_actions),
-                                   shift=shift, inv_scale=inv_scale)
+                                   shift=shift, inv_scale=inv_scale,
+                                   horizon=self.T if self.time_left else 0)
         self.delays = DelaySchedule(bounds, model, n_envs)
         self._per_step = model is not None
         self.line = DelayLine(n_envs, n_u, bounds.d, self.idle)
@@ -123,6 +137,12 @@ class TauDEngine:
     @property
     def done(self) -> bool:
         return self.k >= self.T
+
+    @property
+    def ends_terminal(self) -> bool:
+        """Whether the step that reaches T is a termination (the spec is decided: nothing after it
+        is rewarded, so nothing is bootstrapped) rather than a time-limit truncation."""
+        return self.horizon_end == "terminal"
 
     def recorded(self) -> np.ndarray:
         """A view of x_0..x_k, (N, k+1, n_x), since the last :meth:`begin` (no rows before one)."""

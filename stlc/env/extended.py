@@ -67,15 +67,22 @@ class ExtendedState:
 
     Layout, as Table I: ``[x^τ[0] … x^τ[τ−1], a^d[0] … a^d[d−1]]`` (τ·n_x + d·n_u) or
     ``[x^τ[τ−1], f̂¹ … f̂ᴹ, a^d]`` (n_x + M + d·n_u); ``past_actions=False`` drops a^d.
+    ``horizon`` T > 0 appends one entry, the fraction of the episode left, (T − k)/T at step k:
+    the value of a window depends on how many steps remain to fix it, which the τd-MDP's state
+    does not otherwise hold (docs/DESIGN.md, "The spec's horizon").
     """
 
     def __init__(self, n_envs: int, n_x: int, n_u: int, tau: int, d: int, n_flags: int, *,
-                 preprocess: bool, past_actions: bool, shift: np.ndarray, inv_scale: np.ndarray) -> None:
+                 preprocess: bool, past_actions: bool, shift: np.ndarray, inv_scale: np.ndarray,
+                 horizon: int = 0) -> None:
         self.preprocess, self.n_x, self.n_u = preprocess, n_x, n_u
         self.d = d if past_actions else 0
         self.x_width = n_x if preprocess else tau * n_x
         self.f_width = n_flags if preprocess else 0
-        self.dim = self.x_width + self.f_width + self.d * n_u
+        self.horizon = int(horizon)
+        self.t_width = 1 if self.horizon > 0 else 0
+        self.dim = self.x_width + self.f_width + self.d * n_u + self.t_width
+        self.k = 0
         self.shift, self.inv_scale = shift, inv_scale
         self._unit = bool(np.all(inv_scale == 1.0))
         self._identity = self._unit and bool(np.all(shift == 0.0))
@@ -85,11 +92,11 @@ class ExtendedState:
         self._flags: np.ndarray | None = None
 
     def bounds(self, action_low: np.ndarray, action_high: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """States unbounded, flags in [−1/2, 1/2], past actions within the action bounds."""
+        """States unbounded, flags in [−1/2, 1/2], past actions within the action bounds, time left in [0, 1]."""
         low = np.concatenate([np.full(self.x_width, -np.inf), np.full(self.f_width, -0.5),
-                              np.tile(action_low, self.d)])
+                              np.tile(action_low, self.d), np.zeros(self.t_width)])
         high = np.concatenate([np.full(self.x_width, np.inf), np.full(self.f_width, 0.5),
-                               np.tile(action_high, self.d)])
+                               np.tile(action_high, self.d), np.ones(self.t_width)])
         return low, high
 
     def _scale(self, x: np.ndarray) -> np.ndarray:
@@ -106,6 +113,7 @@ class ExtendedState:
         if self._a is not None:
             self._a.fill(np.broadcast_to(idle, (x0.shape[0], self.n_u)))
         self._flags = flags
+        self.k = 0
 
     def push(self, x: np.ndarray, a: np.ndarray, flags: np.ndarray | None) -> None:
         """Definition 1's update: drop the oldest state and action, append x' and a."""
@@ -113,6 +121,7 @@ class ExtendedState:
         if self._a is not None:
             self._a.push(a)
         self._flags = flags
+        self.k += 1
 
     def write(self, out: np.ndarray) -> np.ndarray:
         n = out.shape[0]
@@ -121,5 +130,12 @@ class ExtendedState:
             assert self._flags is not None
             out[:, self.x_width:self.x_width + self.f_width] = self._flags
         if self._a is not None:
-            out[:, self.x_width + self.f_width:] = self._a.window().reshape(n, self.d * self.n_u)
+            start = self.x_width + self.f_width
+            out[:, start:start + self.d * self.n_u] = self._a.window().reshape(n, self.d * self.n_u)
+        if self.t_width:
+            out[:, -1] = max(self.horizon - self.k, 0) / self.horizon
         return out
+
+    def time_left(self) -> float:
+        """(T − k)/T, the entry :meth:`write` appends with a horizon (1.0 without one)."""
+        return max(self.horizon - self.k, 0) / self.horizon if self.horizon > 0 else 1.0

@@ -4,9 +4,10 @@ Asymmetric actor-critic (Pinto et al. 2018): in simulation the critic may read w
 deployed controller never sees, while the actor keeps the agent's observation.  The vector
 of decision k is
 
-    p_k = [(x_k − shift)/scale,  f̂(x^τ_k),  d_sc/d_sc_max,  d_ca/d_ca_max]
+    p_k = [(x_k − shift)/scale,  f̂(x^τ_k),  (T − k)/T,  d_sc/d_sc_max,  d_ca/d_ca_max]
 
-the plant's state (normalised as the observation), the flags of its window and the true
+the plant's state (normalised as the observation), the flags of its window, the fraction of the
+episode left (only where the agent's state holds it too: ``time_left``) and the true
 delays (per episode; under per-step delays those of the latest decision, 0 before the first;
 0 where a bound is 0), a function of the episode alone, so a resumed run sees the same vectors.
 stlc's τd-MDP runs in sample time — the plant steps once per decision and the agent's x_k *is*
@@ -32,8 +33,8 @@ def applied_decision(engine: Any) -> np.ndarray:
 
 
 def privileged_dim(engine: Any) -> int:
-    """n_x + M + 2."""
-    return len(engine.signals) + int(engine.tracker.M) + 2
+    """n_x + M (+ 1 with the time left) + 2."""
+    return len(engine.signals) + int(engine.tracker.M) + engine.state.t_width + 2
 
 
 def privileged(engine: Any) -> np.ndarray:
@@ -45,5 +46,7 @@ def privileged(engine: Any) -> np.ndarray:
     d_ca = delays["d_ca"] / max(bounds.d_ca_max, 1)
     if engine.delays.model is not None and engine.k == 0:   # no decision yet (the schedule still
         d_sc, d_ca = np.zeros_like(d_sc), np.zeros_like(d_ca)  # holds the last episode's): zeros
-    return np.concatenate([x, engine.tracker.flags(), d_sc[:, None], d_ca[:, None]],
-                          axis=1).astype(np.float32)
+    parts = [x, engine.tracker.flags()]
+    if engine.state.t_width:
+        parts.append(np.full((engine.n, 1), engine.state.time_left()))
+    return np.concatenate(parts + [d_sc[:, None], d_ca[:, None]], axis=1).astype(np.float32)

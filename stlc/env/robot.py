@@ -88,6 +88,18 @@ class TwoWheeledRobot(gymnasium.Env):
     """
 
     metadata = {"render_modes": []}
+    # what the robot declares to stlc (stlc.env.plant_interface)
+    stlc_obs_scale = ([2.5, 2.5, 0.0], 1.0)
+    """The paper normalises x⁰ − 2.5, x¹ − 2.5 (the centre of its 5 × 5 arena), the heading as it is."""
+    stlc_arena = (0.0, 5.0, 0.0, 5.0)
+    stlc_signal_ranges = ((0.0, 5.0), (0.0, 5.0), (-np.pi, np.pi))   # the 5 m arena, a wrapped heading
+    stlc_env_options = {"": {"wrap_angle": True}, "authors": {"wrap_angle": True}, "paper": {}}
+    """The heading wrapped to [−π, π) as the authors' code did, except under the paper preset."""
+
+    @classmethod
+    def stlc_batched(cls, n: int, **options: Any) -> "TwoWheeledRobotBatch":
+        """N robots as arrays: the lock-step vector env over them has no per-env Python loop."""
+        return TwoWheeledRobotBatch(n, **options)
 
     def __init__(self, wrap_angle: bool = False, noise_std: float = NOISE_STD, dt: float = DT) -> None:
         self.observation_space, self.action_space = robot_spaces()

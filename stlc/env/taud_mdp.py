@@ -49,8 +49,10 @@ class TauDMDP(gymnasium.Wrapper, gymnasium.utils.RecordConstructorArgs):
 
     Agent step k observes z_k (or ẑ_k with ``preprocess``); the plant gets u_k = a_{k−d_sc−d_ca}
     (``idle_action``, zeros by default, before); the reward is R_z(z_{k+1}) and the episode is
-    T = hrz(Φ) steps, ending ``truncated=True`` with ``info["robustness"]`` = ρ(x_{0:T}, Φ) and
-    ``info["is_success"]`` of the true plant trajectory.  ``d_sc``/``d_ca`` are ints or inclusive
+    T = hrz(Φ) steps, ending ``truncated=True`` (``horizon_end="terminal"``: ``terminated=True``, the
+    spec is decided there) with ``info["robustness"]`` = ρ(x_{0:T}, Φ) and
+    ``info["is_success"]`` of the true plant trajectory; ``time_left`` appends (T − k)/T to the
+    state.  ``d_sc``/``d_ca`` are ints or inclusive
     (lo, hi) ranges drawn per episode from a stream seeded by ``reset(seed=...)``; ``delay_model``
     ("step" or a :class:`~stlc.env.delays.DelayModel`) redraws them at every decision, with the
     latest-packet rule of :mod:`stlc.env.delays`.  The true delays are in ``info["d_sc"]`` and
@@ -75,21 +77,24 @@ class TauDMDP(gymnasium.Wrapper, gymnasium.utils.RecordConstructorArgs):
                  beta: float = 100.0, obs_scale: ObsScale = None, idle_action: Any = None,
                  delay_model: Any = None, shaping: Any = None, privileged: bool = False,
                  spec_margin: float = 0.0, spec_time_margin: int = 0,
-                 spec_margin_mode: str = "replace") -> None:
+                 spec_margin_mode: str = "replace", horizon_end: str = "truncate",
+                 time_left: bool = False, signal_ranges: Any = None) -> None:
         gymnasium.utils.RecordConstructorArgs.__init__(
             self, spec=spec, d_sc=d_sc, d_ca=d_ca, d_sc_max=d_sc_max, d_ca_max=d_ca_max,
             preprocess=preprocess, past_actions=past_actions, beta=beta, obs_scale=obs_scale,
             idle_action=idle_action, delay_model=delay_model,
             shaping=shaping, privileged=privileged,
             spec_margin=spec_margin, spec_time_margin=spec_time_margin,
-            spec_margin_mode=spec_margin_mode)  # gymnasium re-makes it from these
+            spec_margin_mode=spec_margin_mode, horizon_end=horizon_end,
+            time_left=time_left, signal_ranges=signal_ranges)  # gymnasium re-makes it from these
         gymnasium.Wrapper.__init__(self, env)
         obs_space, act_space = require_boxes(env.observation_space, env.action_space)
         self.engine = TauDEngine(spec, 1, obs_space.shape[0], act_space, d_sc, d_ca, d_sc_max, d_ca_max,
                                  preprocess=preprocess, past_actions=past_actions, beta=beta,
                                  obs_scale=obs_scale, idle_action=idle_action, delay_model=delay_model,
                                  spec_margin=spec_margin, spec_time_margin=spec_time_margin,
-                                 spec_margin_mode=spec_margin_mode)
+                                 spec_margin_mode=spec_margin_mode, horizon_end=horizon_end,
+                                 time_left=time_left, signal_ranges=signal_ranges)
         limit = episode_limit(env)
         if limit is not None and limit < self.engine.T:
             raise ValueError(
@@ -140,7 +145,9 @@ class TauDMDP(gymnasium.Wrapper, gymnasium.utils.RecordConstructorArgs):
         u = self.engine.act(action)[0].astype(self.env.action_space.dtype)
         x, _, terminated, truncated, inner_info = self.env.step(u)
         spec_reward = self.engine.observe(np.asarray(x)[None])
-        truncated = bool(truncated) or self.engine.done
+        decided = self.engine.done
+        terminated = bool(terminated) or (decided and self.engine.ends_terminal)
+        truncated = (bool(truncated) or decided) and not terminated
         info = dict(inner_info)
         reward = float(spec_reward[0])
         if self._potential is not None:

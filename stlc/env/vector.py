@@ -70,7 +70,8 @@ class TauDMDPVectorEnv(VectorEnv):
                  delay_model: Any = None, autoreset_mode: str | AutoresetMode = AutoresetMode.NEXT_STEP,
                  copy: bool = True, shaping: Any = None, privileged: bool = False,
                  spec_margin: float = 0.0, spec_time_margin: int = 0,
-                 spec_margin_mode: str = "replace") -> None:
+                 spec_margin_mode: str = "replace", horizon_end: str = "truncate",
+                 time_left: bool = False, signal_ranges: Any = None) -> None:
         obs_space, act_space = require_boxes(plant.observation_space, plant.action_space)
         self.plant, self.num_envs, self.copy = plant, int(plant.num_envs), bool(copy)
         self.engine = TauDEngine(spec, self.num_envs, obs_space.shape[0], act_space,
@@ -78,7 +79,8 @@ class TauDMDPVectorEnv(VectorEnv):
                                  past_actions=past_actions, beta=beta, obs_scale=obs_scale,
                                  idle_action=idle_action, delay_model=delay_model,
                                  spec_margin=spec_margin, spec_time_margin=spec_time_margin,
-                                 spec_margin_mode=spec_margin_mode)
+                                 spec_margin_mode=spec_margin_mode, horizon_end=horizon_end,
+                                 time_left=time_left, signal_ranges=signal_ranges)
         self.compiled_spec = self.engine.spec
         self.autoreset_mode = AutoresetMode(autoreset_mode)
         self.metadata = {"autoreset_mode": self.autoreset_mode}
@@ -150,14 +152,15 @@ class TauDMDPVectorEnv(VectorEnv):
             return self._out(), np.zeros(n), np.zeros(n, dtype=bool), np.zeros(n, dtype=bool), info
         u = self.engine.act(actions)
         reward = spec_reward = self.engine.observe(self.plant.step(u))
+        done = self.engine.done
+        terminal = done and self.engine.ends_terminal
         if self._potential is not None:
-            reward = self._potential.shape(spec_reward)
+            reward = self._potential.shape(spec_reward, np.full(n, terminal) if terminal else None)
         self.engine.write(self._obs)
         info = _masked(self.engine.delay_info()) if self._per_step_delays else {}
         if self.privileged_dim:
             info.update(_masked({"privileged": privileged_vector(self.engine),
                                  "applied_decision": applied_decision(self.engine)}))
-        done = self.engine.done
         if done:
             rho, success = self.engine.outcome()
             info.update(_masked({"robustness": rho, "is_success": success}))
@@ -171,4 +174,4 @@ class TauDMDPVectorEnv(VectorEnv):
                 info.update(self._begin(None))
         if self._potential is not None:
             info.update(_masked({"spec_reward": spec_reward}))
-        return (self._out(), reward, np.zeros(n, dtype=bool), np.full(n, done), info)
+        return (self._out(), reward, np.full(n, terminal), np.full(n, done and not terminal), info)

@@ -20,23 +20,25 @@ class Controller:
 
     Under network delays x_k arrives d_sc steps late and a_k is applied d_ca steps later; the
     controller needs neither delay, only the bounds it was trained with (ẑ holds the last
-    d = d_sc_max + d_ca_max decisions).
+    d = d_sc_max + d_ca_max decisions).  ``horizon`` T > 0: the policy also reads the fraction
+    of the episode left, (T − k)/T, which is 0 from decision T on (a run with ``time_left``).
 
     >>> # ctrl = stlc.load_policy("runs/robot").controller(); ctrl.reset(x0); a = ctrl.step(x0)
     """
 
     def __init__(self, actor: Actor, spec: Any, *, d: int, preprocess: bool, past_actions: bool,
-                 obs_scale: Any, idle: Any = None) -> None:
+                 obs_scale: Any, idle: Any = None, horizon: int = 0) -> None:
         fragment = spec.checked.require_fragment()
         n_x = len(spec.signals)
         shift, inv_scale = parse_obs_scale(obs_scale, n_x)
         state = ExtendedState(1, n_x, actor.act_dim, fragment.tau, d, fragment.M,
                               preprocess=preprocess, past_actions=past_actions,
-                              shift=shift, inv_scale=inv_scale)
+                              shift=shift, inv_scale=inv_scale, horizon=horizon)
         if state.dim != actor.obs_dim:
+            time = " + 1 (time left)" if state.t_width else ""
             raise ValueError(f"the actor reads {actor.obs_dim} inputs but this τd-MDP's ẑ has "
-                             f"{state.dim} (n_x + M + d·n_u = {n_x} + {fragment.M} + "
-                             f"{state.d}·{actor.act_dim})")
+                             f"{state.dim} (n_x + M + d·n_u{' + 1' if time else ''} = {n_x} + "
+                             f"{fragment.M} + {state.d}·{actor.act_dim}{time})")
         flags = spec.flag_tracker(1) if preprocess else None
         idle = np.zeros(actor.act_dim) if idle is None else np.asarray(idle, dtype=np.float64)
         self._core = ControllerCore(actor, state, flags, spec.signals, idle, TraceError)

@@ -34,7 +34,7 @@ class Controller:
         shift, inv_scale = _ext.parse_obs_scale(OBS_SCALE, len(SIGNALS))
         state = _ext.ExtendedState(1, len(SIGNALS), ACT_DIM, TAU, D_SC_MAX + D_CA_MAX, M,
                                    preprocess=PREPROCESS, past_actions=PAST_ACTIONS,
-                                   shift=shift, inv_scale=inv_scale)
+                                   shift=shift, inv_scale=inv_scale, horizon=TIME_HORIZON)
         flags = _core.WindowFlags(_agent_spec.flags, TAU, len(SIGNALS)) if PREPROCESS else None
         self._core = _core.ControllerCore(_ACTOR, state, flags, SIGNALS,
                                           _np.asarray(IDLE_ACTION), _spec.TraceError)
@@ -143,6 +143,8 @@ def _constants(w: Writer, policy: Any) -> None:
         w.writeline(f"{name} = {int(value)}")
     w.writeline(f"PREPROCESS = {bool(cfg.preprocess)}")
     w.writeline(f"PAST_ACTIONS = {bool(cfg.past_actions)}")
+    w.writeline(f"TIME_HORIZON = {int(policy.spec.horizon) if cfg.time_left else 0}"
+                "   # > 0: ẑ ends with (T − k)/T, the fraction of the episode left")
     w.writeline(f"SPEC_MARGIN = {float(cfg.spec_margin)!r}")
     w.writeline(f"SPEC_TIME_MARGIN = {int(cfg.spec_time_margin)}")
     w.writeline(f"SPEC_MARGIN_MODE = {str(cfg.spec_margin_mode)!r}")

@@ -62,10 +62,11 @@ class Policy:
         """The τd-MDP this policy was evaluated in (the run's delays, bounds, flags, margins and
         observation scaling; the spec's own reward) around ``plant`` — by default a new plant of
         the run's env id with its options — so that ``act`` reads what it was trained on."""
-        from stlc.training.envs import EnvFactory, for_evaluation, plant_options, wrap
+        from stlc.training.envs import EnvFactory, for_evaluation, wrap
 
-        if plant is None:
-            plant = EnvFactory(self.env_id).make_plant(plant_options(self.env_id, self.config))
+        if plant is None:   # a plant stlc cannot rebuild (its module gone) is a UsageError here
+            factory = EnvFactory(self.env_id)
+            plant = factory.make_plant(factory.env_options(self.config))
         return wrap(plant, self.spec, for_evaluation(self.config), self.obs_scale)
 
     @property
@@ -80,7 +81,8 @@ class Policy:
         cfg = self.config
         return Controller(self.actor, self.agent_spec, d=cfg.d_sc_max + cfg.d_ca_max,
                           preprocess=cfg.preprocess, past_actions=cfg.past_actions,
-                          obs_scale=self.obs_scale)
+                          obs_scale=self.obs_scale,
+                          horizon=int(self.spec.horizon) if cfg.time_left else 0)
 
 
 def _checkpoint(run: Path, which: Any) -> Any:

@@ -1,7 +1,7 @@
 """SWEEP.toml → a checked list of trials, before anything starts.
 
     spec = "specs/two_wheeled_robot.stl"     # relative to this file
-    env = "stlc/TwoWheeledRobot-v0"          # optional
+    env = "plants:Rover-v0"                  # optional: as --env takes it (default: the robot)
     seeds = [0, 1, 2, 3, 4]                  # or "0-4"
     steps = 600000                           # optional: the config's steps
     preset = "authors"                       # optional: the base of every variant
@@ -176,7 +176,7 @@ def load(path: str | Path) -> Sweep:
         own_seeds = parse_seeds(table["seeds"], path, f"{where} seeds") if "seeds" in table else seeds
         trials += [Trial(name, s, config, spec_path, text, env) for s in own_seeds]
     specs = _check_specs(path, trials)
-    _check_envs(path, trials, specs)
+    trials = _check_envs(path, trials, specs)
     if order == "seeds":   # the k-th seed of every variant before the (k+1)-th of any
         per_variant: dict[str, list[Trial]] = {}
         for t in trials:
@@ -185,27 +185,33 @@ def load(path: str | Path) -> Sweep:
     return Sweep(path, tuple(trials), tuple(variants), retries)
 
 
-def _check_envs(path: Path, trials: list[Trial], specs: dict[Path, Any]) -> None:
+def _check_envs(path: Path, trials: list[Trial], specs: dict[Path, Any]) -> list[Trial]:
     """Build each distinct (spec, env, env options) once and check the device, so that a trial
     cannot fail for a reason the file already shows (an unknown env, a plant that does not fit
-    the spec, a bad env option, CUDA asked for where there is none)."""
-    from stlc.training.envs import ROBOT_ID, EnvFactory, plant_options
+    the spec, a bad env option, CUDA asked for where there is none); return the trials with the
+    env options their plant gets (its own for the preset under the file's), as config.toml keeps."""
+    import dataclasses
+
+    from stlc.training.envs import env_factory
     from stlc.training.run_setup import check_device, check_env
 
     seen: set[tuple[Any, ...]] = set()
+    out = []
     for t in trials:
-        plant = plant_options(t.env_id or ROBOT_ID, t.config)     # what the plant is built with
-        key = (t.spec_path, t.env_id, repr(sorted(plant.items())),       # values may be lists
-               repr(sorted(t.config.reset_options.items())), t.config.device,
-               t.config.preprocess, t.config.past_actions)
-        if key in seen:
-            continue
-        seen.add(key)
         try:
-            check_device(t.config)
-            check_env(EnvFactory(t.env_id or ROBOT_ID), specs[t.spec_path], t.config)
+            factory = env_factory(t.env_id)
+            config = factory.resolved(t.config)      # what the plant is built with
+            key = (t.spec_path, t.env_id, repr(sorted(config.env_options.items())),   # values may be lists
+                   repr(sorted(t.config.reset_options.items())), t.config.device,
+                   t.config.preprocess, t.config.past_actions, t.config.obs_scale)
+            if key not in seen:
+                seen.add(key)
+                check_device(config)
+                check_env(factory, specs[t.spec_path], config)
         except UsageError as exc:
             raise _fail(path, _variant_where(t.variant), str(exc)) from None
+        out.append(dataclasses.replace(t, config=config))
+    return out
 
 
 def _variant_where(name: str) -> str:

@@ -95,7 +95,12 @@ def config_mismatches(trials: Any, out: Path) -> list[str]:
         except UsageError as exc:
             problems.append(f"  {trial.name}: {exc}")
             continue
-        now = trial.config.resolve_critic_input(privileged_dim=1).to_dict()   # a trial's τd-MDP is stlc's
+        try:
+            config = as_saved(trial.config, folder, trial.env_id, _compile(trial.spec_text, folder / "spec.stl"))
+        except (UsageError, SpecError) as exc:
+            problems.append(f"  {trial.name}: {exc}")
+            continue
+        now = config.resolve_critic_input(privileged_dim=1).to_dict()   # a trial's τd-MDP is stlc's
         diffs = [f"{k} {saved.get(k)!r} → {now.get(k)!r}" for k in differing_fields(saved, now)]
         if info.get("spec_sha256") not in (None, sha256_text(trial.spec_text)):
             diffs.append("the spec's text changed")
@@ -104,14 +109,52 @@ def config_mismatches(trials: Any, out: Path) -> list[str]:
     return problems
 
 
+def as_saved(config: Any, folder: Path, env_id: str | None, spec: Any) -> Any:
+    """``config`` with the existing run's ``obs_scale``, ``env_options`` and ``spec_units`` where they
+    differ from it in name only (``spec_units = "auto"`` is saved as the ranges it resolved to): a run from before ``obs_scale`` existed reads it as ``"plant"`` (the same
+    scaling as ``"auto"`` for a plant that declares one), and one of another plant from before
+    plants declared their options saved the robot's ``wrap_angle``, which it was never built with."""
+    from stlc.training.envs import env_factory
+    from stlc.training.obs_scaling import as_json
+    from stlc.training.plant_source import built_options
+    from stlc.training.run_dir import read_config, read_run_json
+
+    saved, info = read_config(folder), read_run_json(folder)
+    factory = env_factory(env_id)
+    changes: dict[str, Any] = {}
+    if saved.obs_scale != config.obs_scale and "obs_scale" in info:
+        plant = factory.make_plant(factory.env_options(config))
+        try:
+            scale = as_json(factory.resolved_obs_scale(spec, config, plant)[0])
+        finally:
+            plant.close()
+        if scale == info["obs_scale"]:
+            changes["obs_scale"] = saved.obs_scale
+    if (saved.env_options != config.env_options and built_options(factory.env_id, saved.env_options)
+            == built_options(factory.env_id, config.env_options)):
+        changes["env_options"] = saved.env_options
+    if config.spec_units == "auto" and not isinstance(saved.spec_units, str):
+        from stlc.training import spec_units
+
+        options = factory.env_options(config.replace(**changes) if changes else config)
+        plant = factory.make_plant(options)
+        try:   # "auto" resolves to ranges at the start: the same ranges are the same choice
+            if spec_units.resolve(config, plant, spec).spec_units == saved.spec_units:
+                changes["spec_units"] = saved.spec_units
+        finally:
+            plant.close()
+    return config.replace(**changes) if changes else config
+
+
 def run_trial(trial: Any, out: str | Path, *, command: str, progress: str = "none",
               threads: int | None = None) -> TrialResult:
     """Train (or resume, or skip) ``trial`` into ``out/<variant>/seed<k>``; never raises for
     a user error: a bad config or a diverged run comes back as status "failed" with its message
     (a retry would fail the same way); other exceptions propagate, so Ray retries them."""
-    from stlc.training.envs import ROBOT_ID, EnvFactory
+    from stlc.training.envs import env_factory
     from stlc.training.loop import train
     from stlc.training.run_dir import SPEC_COPY, sha256_text
+    from stlc.training.run_setup import run_record
 
     out = Path(out)
     folder = trial.folder(out)
@@ -126,10 +169,11 @@ def run_trial(trial: Any, out: str | Path, *, command: str, progress: str = "non
     resume = (folder / "run.json").is_file()
     try:
         spec = _compile(trial.spec_text, folder / SPEC_COPY)
-        factory = EnvFactory(trial.env_id or ROBOT_ID)
-        scale = factory.resolved_obs_scale(len(spec.signals))
-        info = {"spec_path": SPEC_COPY, "spec_sha256": sha256_text(trial.spec_text),
-                "env_id": factory.env_id, "obs_scale": None if scale is None else list(scale),
+        factory = env_factory(trial.env_id)
+        if resume:
+            config = as_saved(config, folder, trial.env_id, spec)
+        config, plant = run_record(factory, spec, config)
+        info = {"spec_path": SPEC_COPY, "spec_sha256": sha256_text(trial.spec_text), **plant,
                 "command": command, "sweep_trial": trial.name, "host": os.uname().nodename}
         result = train(factory, spec, config, folder, seeds=[trial.seed], resume=resume,
                        progress=progress, run_info=info, spec_text=trial.spec_text,

@@ -219,12 +219,14 @@ def resolve(run: Path, which: str) -> Path:
     raise UsageError(f"{run}: no checkpoint at step {which}; available steps: {known}")
 
 
-def prune(run: Path, keep: int) -> None:
-    """Keep the newest ``keep`` checkpoints; remove older ones and stale temp folders."""
+def prune(run: Path, keep: int, keep_also: str | None = None) -> None:
+    """Keep the newest ``keep`` checkpoints and ``keep_also`` (a diverging run's last sound one);
+    remove older ones and stale temp folders."""
     root = checkpoints_dir(run)
     recover_replaced(root)
     for p in list_steps(run)[:-keep] if keep > 0 else []:
-        shutil.rmtree(p, ignore_errors=True)
+        if p.name != keep_also:
+            shutil.rmtree(p, ignore_errors=True)
     for p in [*root.glob(".tmp-*"), *root.glob(".old-*")]:  # left by a kill mid-save
         if not p.name.endswith(f"-{os.getpid()}"):
             shutil.rmtree(p, ignore_errors=True)

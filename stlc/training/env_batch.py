@@ -173,21 +173,22 @@ class VectorEnvs:
         self._priv: np.ndarray | None = None
 
     @classmethod
-    def robot(cls, n: int, spec: Any, config: Any, obs_scale: Any,
-              options: dict[str, Any] | None = None, shaping: Any = None,
-              privileged: bool = False) -> "VectorEnvs":
-        from stlc.env.robot import TwoWheeledRobotBatch
+    def of_plant(cls, make_batched: Callable[[], Any], spec: Any, config: Any, obs_scale: Any,
+                 shaping: Any = None, privileged: bool = False) -> "VectorEnvs":
+        """Over the batched plant ``make_batched()`` builds (a plant's ``stlc_batched(n, ...)``)."""
         from stlc.env.vector import TauDMDPVectorEnv
 
         delays = config.delays()
-        vec = TauDMDPVectorEnv(TwoWheeledRobotBatch(n, **(options or {})), spec, delays["d_sc"],
+        vec = TauDMDPVectorEnv(make_batched(), spec, delays["d_sc"],
                                delays["d_ca"], config.d_sc_max, config.d_ca_max,
                                delay_model=delays["delay_model"], preprocess=config.preprocess,
                                past_actions=config.past_actions, beta=config.beta,
                                obs_scale=obs_scale, autoreset_mode="Disabled", shaping=shaping,
                                privileged=privileged, spec_margin=config.spec_margin,
                                spec_time_margin=config.spec_time_margin,
-                               spec_margin_mode=config.spec_margin_mode)
+                               spec_margin_mode=config.spec_margin_mode,
+                               horizon_end=config.horizon_end, time_left=config.time_left,
+                               signal_ranges=config.signal_ranges())
         return cls(vec, config.reset_options)
 
     def reset(self, seeds: Sequence[int], mask: np.ndarray | None = None) -> np.ndarray:

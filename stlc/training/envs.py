@@ -1,8 +1,9 @@
-"""From "an env id and a spec" to the batches of τd-MDP envs the trainer steps.
+"""From "a plant and a spec" to the batches of τd-MDP envs the trainer steps.
 
-The robot of the paper has a natively batched plant, so its N episodes run in one
-lock-step vector env; any other gymnasium env with Box spaces runs as N wrapped
-copies stepped in turn.  Either way the trainer sees an :class:`EnvBatch`.
+A plant that declares a natively batched form (``stlc_batched``, :mod:`stlc.env.plant_interface`;
+the paper's robot does) runs its N episodes in one lock-step vector env; any other gymnasium env
+with Box spaces runs as N wrapped copies stepped in turn.  Either way the trainer sees an
+:class:`EnvBatch`.  Nothing here knows any plant by name.
 """
 from __future__ import annotations
 
@@ -12,69 +13,94 @@ from typing import Any, Callable, Sequence
 import numpy as np
 from gymnasium import spaces
 
+from stlc import DEFAULT_ENV
 from stlc.errors import UsageError
-from stlc.config import PRESETS, TrainConfig, preset
+from stlc.config import PRESET_BASES, TrainConfig
+from stlc.env.plant_interface import batched_form, declared_env_options, declared_obs_scale
+from stlc.training import plant_source
 from stlc.training.env_batch import BatchFactory, EnvBatch, SerialEnvs
-
-ROBOT_ID = "stlc/TwoWheeledRobot-v0"
-ROBOT_SHIFT = (2.5, 2.5)  # the paper normalises x0 − 2.5, x1 − 2.5
+from stlc.training.obs_scaling import resolve_obs_scale
 
 
 @dataclass(frozen=True)
 class EnvFactory:
-    """A registered gymnasium env, wrapped in the τd-MDP for the spec at hand."""
+    """A plant named as ``--env`` names it (:mod:`stlc.training.plant_source`), or built by a
+    zero-argument Python callable (``make``), wrapped in the τd-MDP for the spec at hand."""
 
-    env_id: str = ROBOT_ID
+    env_id: str = DEFAULT_ENV
     kwargs: dict[str, Any] = field(default_factory=dict)
+    """Plant keyword arguments under the config's ``env_options``."""
     obs_scale: Any = None
-    """Passed to TauDMDP; None picks the paper's for the robot and nothing otherwise."""
+    """A TauDMDP ``(shift, scale)`` that overrides the config's ``obs_scale``; None: the config's."""
+    make: Callable[[], Any] | None = None
+    """Builds the plant itself (then ``env_id`` is only its label and the env options are unused)."""
+
+    def env_options(self, config: TrainConfig) -> dict[str, Any]:
+        """What the plant is built with: its own options for the config's preset, then
+        :attr:`kwargs`, then the config's ``env_options`` on top."""
+        if self.make is not None:
+            return dict(config.env_options)
+        own = declared_env_options(plant_source.plant_class(self.env_id), config.preset, PRESET_BASES)
+        return {**own, **self.kwargs, **config.env_options}
+
+    def resolved(self, config: TrainConfig) -> TrainConfig:
+        """``config`` with the env options the plant gets (what config.toml keeps)."""
+        options = self.env_options(config)
+        return config if options == dict(config.env_options) else config.replace(env_options=options)
 
     def make_plant(self, options: dict[str, Any] | None = None) -> Any:
-        """One plant; ``options`` (the config's ``env_options``) add to :attr:`kwargs`."""
-        import gymnasium as gym
+        """One plant; ``options`` (see :meth:`env_options`) add to :attr:`kwargs`."""
+        if self.make is not None:
+            try:
+                return self.make()
+            except Exception as exc:   # a user's callable may raise anything
+                raise UsageError(f"env {self.env_id}: building the plant failed: "
+                                 f"{type(exc).__name__}: {' '.join(str(exc).split())}") from None
+        return plant_source.make_plant(self.env_id, {**self.kwargs, **(options or {})})
 
-        import stlc.env  # noqa: F401  (registers stlc/TwoWheeledRobot-v0)
-
-        kwargs = {**self.kwargs, **(options or {})}
-        try:
-            return gym.make(self.env_id, disable_env_checker=True, **kwargs)
-        except gym.error.Error as exc:
-            raise UsageError(f"--env {self.env_id}: {exc}") from None
-        except TypeError as exc:  # an env option the env does not take
-            raise UsageError(f"--env {self.env_id}: bad env_options {kwargs}: {exc}") from None
-
-    def resolved_obs_scale(self, n_signals: int) -> Any:
-        if self.obs_scale is not None or self.env_id != ROBOT_ID:
-            return self.obs_scale
-        return robot_obs_scale(n_signals)
+    def resolved_obs_scale(self, spec: Any, config: TrainConfig, plant: Any) -> tuple[Any, str]:
+        """The τd-MDP's ``obs_scale`` for ``plant`` (one of this factory's) and where it came from."""
+        if self.obs_scale is not None:
+            return self.obs_scale, "given (EnvFactory.obs_scale)"
+        declared = declared_obs_scale(type(getattr(plant, "unwrapped", plant)))
+        return resolve_obs_scale(config.obs_scale, declared, plant.observation_space, spec)
 
 
-def robot_obs_scale(n_signals: int) -> tuple[list[float], float]:
-    """The paper's normalisation as TauDMDP's ``obs_scale = (shift, scale)``: (x − shift)/scale."""
-    shift = [0.0] * n_signals
-    shift[:2] = ROBOT_SHIFT
-    return (shift, 1.0)
+def env_factory(env: Any = None) -> EnvFactory:
+    """What ``--env`` or ``stlc.train(env=...)`` names, as an :class:`EnvFactory`.
 
+    A string is an id in one of :data:`~stlc.training.plant_source.FORMS`; None, the default plant.
+    A ``gymnasium.Env`` subclass importable as ``module:ClassName`` is that string.  A
+    ``gymnasium.Env`` instance is deep-copied for every env the run needs (training and
+    evaluation alike), and any other zero-argument callable is called for each; such a plant
+    cannot be rebuilt from its run folder (``stlc eval`` says so), only passed again.
 
-def plant_options(env_id: str, config: TrainConfig) -> dict[str, Any]:
-    """The plant's keyword arguments: the config's ``env_options``, less the preset's own (or, with
-    no preset, stlc's defaults' own) for any plant but the robot.  A preset's env options are the
-    robot's (the authors' wrapped heading): on Pendulum-v1 ``wrap_angle`` would be an unknown
-    keyword, and a user cannot remove a key that a preset put into a table that merges key by key.
-    (So such a key, set by the user to the preset's value, is dropped too; config.toml keeps the
-    resolved table as the preset gave it.)
-
-    >>> from stlc.config import preset
-    >>> plant_options("Pendulum-v1", preset("authors")), plant_options(ROBOT_ID, preset("authors"))
-    ({}, {'wrap_angle': True})
+        >>> env_factory("Pendulum-v1").env_id, env_factory(None).env_id == DEFAULT_ENV
+        ('Pendulum-v1', True)
     """
-    options = dict(config.env_options)
-    if env_id != ROBOT_ID:
-        own = preset(config.preset) if config.preset in PRESETS else TrainConfig()  # its bases' too
-        for key, value in own.env_options.items():
-            if key in options and options[key] == value:
-                del options[key]
-    return options
+    import copy
+
+    import gymnasium
+
+    if env is None or isinstance(env, str):
+        return EnvFactory(DEFAULT_ENV if env is None else env)
+    if isinstance(env, EnvFactory):
+        return env
+    if isinstance(env, type) and issubclass(env, gymnasium.Env):
+        name = f"{env.__module__}:{env.__qualname__}"
+        if env.__module__ != "__main__" and "." not in env.__qualname__:
+            return EnvFactory(name)
+        return EnvFactory(f"{plant_source.PYTHON}{name}", make=env)
+    if isinstance(env, gymnasium.Env):
+        cls = type(env.unwrapped)
+        original = copy.deepcopy(env)   # copies of the plant as given, whatever it does later
+        return EnvFactory(f"{plant_source.PYTHON}a {cls.__module__}.{cls.__qualname__} instance",
+                          make=lambda: copy.deepcopy(original))
+    if callable(env):
+        name = getattr(env, "__qualname__", type(env).__qualname__)
+        return EnvFactory(f"{plant_source.PYTHON}{getattr(env, '__module__', '?')}.{name}()", make=env)
+    raise UsageError(f"env must be an env id string, a gymnasium.Env (class or instance) or a "
+                     f"zero-argument callable returning one, got {type(env).__name__}")
 
 
 def check_box_spaces(env: Any, env_id: str) -> None:
@@ -114,7 +140,9 @@ def wrap(plant: Any, spec: Any, config: TrainConfig, obs_scale: Any) -> Any:
                    preprocess=config.preprocess, past_actions=config.past_actions,
                    beta=config.beta, obs_scale=obs_scale, shaping=shaping_of(config),
                    privileged=config.wants_privileged(), spec_margin=config.spec_margin,
-                   spec_time_margin=config.spec_time_margin, spec_margin_mode=config.spec_margin_mode)
+                   spec_time_margin=config.spec_time_margin, spec_margin_mode=config.spec_margin_mode,
+                   horizon_end=config.horizon_end, time_left=config.time_left,
+                   signal_ranges=config.signal_ranges())
 
 
 def batch_factory(env_factory: Any, spec: Any, config: TrainConfig) -> BatchFactory:
@@ -147,30 +175,36 @@ def _is_taud(env: Any) -> bool:
 def _registered(factory: EnvFactory, spec: Any, config: TrainConfig) -> BatchFactory:
     if spec is None:
         raise UsageError("an EnvFactory needs a spec to build the τd-MDP")
-    scale = factory.resolved_obs_scale(len(spec.signals))
-    if factory.env_id == ROBOT_ID:
-        options = {**factory.kwargs, **plant_options(factory.env_id, config)}
-        return lambda n: _robot_vector(n, spec, config, scale, options)
+    options = factory.env_options(config)
+    probe = factory.make_plant(options)        # its class, spaces and scaling, before any batch
+    try:
+        check_box_spaces(probe, factory.env_id)
+        scale = factory.resolved_obs_scale(spec, config, probe)[0]
+        batched = batched_form(type(probe.unwrapped)) if factory.make is None else None
+    finally:
+        probe.close()
+    if batched is not None:
+        built = plant_source.built_options(factory.env_id, {**factory.kwargs, **options})
+        return lambda n: _batched_vector(n, batched, factory.env_id, spec, config, scale, built)
 
     def build(n: int) -> EnvBatch:
-        plants = [factory.make_plant(plant_options(factory.env_id, config)) for _ in range(n)]
-        check_box_spaces(plants[0], factory.env_id)
+        plants = [factory.make_plant(options) for _ in range(n)]
         return SerialEnvs([wrap(p, spec, config, scale) for p in plants], config.reset_options)
 
     return build
 
 
-def _robot_vector(n: int, spec: Any, config: TrainConfig, scale: Any,
-                  options: dict[str, Any]) -> EnvBatch:
-    """The lock-step vector env over the batched robot (no per-env Python loop); the batched
-    robot takes the same options as the registered one."""
+def _batched_vector(n: int, batched: Callable[..., Any], env_id: str, spec: Any, config: TrainConfig,
+                    scale: Any, options: dict[str, Any]) -> EnvBatch:
+    """The lock-step vector env over the plant's batched form (no per-env Python loop); the
+    batched form takes the same options as the plant."""
     from stlc.training.env_batch import VectorEnvs
 
     try:
-        return VectorEnvs.robot(n, spec, config, scale, options, shaping=shaping_of(config),
-                                privileged=config.wants_privileged())
+        return VectorEnvs.of_plant(lambda: batched(n, **options), spec, config, scale,
+                                   shaping=shaping_of(config), privileged=config.wants_privileged())
     except TypeError as exc:
-        raise UsageError(f"--env {ROBOT_ID}: bad env_options {options}: {exc}") from None
+        raise UsageError(f"--env {env_id}: bad env_options {options}: {exc}") from None
 
 
 def describe_space(space: spaces.Box) -> dict[str, Any]:

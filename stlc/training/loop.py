@@ -51,6 +51,10 @@ def train(env_factory: Any, spec: Any, config: TrainConfig, out_dir: str | Path,
     "auto" (bar on a terminal, log lines otherwise), "bar", "log" or "none".
     """
     out = prepare(out_dir, resume=resume, overwrite=overwrite)
+    if not resume:   # a resumed run keeps the ranges its config.toml saved
+        from stlc.training.spec_units import resolve_for
+
+        config = resolve_for(env_factory, spec, config)
     session = Session(env_factory, spec, config, out, list(seeds), run_info or {},
                       make_agent, make_buffer, spec_text, stop_when)
     flag = StopFlag()

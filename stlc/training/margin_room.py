@@ -19,21 +19,19 @@ as written and none holds it tightened.
 """
 from __future__ import annotations
 
-import itertools
 from typing import Any
 
 import numpy as np
 
-SAMPLES = 4096
-MAX_CORNER_DIMS = 10
 
-
-def predicates_without_room(spec: Any, margin: float, box: Any,
-                            seed: int = 0) -> list[tuple[str, str, str]]:
+def predicates_without_room(spec: Any, margin: float, box: Any, seed: int = 0,
+                            margin_of: Any = None) -> list[tuple[str, str, str]]:
     """(predicate as written, as tightened, the bounds of its signals) for each predicate that
-    holds somewhere in ``box`` but nowhere with room ``margin``."""
+    holds somewhere in ``box`` but nowhere with room ``margin`` (or ``margin_of(predicate)``, each
+    its own, in the spec's units)."""
     from stlc.check.spec import CheckedSpec
-    from stlc.check.tighten import tighten_formula
+    from stlc.check.tighten import tighten_each
+    from stlc.compile.predicate_range import box_samples
     from stlc.compile.api import compile_spec
     from stlc.syntax.ast import Comparison, SignalRef
     from stlc.syntax.printer import to_text
@@ -44,7 +42,8 @@ def predicates_without_room(spec: Any, margin: float, box: Any,
         return []
     checked = spec.checked
     out, seen = [], set()
-    for written, tight in _predicate_pairs(checked.formula, tighten_formula(checked.formula, margin)):
+    tightened = tighten_each(checked.formula, margin_of or (lambda predicate: margin))
+    for written, tight in _predicate_pairs(checked.formula, tightened):
         texts = (to_text(written), to_text(tight))
         if texts in seen:
             continue
@@ -52,7 +51,7 @@ def predicates_without_room(spec: Any, margin: float, box: Any,
         used = sorted({n.index for n in iter_nodes(written) if isinstance(n, SignalRef)})
         if not used or not np.isfinite(low[used]).all() or not np.isfinite(high[used]).all():
             continue
-        points = _samples(low, high, used, seed)
+        points = box_samples(low, high, used, seed)
         rho = [compile_spec(CheckedSpec(checked.module, checked.signals, checked.constants, node, 0,
                                         None)).robustness(points) for node in (written, tight)]
         sign = 1.0 if np.mean(rho[1] - rho[0]) < 0 else -1.0   # tightened against its polarity
@@ -83,30 +82,26 @@ def _predicate_pairs(written: Any, tight: Any) -> list[tuple[Any, Any]]:
     return pairs
 
 
-def _samples(low: np.ndarray, high: np.ndarray, used: list[int], seed: int) -> np.ndarray:
-    """Traces of one step, (N, 1, n): the corners of the box of the ``used`` signals (where a
-    linear predicate takes its extremes; up to 2^10 of them) and uniform draws in that box; the
-    other signals sit at 0, which the predicate does not read."""
-    points = np.zeros((SAMPLES, low.size))
-    points[:, used] = np.random.default_rng(seed).uniform(low[used], high[used], size=(SAMPLES, len(used)))
-    if len(used) <= MAX_CORNER_DIMS:
-        corners = np.zeros((2 ** len(used), low.size))
-        corners[:, used] = np.array(list(itertools.product(*zip(low[used], high[used]))))
-        points = np.vstack([corners, points])
-    return points[:, None, :]
-
-
 def room_warning(spec: Any, cfg: Any, box: Any) -> str | None:
     """The line a run prints at its start when its margin leaves a predicate no room (else None)."""
     if not cfg.spec_margin:
         return None
-    crowded = predicates_without_room(spec, cfg.spec_margin, box)
+    ranges = cfg.signal_ranges()
+    margin_of = None if ranges is None else (
+        lambda predicate: cfg.spec_margin * _span(spec.predicate_span(predicate, ranges)))
+    crowded = predicates_without_room(spec, cfg.spec_margin, box, margin_of=margin_of)
     if not crowded:
         return None
     lost = ("the half of the reward for room (spec_margin_mode = \"bonus\")" if cfg.spec_margin_mode == "bonus"
             else "the reward for what it asks (the agent learns the tightened spec only)")
     listed = "; ".join(f"{text} → {tight} ({bounds})" for text, tight, bounds in crowded)
-    return (f"warning: spec_margin = {cfg.spec_margin} (in the spec's units) leaves no room inside the "
+    units = ("in the spec's units" if ranges is None
+             else "a fraction of each predicate's span (spec_units)")
+    return (f"warning: spec_margin = {cfg.spec_margin} ({units}) leaves no room inside the "
             f"plant's observation space for: {listed}; the tightened predicate never holds, so {lost} "
-            f"is out of reach. Set spec_margin to a size in this spec's units, or 0 "
-            f"(--set spec_margin=0)")
+            f"is out of reach. Set a smaller spec_margin, or 0 (--set spec_margin=0)")
+
+
+def _span(value: float) -> float:
+    """A predicate's span as :func:`stlc.check.normalize.normalize` uses it (1 where it has none)."""
+    return value if value > 0 and value < float("inf") else 1.0

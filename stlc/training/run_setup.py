@@ -15,7 +15,9 @@ import numpy as np
 
 from stlc.errors import UsageError
 from stlc.config import TrainConfig, from_mapping, load_toml, toml_text
-from stlc.training.envs import ROBOT_ID, EnvFactory, check_box_spaces, plant_options, wrap
+from stlc.training.envs import EnvFactory, check_box_spaces, env_factory, wrap
+from stlc.training.obs_scaling import as_json
+from stlc.training.plant_source import plant_record
 from stlc.training.run_dir import SPEC_COPY, read_config, read_run_json, sha256_text, spec_file
 
 
@@ -53,23 +55,47 @@ def load_spec(path: str | Path) -> tuple[Any, str]:
     return spec, text
 
 
-def check_env(factory: EnvFactory, spec: Any, config: TrainConfig) -> None:
-    """Build one wrapped env now, so a mismatch is a message, not a crash mid-run."""
+def check_env(factory: EnvFactory, spec: Any, config: TrainConfig) -> tuple[Any, str]:
+    """Build one wrapped env now, so a mismatch is a message, not a crash mid-run; return the
+    observation scaling the run uses and where it came from."""
     try:   # the margins against this spec first: their message names the config key
         config.agent_spec(spec)
     except ValueError as exc:
         raise UsageError(f"config: spec_time_margin = {config.spec_time_margin}: {exc}") from None
-    plant = factory.make_plant(plant_options(factory.env_id, config))
+    plant = factory.make_plant(factory.env_options(config))
     try:
         check_box_spaces(plant, factory.env_id)
-        env = wrap(plant, spec, config, factory.resolved_obs_scale(len(spec.signals)))
+        scale = factory.resolved_obs_scale(spec, config, plant)
+        env = wrap(plant, spec, config, scale[0])
     except ValueError as exc:
+        plant.close()
         raise UsageError(f"--env {factory.env_id} does not fit the spec: {exc}") from None
     try:
         if config.reset_options:
             _check_reset_options(env, factory.env_id, config.reset_options)
     finally:
         env.close()
+    return scale
+
+
+def run_record(factory: EnvFactory, spec: Any, config: TrainConfig) -> tuple[TrainConfig, dict[str, Any]]:
+    """The checked config with the env options the plant gets, and run.json's plant fields:
+    what rebuilds the plant (``env_id``, kept as it always was, and ``plant``) and the scaling."""
+    config = factory.resolved(config)
+    if config.spec_units == "auto":   # resolved once, on a plant of its own (stlc.training.spec_units)
+        from stlc.training import spec_units
+
+        plant = factory.make_plant(factory.env_options(config))
+        try:
+            config = spec_units.resolve(config, plant, spec)
+        except (ValueError, TypeError, KeyError) as exc:
+            raise UsageError(f"--env {factory.env_id}: resetting the plant to measure the signals' ranges "
+                             f"(spec_units = \"auto\") failed: {exc}") from None
+        finally:
+            plant.close()
+    scale, origin = check_env(factory, spec, config)
+    return config, {"env_id": factory.env_id, "plant": plant_record(factory.env_id),
+                    "obs_scale": as_json(scale), "obs_scale_from": origin}
 
 
 def _check_reset_options(env: Any, env_id: str, options: Mapping[str, Any]) -> None:
@@ -99,16 +125,17 @@ def check_device(config: TrainConfig) -> None:
         raise UsageError(f"config: device must be cpu or cuda, got {config.device!r}")
 
 
-def plan_run(*, spec_path: str | None, env_id: str | None, seeds: Sequence[int] | None,
+def plan_run(*, spec_path: str | None, env_id: Any, seeds: Sequence[int] | None,
              overrides: Mapping[str, Any], config_file: str | None, out: Path, resume: bool,
              command: str) -> RunPlan:
-    """Resolve a new run, or a resumed one (whose saved choices fill what is not given)."""
+    """Resolve a new run, or a resumed one (whose saved choices fill what is not given).
+    ``env_id`` is what :func:`~stlc.training.envs.env_factory` takes (None: the run's, or the default)."""
     given_spec = spec_path is not None
     if resume:
         saved = read_run_json(out)
         config = read_config(out)
         spec_path = spec_path or spec_file(out, saved)
-        env_id = env_id or saved.get("env_id")
+        env_id = env_id if env_id is not None else saved.get("env_id")
         seeds = seeds if seeds is not None else saved.get("seeds")
     else:
         if spec_path is None:
@@ -127,12 +154,9 @@ def plan_run(*, spec_path: str | None, env_id: str | None, seeds: Sequence[int] 
         raise UsageError(f"{spec_path} is not the spec {out} was trained on (sha256 differs; the run's "
                          f"copy is {out / SPEC_COPY}): resume with `stlc train --resume {out}` and no "
                          "spec, or train the new spec into a new --out folder")
-    factory = EnvFactory(env_id or ROBOT_ID)
-    check_env(factory, spec, config)
-    scale = factory.resolved_obs_scale(len(spec.signals))
+    factory = env_factory(env_id)
+    config, plant = run_record(factory, spec, config)
     # the run keeps its own copy of the spec (spec.stl): the folder is portable, and run.json
     # names no path of this machine
-    info = {"spec_path": SPEC_COPY, "spec_sha256": sha256_text(text),
-            "env_id": factory.env_id, "obs_scale": None if scale is None else list(scale),
-            "command": command}
+    info = {"spec_path": SPEC_COPY, "spec_sha256": sha256_text(text), **plant, "command": command}
     return RunPlan(spec, factory, config, list(seeds or [0]), info, text)

@@ -17,15 +17,18 @@ from stlc.training import checkpoint
 from stlc.config import TrainConfig
 from stlc.training.colored_noise import EpisodeNoise
 from stlc.training.env_batch import TRAIN_STREAM, EnvBatch, episode_seed
-from stlc.training.envs import batch_factory, describe_space, for_evaluation, plant_options
+from stlc.training.envs import batch_factory, describe_space, for_evaluation
 from stlc.training.evaluate import evaluate
 from stlc.training.denormals import flushing
+from stlc.training.divergence import DivergenceWatch
 from stlc.training.control import CHECK_EVERY, NonFiniteError, StopFlag, TrainResult, now
 from stlc.training.loop_state import LoopState, UpdateStats
 from stlc.training.reporting import Reporter
 from stlc.training.run_dir import ProgressLog, read_run_json, sha256_text, write_run_files
 from stlc.training.threads import cpu_model
 from stlc.training.margin_room import room_warning
+from stlc.training.obs_scaling import describe_obs_scale
+from stlc.training.spec_units import describe as describe_units
 from stlc.training.session_io import identity_of, note, restore, resume_command, save_checkpoint
 
 
@@ -49,7 +52,9 @@ def shaping_line(cfg: Any) -> str:
             f"the newest state's distance to each sub-formula the window lacks (∧ as {cfg.shaping_and}), "
             f"{cfg.shaping_scale} per sub-formula")
     return (f"training reward shaped (reward_shaping = {named}): r + γΦ(z') − Φ(z), Φ from {what}, "
-            f"saturating at a robustness of {cfg.shaping_rho_scale}; evaluation and success use the "
+            f"saturating at a robustness of {cfg.shaping_rho_scale}"
+            + (" (of a predicate's span)" if cfg.signal_ranges() is not None else "")
+            + "; evaluation and success use the "
             "spec's own reward")
 
 
@@ -76,6 +81,7 @@ class Session:
         self.stats = UpdateStats()
         self.progress = ProgressLog(out / "progress.csv")
         self.last_ckpt: Path | None = None
+        self.divergence = DivergenceWatch(config, out, self.seeds, getattr(spec, "horizon", None))
         self.ep_len = np.zeros(self.S, dtype=np.int64)
         self.ep_return = np.zeros(self.S)
         self.recent: deque[float] = deque(maxlen=10 * self.S)
@@ -141,6 +147,7 @@ class Session:
             first = read_run_json(self.out)
             info["command"] = first.get("command", info.get("command"))
             info["resumed_by"] = [*first.get("resumed_by", []), self.run_info.get("command")]
+            info.update(self.divergence.resumed(first, self.state.step))
             before = first.get("cpu")
             if before and not before.endswith(info["cpu"]):   # moved machines: both CPUs, in order
                 info["cpu"] = f"{before}, then {info['cpu']}"
@@ -228,6 +235,9 @@ class Session:
         flag.note = rep.message
         if rep.mode != "none" and self.spec is not None and (cfg.spec_margin or cfg.spec_time_margin):
             rep.message(agent_spec_line(self.spec, cfg))
+            units = describe_units(self.spec, cfg)
+            if units:
+                rep.message(units)
             box = getattr(self.envs, "plant_observation_space", None)
             crowded = room_warning(self.spec, cfg, box) if box is not None else None
             if crowded:
@@ -238,13 +248,9 @@ class Session:
                            else "learning starts after them; this run has ") + f"{cfg.steps:,} steps")
         if rep.mode != "none" and getattr(self.envs, "shaped", False):
             rep.message(shaping_line(cfg))
-        env_id = self.run_info.get("env_id")
-        unused = (set(cfg.env_options) - set(plant_options(str(env_id), cfg))
-                  if rep.mode != "none" and env_id not in (None, "<callable>") else set())
-        if unused:
-            rep.message(f"env_options {', '.join(sorted(unused))} (the robot's, from the preset or the "
-                        f"defaults) are not passed to {self.run_info['env_id']}; config.toml lists them "
-                        "as resolved")
+        if rep.mode != "none" and "obs_scale_from" in self.run_info and self.spec is not None:
+            rep.message(describe_obs_scale(self.run_info["obs_scale"], self.run_info["obs_scale_from"],
+                                           self.spec.signals))
         try:
             obs = self._reset_lanes(np.ones(self.S, dtype=bool))
             while st.step < cfg.steps and not ((flag.requested or self.stop_requested)
@@ -311,6 +317,7 @@ class Session:
         decision k − D, relabelled to the state at which its action was applied; under changing
         delays the row of the decision applied in the last step)."""
         reward = res.reward.astype(np.float32)
+        self.divergence.see_rewards(reward)
         if self.applied is not None:
             rows = self.applied.push(obs, action, reward, res.obs, res.terminated, res.truncated,
                                      self.priv, res.privileged, res.applied)
@@ -392,6 +399,7 @@ class Session:
                 for i, seed in enumerate(self.seeds)]
         self.progress.append(rows)
         rep.evaluation(st.step, rows)
+        self.divergence.after_evaluation(st.step, rows, self.stats, rep.message)
         self.stats.reset()
         self.train_time, self.last_eval_step = 0.0, st.step
         st.last_success = float(result.success.mean())
@@ -404,5 +412,5 @@ class Session:
         self._check_finite()
         self.state.recent_returns = list(self.recent)
         self.last_ckpt = save_checkpoint(self, f"ckpt_{self.state.step}", with_buffer=True)
-        checkpoint.prune(self.out, self.cfg.keep_checkpoints)
+        checkpoint.prune(self.out, self.cfg.keep_checkpoints, keep_also=self.divergence.kept)
 

@@ -282,14 +282,20 @@ def test_tensorboard_missing_package_is_a_clean_error(monkeypatch: pytest.Monkey
         open_tensorboard(Path("unused"))
 
 
-def test_a_plant_that_does_not_take_the_robot_s_env_options_is_told_so(
+def test_config_toml_keeps_the_env_options_each_plant_got(
         capsys: pytest.CaptureFixture[str], tmp_path: Path) -> None:
-    """config.toml keeps the resolved env_options (wrap_angle, the robot's); the run says it is
-    not passed to another plant, so the file does not read as what the plant got."""
+    """The robot's own wrap_angle lands in its config.toml; Pendulum-v1 gets none of it; each run
+    says how its observations are scaled."""
+    from stlc.training.run_dir import read_config, read_run_json
+
     rc, err = stlc(capsys, "train", ROOT / "specs" / "pendulum_swing_up.stl", "--env", "Pendulum-v1",
                    "--out", tmp_path / "p", *TINY, "--progress", "log")
     assert rc == 0, err
-    assert "env_options wrap_angle (the robot's, from the preset or the defaults) are not passed to Pendulum-v1" in err
+    assert dict(read_config(tmp_path / "p").env_options) == {}
+    assert "observations scaled as (x − shift)/scale" in err and "the observation box" in err
+    assert read_run_json(tmp_path / "p")["obs_scale"] == [[0.0, 0.0, 0.0], [1.0, 1.0, 8.0]]
     (tmp_path / "small.stl").write_text(SMALL)
     rc, err = stlc(capsys, "train", tmp_path / "small.stl", "--out", tmp_path / "r", *TINY, "--progress", "log")
-    assert rc == 0 and "are not passed to" not in err
+    assert rc == 0 and "declared by the plant" in err
+    assert dict(read_config(tmp_path / "r").env_options) == {"wrap_angle": True}
+    assert read_run_json(tmp_path / "r")["obs_scale"] == [[2.5, 2.5, 0.0], 1.0]

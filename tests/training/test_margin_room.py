@@ -50,11 +50,23 @@ def test_unbounded_signals_and_no_margin_are_never_blamed() -> None:
 def test_the_run_s_warning_names_the_predicate_and_what_is_lost() -> None:
     spec = stlc.loads("signal cos_th, sin_th\nspec G[0,3] (F[0,2] cos_th >= 0.95)")
     box = spaces.Box(-1.0, 1.0, shape=(2,), dtype=np.float32)
-    line = room_warning(spec, TrainConfig(), box)
+    raw = TrainConfig(spec_units="none", spec_margin=0.1)
+    line = room_warning(spec, raw, box)
     assert line is not None and "cos_th >= 0.95 → cos_th >= 1.05 (cos_th ∈ [-1, 1])" in line
-    assert "spec_margin = 0.1" in line and "bonus" in line
-    assert room_warning(spec, TrainConfig().replace(spec_margin=0.02), box) is None
-    assert room_warning(spec, TrainConfig().replace(spec_margin=0.0), box) is None
+    assert "spec_margin = 0.1 (in the spec's units)" in line and "bonus" in line
+    assert room_warning(spec, raw.replace(spec_margin=0.02), box) is None
+    assert room_warning(spec, raw.replace(spec_margin=0.0), box) is None
+
+
+def test_a_margin_in_spans_is_judged_in_the_spec_s_own_units() -> None:
+    """spec_units: 3 % of cos_th's span over [−1, 1] is 0.06, beyond 1; 2 % (0.04) still fits."""
+    spec = stlc.loads("signal cos_th, sin_th\nspec G[0,3] (F[0,2] cos_th >= 0.95)")
+    box = spaces.Box(-1.0, 1.0, shape=(2,), dtype=np.float32)
+    spans = TrainConfig(spec_units=[[-1, 1], [-1, 1]], spec_margin=0.03)
+    line = room_warning(spec, spans, box)
+    assert line is not None and "cos_th >= 0.95 → cos_th >= 1.01" in line
+    assert "a fraction of each predicate's span (spec_units)" in line
+    assert room_warning(spec, spans.replace(spec_margin=0.02), box) is None
 
 
 def test_a_shared_formula_and_many_signals_cost_their_size() -> None:

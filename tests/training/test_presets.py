@@ -29,9 +29,10 @@ def test_the_paper_preset_is_the_paper_s_text() -> None:
         target_entropy=None, alpha_init=1.0, alpha_min=0.0, beta=100.0, reward_shaping="none",
         learning_starts=0, update_order="joint", alpha_loss="alpha", updates_per_step=1, policy_delay=1,
         critic_layernorm=False, critic_privileged=False, actor_average=0.0,
-        critic_input="observation", n_step=1, delay_model="fixed", env_options={},
+        critic_input="observation", n_step=1, delay_model="fixed", env_options={}, obs_scale="plant",
         preprocess=True, past_actions=True, spec_margin=0.0, spec_time_margin=0,
-        spec_margin_mode="replace", noise_beta=0.0)
+        spec_margin_mode="replace", noise_beta=0.0, horizon_end="truncate", time_left=False,
+        spec_units="none")
     assert all(getattr(paper, k) != v for k, v in OTHER_DEFAULTS.items())
 
 
@@ -49,10 +50,10 @@ def test_a_preset_does_not_depend_on_the_defaults(name: str, monkeypatch: pytest
 def test_the_authors_preset_is_the_paper_s_with_their_code_s_differences() -> None:
     paper, authors = preset("paper"), preset("authors")
     differ = {k for k in ALGORITHM if getattr(paper, k) != getattr(authors, k)}
-    assert differ == {"learning_starts", "update_order", "alpha_loss", "env_options"}
+    assert differ == {"learning_starts", "update_order", "alpha_loss"}
     assert (authors.learning_starts, authors.update_order, authors.alpha_loss) == (
         10_000, "sequential", "log_alpha")
-    assert dict(authors.env_options) == {"wrap_angle": True}
+    assert dict(authors.env_options) == {}   # the wrapped heading is the robot's own (stlc_env_options)
     assert authors.preset == "authors" and paper.preset == "paper"
 
 
@@ -85,7 +86,7 @@ def test_a_saved_preset_run_without_a_newer_field_reads_it_as_the_paper_s_too(tm
     monkeypatch.setitem(PRESETS, "authors", {**PRESETS["authors"], "spec_margin": 0.1})
     got = run_dir.read_config(tmp_path)
     assert (got.spec_margin, got.critic_input, got.steps, got.preset) == (0.0, "plant", 1234, "authors")
-    assert got.learning_starts == 10_000 and dict(got.env_options) == {"wrap_angle": True}
+    assert got.learning_starts == 10_000 and dict(got.env_options) == {}
 
 
 def _trials(sweep: str) -> list:
@@ -103,18 +104,20 @@ def _changed(config: TrainConfig, reference: TrainConfig) -> set[str]:
 
 
 def test_the_defaults_are_the_confirmed_combination() -> None:
-    """stlc's defaults train what examples/beyond_paper/confirm_pink.toml confirms (the authors'
+    """stlc's defaults train what examples/beyond_paper/confirm_horizon.toml confirms (the authors'
     preset and the winning switches), but for ``auto`` in place of the plant critic and the unmet
     shaping (the same on a τd-MDP that stlc builds) and the run's length."""
-    confirmed = _trials("confirm_pink.toml")[0].config
-    defaults = TrainConfig()
+    from stlc.training.envs import EnvFactory
+
+    confirmed = _trials("confirm_horizon.toml")[0].config
+    defaults = EnvFactory().resolved(TrainConfig())      # with the robot's own env options, as trials
     assert defaults.resolve_critic_input(privileged_dim=5).critic_input == confirmed.critic_input == "plant"
     assert (defaults.reward_shaping, confirmed.reward_shaping) == ("auto", "unmet")
     differ = {k for k in ALGORITHM if getattr(defaults, k) != getattr(confirmed, k)}
     assert differ == {"critic_input", "reward_shaping"}
     sizes = ("shaping_scale", "shaping_rho_scale", "shaping_and")   # run settings: a preset leaves them
     assert [getattr(defaults, k) for k in sizes] == [getattr(confirmed, k) for k in sizes]
-    assert defaults.steps == confirmed.steps
+    assert defaults.steps >= confirmed.steps
 
 
 def test_the_checks_run_the_confirmed_combination_but_for_their_one_change() -> None:

@@ -21,7 +21,8 @@ from stlc.config import TrainConfig, dump_toml, from_mapping
 from tests.paper_config import paper_config
 from stlc.errors import UsageError
 from stlc.sweep import sweep_file
-from stlc.training.envs import ROBOT_ID, EnvFactory, batch_factory, for_evaluation, plant_options
+from stlc import DEFAULT_ENV
+from stlc.training.envs import EnvFactory, batch_factory, for_evaluation
 from stlc.training.run_setup import check_env
 from tests.short_spec import SHORT_ROBOT_SPEC
 
@@ -189,29 +190,25 @@ def test_a_sweep_variant_merges_into_the_base_table(tmp_path: Path) -> None:
 def test_the_authors_preset_runs_on_another_plant_without_the_robot_s_options() -> None:
     cfg = from_mapping({"preset": "authors", "d_sc": 1, "d_ca": 1, "d_sc_max": 1, "d_ca_max": 1,
                         "reset_options": {"x_init": 0.1}})
-    assert plant_options("Pendulum-v1", cfg) == {} and plant_options(ROBOT_ID, cfg) == {"wrap_angle": True}
+    assert EnvFactory("Pendulum-v1").env_options(cfg) == {}
+    assert EnvFactory(DEFAULT_ENV).env_options(cfg) == {"wrap_angle": True}   # the robot's own
     check_env(EnvFactory("Pendulum-v1"), stlc.loads(PENDULUM_SPEC), cfg)   # no bad env_options
     batch = batch_factory(EnvFactory("Pendulum-v1"), stlc.loads(PENDULUM_SPEC), cfg)(2)
     batch.reset([0, 1])
     own = from_mapping({"preset": "authors", "env_options": {"g": 4.0}})
-    assert plant_options("Pendulum-v1", own) == {"g": 4.0}     # the user's own options stay
+    assert EnvFactory("Pendulum-v1").env_options(own) == {"g": 4.0}     # the user's own options stay
 
 
-def test_robot_options_among_stlc_s_defaults_reach_no_other_plant(monkeypatch) -> None:
-    """Should stlc's own defaults wrap the robot's heading, Pendulum-v1 must not get wrap_angle."""
-    import dataclasses
+def test_an_old_run_s_default_wrap_angle_is_not_passed_to_a_plant_that_lacks_it() -> None:
+    """Runs of other plants from before plants declared their options saved the robot's
+    ``wrap_angle = true`` (then stlc's default) in config.toml; they were never built with it."""
+    from stlc.training.plant_source import built_options
 
-    from stlc import config as config_module
-    from stlc.training import envs
-
-    robotic = dataclasses.make_dataclass(
-        "RoboticDefaults", [("env_options", dict, dataclasses.field(
-            default_factory=lambda: {"wrap_angle": True}))], bases=(TrainConfig,), frozen=True)
-    monkeypatch.setattr(envs, "TrainConfig", robotic)
-    monkeypatch.setattr(config_module, "TrainConfig", robotic)
-    cfg = robotic().replace(env_options={"wrap_angle": True, "g": 4.0})
-    assert plant_options("Pendulum-v1", cfg) == {"g": 4.0}
-    assert plant_options(ROBOT_ID, cfg) == {"wrap_angle": True, "g": 4.0}
+    cfg = paper_config(env_options={"wrap_angle": True, "g": 4.0}, d_sc=1, d_ca=1, d_sc_max=1, d_ca_max=1)
+    assert built_options("Pendulum-v1", cfg.env_options) == {"g": 4.0}
+    assert built_options(DEFAULT_ENV, cfg.env_options) == {"wrap_angle": True, "g": 4.0}
+    assert built_options("Pendulum-v1", {"wrap_angle": False}) == {"wrap_angle": False}   # not the old default
+    check_env(EnvFactory("Pendulum-v1"), stlc.loads(PENDULUM_SPEC), cfg)
 
 
 def test_a_list_valued_option_in_a_sweep_file_is_checked_like_any_other(tmp_path: Path) -> None:
