@@ -7,8 +7,9 @@ name the problem at ``file:line:col``, quote the line with a caret under the col
 and give a hint.  The detailed per-stage tests live in tests/syntax, tests/check,
 tests/compile, tests/env, tests/train and tests/cli; the comments point at them.
 
-The training rows (19-24) use a shrunken robot spec (T = 12, so an episode is 12
-steps) and 16-unit networks: each run takes well under a second.
+The training rows (19-25) use a shrunken robot spec (T = 12, so an episode is 12
+steps) and 16-unit networks: each run takes well under a second.  The plant rows (26-28)
+write a user's plant module into the current folder and name it with ``--env module:...``.
 """
 from __future__ import annotations
 
@@ -901,3 +902,270 @@ def test_row24_an_existing_output_folder_is_refused(capsys, tmp_path, trained):
     assert [p.name for p in checkpoint.list_steps(run)] == ["ckpt_12"]
     (tmp_path / "empty").mkdir()
     assert stlc_cli(capsys, "train", spec, "--out", tmp_path / "empty", *tiny(12))[0] == 0
+
+
+def test_row25_a_run_diverging_without_a_nan_says_so_once_and_keeps_the_sound_checkpoint(
+        capsys, tmp_path, monkeypatch):
+    # unit level: tests/training/test_divergence.py (thresholds, the committed runs never fire)
+    from stlc.sac.agent import SACAgent
+
+    spec, out = write_spec(tmp_path, SMALL_TEXT, "small.stl"), tmp_path / "run"
+    update, calls = SACAgent.update, {"n": 0}
+
+    def blowing_up(self: SACAgent, batch: Any, noise: Any = None) -> dict[str, torch.Tensor]:
+        stats = update(self, batch, noise)   # sound weights throughout: only the learner's numbers grow
+        calls["n"] += 1
+        if calls["n"] <= 26:
+            return stats
+        grow = 10.0 ** min(calls["n"] - 20, 12)   # 1e7 at once, then tenfold per update
+        return {**stats, "critic_loss": stats["critic_loss"] * grow, "q": stats["q"] - 1e3 * grow}
+
+    monkeypatch.setattr(SACAgent, "update", blowing_up)
+    code, _, err = stlc_cli(capsys, "train", spec, "--out", out, *tiny(60), "--set", "keep_checkpoints=1")
+    assert code == 0, err
+    assert err.count("training is diverging") == 1, err
+    found = re.search(r"warning: training is diverging at step (\d+), seed 0 \(critic loss, Q\): "
+                      r"critic loss \S+ at the first evaluation after learning started, (\S+) now; "
+                      r"α \S+, mean Q (\S+) against a bound of (\S+) \(\|r\| ≤ \S+ seen\); "
+                      r"no NaN yet, the run goes on", err)
+    assert found, err
+    step, sound = int(found[1]), int(found[1]) - 12
+    assert float(found[2]) > 1e6 and abs(float(found[3])) > 10 * float(found[4])
+    assert "usual causes: observations far from unit scale" in err and "--obs-scale" in err
+    assert "an episode or spec horizon shorter than the delay bound (this run: T = 12, delays up to 2)" in err
+    assert "the time left missing from the state" in err and 'this run has horizon_end = "truncate"' in err
+    assert f"the last sound checkpoint, ckpt_{sound}, is kept: stlc eval {out} --checkpoint {sound}" in err
+    # keep_checkpoints = 1 rotates every other checkpoint away; the sound one stays
+    assert [checkpoint.step_of(p) for p in checkpoint.list_steps(out)] == [sound, 60]
+    record = json.loads((out / "run.json").read_text())["diverging"]
+    assert record["step"] == step and record["sound_checkpoint"] == f"ckpt_{sound}"
+    assert "critic loss" in record["reasons"] and "Q" in record["reasons"]
+    monkeypatch.undo()
+    # stlc eval says so for a checkpoint from the divergence on, not for the sound one
+    code, out_text, err = stlc_cli(capsys, "eval", out, "--paths", "0")
+    assert code == 0 and "success rate" in out_text, err
+    assert err.strip() == f"note: this run was diverging from step {step} (critic loss, Q); " \
+                          f"ckpt_{sound} is from before it"
+    code, _, err = stlc_cli(capsys, "eval", out, "--checkpoint", sound, "--paths", "0")
+    assert code == 0 and "diverging" not in err, err
+
+
+# ============================================================================ your own plant
+# detailed: tests/cli/test_plant_import.py, tests/training/test_obs_scaling.py,
+# tests/training/test_margin_room.py, tests/check/test_normalize.py, tests/training/test_plant_interface.py
+
+PLANTS = '''
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+
+
+class Rover(gym.Env):
+    """A point in the plane, unbounded: its observation box is infinite."""
+
+    def __init__(self, speed=1.0):
+        self.observation_space = spaces.Box(-np.inf, np.inf, (2,), np.float64)
+        self.action_space = spaces.Box(-1.0, 1.0, (2,), np.float32)
+        self.speed = speed
+
+    def reset(self, *, seed=None, options=None):
+        super().reset(seed=seed)
+        self.x = self.np_random.uniform(0, 1, 2)
+        return self.x.copy(), {}
+
+    def step(self, u):
+        self.x = self.x + 0.1 * self.speed * np.clip(u, -1, 1)
+        return self.x.copy(), 0.0, False, False, {}
+
+
+class Line(gym.Env):
+    """A cart on a 5 m track (UNIT = 1: metres); LineKm is the same cart in km."""
+
+    UNIT = 1.0
+
+    def __init__(self):
+        self.observation_space = spaces.Box(0.0, 5.0 * self.UNIT, (1,), np.float64)
+        self.action_space = spaces.Box(-1.0, 1.0, (1,), np.float32)
+
+    def reset(self, *, seed=None, options=None):
+        super().reset(seed=seed)
+        self.x = self.np_random.uniform(0.0, 1.0, 1) * self.UNIT
+        return self.x.copy(), {}
+
+    def step(self, u):
+        self.x = np.clip(self.x + 0.5 * self.UNIT * np.clip(u, -1, 1), 0.0, 5.0 * self.UNIT)
+        return self.x.copy(), 0.0, False, False, {}
+
+
+class LineKm(Line):
+    UNIT = 1e-3
+
+
+class Far(Line):
+    UNIT = 4e3   # a 20,000 m track in metres: the box's scale is 1e4
+
+
+gym.register("ID", entry_point=Rover)
+'''
+OWN = ["--steps", "12", "--d-sc", "1", "--d-ca", "1", "--d-sc-max", "1", "--d-ca-max", "1",
+       "--set", "hidden=16", "--set", "batch_size=8", "--set", "eval_episodes=2",
+       "--set", "checkpoint_every=12", "--set", "threads=1", "--eval-every", "12"]
+ROVER_SPEC = "signal x, y\nspec G[0,6] F[0,3] (x >= 1 and x <= 3 and y <= 2)\n"
+
+
+@pytest.fixture
+def own_folder(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> tuple[Path, str, str]:
+    """The user's folder, the current one, with a plant module (a new name each time: imports are
+    cached) on neither sys.path nor PYTHONPATH; the module's name and the id it registers."""
+    monkeypatch.chdir(tmp_path)
+    monkeypatch.setattr(sys, "path", [p for p in sys.path if p not in ("", str(tmp_path))])
+    monkeypatch.delenv("PYTHONPATH", raising=False)
+    tag = hashlib.sha256(str(tmp_path).encode()).hexdigest()[:8]
+    module, env_id = f"row_plants_{tag}", f"Rover{tag}-v0"
+    (tmp_path / f"{module}.py").write_text(PLANTS.replace('"ID"', repr(env_id)))
+    (tmp_path / "rover.stl").write_text(ROVER_SPEC)
+    return tmp_path, module, env_id
+
+
+def one_line(err: str) -> str:
+    lines = err.strip().splitlines()
+    assert len(lines) == 1, err
+    return lines[0]
+
+
+def test_row26_a_plant_that_does_not_import_or_is_not_registered_is_one_line(capsys, own_folder):
+    folder, module, env_id = own_folder
+    forms = ("module:EnvId", "module:ClassName")
+    for env, expected in [("nosuchmod_row26:MyPlant-v0", ["no module named 'nosuchmod_row26'",
+                                                          "PYTHONPATH", "pip install -e", *forms]),
+                          ("MyPlant-v0", ["--env MyPlant-v0: no gymnasium env has this id",
+                                          "yourmodule:MyPlant-v0"]),
+                          (f"{module}:MyPlant-v0", [f"module {module!r} registers no env 'MyPlant-v0'"])]:
+        code, out, err = stlc_cli(capsys, "train", "rover.stl", "--env", env, "--out", "r", *OWN)
+        assert code == 2 and out == "", err
+        line = one_line(err)
+        assert all(e in line for e in expected), line
+        assert not (folder / "r").exists()
+    (folder / "sweep.toml").write_text('spec = "rover.stl"\nenv = "nosuchmod_row26:X-v0"\n[variants.a]\n')
+    code, _, err = stlc_cli(capsys, "sweep", "sweep.toml", "--out", "s", "--dry-run")
+    assert code == 2 and not (folder / "s").exists(), err
+    line = one_line(err)
+    assert "[variants.a]" in line and "no module named 'nosuchmod_row26'" in line and "PYTHONPATH" in line
+
+    # a run whose plant module is gone: eval and load_policy(...).make_env() say which, in one line
+    code, _, err = stlc_cli(capsys, "train", "rover.stl", "--env", f"{module}:{env_id}", "--out", "run", *OWN)
+    assert code == 0, err
+    (folder / f"{module}.py").unlink()
+    sys.modules.pop(module, None)
+    shutil.rmtree(folder / "__pycache__", ignore_errors=True)
+    code, out, err = stlc_cli(capsys, "eval", "run")
+    assert code == 2 and out == "", err
+    line = one_line(err)
+    assert f"no module named {module!r}" in line and "PYTHONPATH" in line and "pip install -e" in line
+    assert all(f in line for f in forms)
+    with pytest.raises(stlc.UsageError, match=f"no module named {module!r}") as raised:
+        stlc.load_policy(folder / "run").make_env()
+    assert "\n" not in str(raised.value)
+    # exporting needs no plant: the controller is the policy and the spec
+    code, _, err = stlc_cli(capsys, "export", "run", "-o", "controller.py")
+    assert code == 0 and (folder / "controller.py").is_file(), err
+
+
+def start_lines(err: str) -> list[str]:
+    return [line for line in err.splitlines() if "observations " in line and "--obs-scale" in line]
+
+
+def test_row27_an_infinite_box_or_a_far_scale_says_what_scaling_is_used_and_how_to_set_it(
+        capsys, own_folder):
+    folder, module, _ = own_folder
+    how = 'set it with --obs-scale "SHIFT;SCALE" (or none) or obs_scale in the config'
+    code, _, err = stlc_cli(capsys, "train", "rover.stl", "--env", f"{module}:Rover", "--out", "inf",
+                            *OWN, "--progress", "log")
+    assert code == 0, err
+    # the box is infinite: x from the spec's constants 1 and 3, y from its one constant 2
+    assert start_lines(err) == [
+        "observations scaled as (x − shift)/scale: x: shift 2, scale 1; y: shift 2, scale 1 (derived: "
+        "x from the spec's constants, y from the spec (one constant)); " + how], err
+    info = json.loads((folder / "inf" / "run.json").read_text())
+    assert info["obs_scale"] == [[2.0, 2.0], [1.0, 1.0]] and info["obs_scale_from"].startswith("derived")
+    # what the line says to do works
+    code, _, err = stlc_cli(capsys, "train", "rover.stl", "--env", f"{module}:Rover", "--out", "given",
+                            *OWN, "--progress", "log", "--obs-scale", "0;10")
+    assert code == 0 and start_lines(err) == [
+        "observations scaled as (x − shift)/scale: x: shift 0, scale 10; y: shift 0, scale 10 "
+        "(given (obs_scale)); " + how], err
+    code, _, err = stlc_cli(capsys, "train", "rover.stl", "--env", f"{module}:Rover", "--out", "none",
+                            *OWN, "--progress", "log", "--obs-scale", "none")
+    assert code == 0 and start_lines(err) == ["observations unscaled (obs_scale: given (obs_scale)); " + how]
+    # a scale far from 1 (a 20 km track in metres) is a warning on the same line
+    (folder / "far.stl").write_text("signal x\nspec G[0,6] F[0,3] x >= 15000\n")
+    code, _, err = stlc_cli(capsys, "train", "far.stl", "--env", f"{module}:Far", "--out", "far",
+                            *OWN, "--progress", "log")
+    assert code == 0, err
+    (line,) = start_lines(err)
+    assert line.startswith("warning: the scale of x is far from 1, so the agent's inputs are tiny or huge")
+    assert "x: shift 1e+04, scale 1e+04 (derived: x from the observation box)" in line and line.endswith(how)
+
+
+LINE_SPEC = "signal x\nspec G[0,6] F[0,3] (x >= {lo} and x <= {hi})\n"
+
+
+def _line_run(plant: Any, spec: Any, config: Any, actions: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The agent's observations and rewards along one episode of ``actions`` (fixed delays)."""
+    from stlc.training import spec_units
+    from stlc.training.envs import wrap
+
+    config = spec_units.resolve(config, plant, spec)
+    box = plant.observation_space
+    env = wrap(plant, spec, config, ((box.high + box.low) / 2, (box.high - box.low) / 2))
+    obs, _ = env.reset(seed=3)
+    seen, rewards = [obs], []
+    for u in actions:
+        obs, reward, terminated, truncated, _ = env.step(u)
+        seen.append(obs), rewards.append(reward)
+        if terminated or truncated:
+            break
+    env.close()
+    return np.array(seen), np.array(rewards)
+
+
+def test_row28_a_spec_in_other_units_gets_margins_and_shaping_that_mean_the_same(capsys, own_folder):
+    # detailed: tests/check/test_normalize.py, tests/training/test_margin_room.py
+    from stlc.config import TrainConfig
+    from stlc.training.margin_room import room_warning
+
+    folder, module, _ = own_folder
+    sys.path.insert(0, str(folder))
+    plants = importlib.import_module(module)
+    metres = stlc.loads(LINE_SPEC.format(lo=2.5, hi=3.75))
+    km = stlc.loads(LINE_SPEC.format(lo=0.0025, hi=0.00375))
+    actions = np.array([[1.0]] * 5 + [[0.2], [-1.0], [-1.0], [1.0], [1.0]], dtype=np.float32)  # in, out
+    config = TrainConfig(d_sc=1, d_ca=1, d_sc_max=1, d_ca_max=1)   # spec_units = "auto", shaped
+    assert config.spec_margin > 0 and config.reward_shaping != "none"
+    obs_m, rew_m = _line_run(plants.Line(), metres, config, actions)
+    obs_km, rew_km = _line_run(plants.LineKm(), km, config, actions)
+    # the same cart, in metres and in km: the agent sees the same flags and gets the same reward
+    np.testing.assert_allclose(obs_km, obs_m, rtol=1e-5, atol=1e-6)
+    np.testing.assert_allclose(rew_km, rew_m, rtol=1e-5, atol=1e-6)   # float32 robustness
+    assert len(rew_m) == metres.horizon and np.ptp(rew_m) > 0
+    # in the spec's own units the margin (0.02) is 2 cm of one and 20 m of the other
+    raw = config.replace(spec_units="none")
+    obs_m, rew_m = _line_run(plants.Line(), metres, raw, actions)
+    obs_km, rew_km = _line_run(plants.LineKm(), km, raw, actions)
+    assert not np.allclose(rew_km, rew_m)
+    assert room_warning(metres, raw, plants.Line().observation_space) is None
+    assert "x >= 0.0025 → x >= 0.0225 (x ∈ [0, 0.005])" in (
+        room_warning(km, raw, plants.LineKm().observation_space) or "")
+
+    # at the start of a run: what the margins are measured against, and a predicate left no room
+    (folder / "km.stl").write_text("signal x\nspec G[0,6] (F[0,3] x >= 0.00499 and F[0,3] x <= 0.0025)\n")
+    code, _, err = stlc_cli(capsys, "train", "km.stl", "--env", f"{module}:LineKm", "--out", "km",
+                            *OWN, "--progress", "log")
+    assert code == 0, err
+    assert "spec_margin = 0.02 and shaping_rho_scale = 0.4 are fractions of each predicate's span " \
+           "over x ∈ [0, 0.005] (spec_units; --set spec_units=none for the spec's own units)" in err
+    crowded = [line for line in err.splitlines() if "leaves no room" in line]
+    assert len(crowded) == 1 and "a fraction of each predicate's span (spec_units)" in crowded[0], err
+    assert "for: x >= 0.00499 → x >= 0.00509 (x ∈ [0, 0.005]);" in crowded[0]   # 2 % of 0.005 km
+    assert "x <= 0.0025 →" not in crowded[0]                                     # room to spare
+    assert "--set spec_margin=0" in crowded[0]

@@ -52,7 +52,9 @@ def robustness_summary(rho: np.ndarray) -> dict[str, Any]:
 
 def run(args: argparse.Namespace) -> int:
     from stlc.errors import UsageError
+    from stlc.training.divergence import eval_note
     from stlc.training.evaluate import evaluate_run
+    from stlc.training.run_dir import read_run_json
 
     if args.episodes is not None and args.episodes <= 0:
         raise UsageError(f"--episodes must be > 0, got {args.episodes}")
@@ -79,6 +81,9 @@ def run(args: argparse.Namespace) -> int:
     (out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n", encoding="utf-8")
     _figures(ev, args, out)
     _print(summary, ev.seeds, out)
+    note = eval_note(read_run_json(Path(args.run)), ev.step)   # a run recorded diverging
+    if note is not None:
+        print(note, file=sys.stderr)
     if why is not None and why.lines():
         print("\n".join(why.lines()), file=sys.stdout)
     if args.gif:

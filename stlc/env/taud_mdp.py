@@ -1,11 +1,12 @@
 """The τd-MDP of Ikemoto & Ushio (Definition 1, Algorithm 1) as a gymnasium wrapper for any plant.
 
-    >>> import gymnasium, stlc.env
-    >>> text = "signal x, y, theta\\nspec G[0,20] (F[0,4] x >= 4 and F[0,4] y >= 4)"
-    >>> env = TauDMDP(gymnasium.make("stlc/TwoWheeledRobot-v0"), text,
+    >>> import gymnasium
+    >>> text = ("signal cos_th, sin_th, omega\\n"
+    ...         "spec G[0,20] (F[0,4] cos_th >= 0.9 and F[0,4] abs(omega) <= 1)")
+    >>> env = TauDMDP(gymnasium.make("Pendulum-v1"), text,
     ...               d_sc=(0, 2), d_ca=(0, 3), d_sc_max=2, d_ca_max=3)
-    >>> env.observation_space.shape     # ẑ: n_x + M + d·n_u = 3 + 2 + 5·2
-    (15,)
+    >>> env.observation_space.shape     # ẑ: n_x + M + d·n_u = 3 + 2 + 5·1
+    (10,)
     >>> obs, info = env.reset(seed=0)
     >>> obs, reward, terminated, truncated, info = env.step(env.action_space.sample())
 """

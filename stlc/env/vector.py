@@ -56,12 +56,26 @@ class TauDMDPVectorEnv(VectorEnv):
 
     ``copy=False`` returns the internal observation buffer, overwritten by the next call.
 
-    >>> from stlc.env.robot import TwoWheeledRobotBatch
-    >>> text = "signal x, y, theta\\nspec G[0,20] (F[0,4] x >= 4 and F[0,4] y >= 4)"
-    >>> envs = TauDMDPVectorEnv(TwoWheeledRobotBatch(16), text, d_sc=2, d_ca=3, d_sc_max=2, d_ca_max=3)
+    A :class:`BatchedPlant` is N plants as arrays; here N points in the plane moved by their
+    velocity inputs:
+
+    >>> from gymnasium import spaces
+    >>> class Points:
+    ...     observation_space = spaces.Box(-np.inf, np.inf, (2,))
+    ...     action_space = spaces.Box(-1.0, 1.0, (2,))
+    ...     def __init__(self, num_envs):
+    ...         self.num_envs, self.x = num_envs, np.zeros((num_envs, 2))
+    ...     def reset(self, seed=None):
+    ...         self.x[:] = 0.0                     # seed: one per plant (unused here)
+    ...         return self.x.copy()
+    ...     def step(self, u):
+    ...         self.x += 0.1 * u
+    ...         return self.x.copy()
+    >>> text = "signal x, y\\nspec G[0,20] (F[0,4] x >= 1 and F[0,4] y >= 1)"
+    >>> envs = TauDMDPVectorEnv(Points(16), text, d_sc=2, d_ca=3, d_sc_max=2, d_ca_max=3)
     >>> obs, info = envs.reset(seed=0)
-    >>> obs.shape, info["d_sc"][:3].tolist()
-    ((16, 15), [2, 2, 2])
+    >>> obs.shape, info["d_sc"][:3].tolist()    # ẑ: n_x + M + d·n_u = 2 + 2 + 5·2
+    ((16, 14), [2, 2, 2])
     """
 
     def __init__(self, plant: BatchedPlant, spec: Any, d_sc: Any, d_ca: Any, d_sc_max: int,

@@ -16,6 +16,8 @@ from typing import Any, Callable, Mapping, Sequence
 
 import numpy as np
 
+from stlc.training.obs_scaling import HOW_TO_SET
+
 CRITIC_GROWTH = 1e3
 """Critic loss at this many times its first value after learning starts, and above the squared
 return bound, is divergence: the 180 committed curves (examples/*/results) grow 82× at most,
@@ -28,8 +30,8 @@ Q_FACTOR = 10.0
 divergence: the soft return SAC learns, with the largest reward seen in training and the largest
 entropy bonus seen at an evaluation (Q still holds an early α's bonus after α has fallen)."""
 
-OBS_SCALE_HINT = "give the plant an obs_scale = (shift, scale), so that the state is near unit size"
-"""How a user scales a plant's observations (one place, for when the CLI grows a flag for it)."""
+OBS_SCALE_HINT = f"the run's start names the scaling it uses; {HOW_TO_SET}"
+"""How a user scales a plant's observations (:mod:`stlc.training.obs_scaling` says it once)."""
 
 
 @dataclass(frozen=True)

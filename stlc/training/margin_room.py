@@ -86,10 +86,10 @@ def room_warning(spec: Any, cfg: Any, box: Any) -> str | None:
     """The line a run prints at its start when its margin leaves a predicate no room (else None)."""
     if not cfg.spec_margin:
         return None
+    from stlc.training.spec_units import margin_of
+
     ranges = cfg.signal_ranges()
-    margin_of = None if ranges is None else (
-        lambda predicate: cfg.spec_margin * _span(spec.predicate_span(predicate, ranges)))
-    crowded = predicates_without_room(spec, cfg.spec_margin, box, margin_of=margin_of)
+    crowded = predicates_without_room(spec, cfg.spec_margin, box, margin_of=margin_of(spec, cfg))
     if not crowded:
         return None
     lost = ("the half of the reward for room (spec_margin_mode = \"bonus\")" if cfg.spec_margin_mode == "bonus"
@@ -101,7 +101,3 @@ def room_warning(spec: Any, cfg: Any, box: Any) -> str | None:
             f"plant's observation space for: {listed}; the tightened predicate never holds, so {lost} "
             f"is out of reach. Set a smaller spec_margin, or 0 (--set spec_margin=0)")
 
-
-def _span(value: float) -> float:
-    """A predicate's span as :func:`stlc.check.normalize.normalize` uses it (1 where it has none)."""
-    return value if value > 0 and value < float("inf") else 1.0

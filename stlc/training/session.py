@@ -37,12 +37,21 @@ def agent_spec_line(spec: Any, cfg: Any) -> str:
     """What the agent learns when the margins tighten the spec (printed at the start of a run)."""
     from stlc.syntax.printer import printed
 
-    tight = cfg.agent_spec(spec)
+    from stlc.training.spec_units import tightened_as_written
+
     how = ("beside the spec (half the reward for each; flags of both)" if cfg.spec_margin_mode == "bonus"
            else "instead of the spec")
-    return (f"the agent learns the spec with spec_margin = {cfg.spec_margin}, spec_time_margin = "
-            f"{cfg.spec_time_margin} {how}: {printed(tight.checked.formula)}; success is judged on the "
-            "spec as written")
+    units = " of each predicate's span" if cfg.signal_ranges() is not None else ""
+    return (f"the agent learns the spec tightened by spec_margin = {cfg.spec_margin}{units}, spec_time_margin = "
+            f"{cfg.spec_time_margin} {how}: {_rounded(printed(tightened_as_written(spec, cfg)))}; success is judged "
+            "on the spec as written")
+
+
+def _rounded(text: str) -> str:
+    """Computed constants to 12 significant digits in a message (3.72, not 3.7199999999999998)."""
+    import re
+
+    return re.sub(r"\d+\.\d{13,}", lambda m: format(float(m.group()), ".12g"), text)
 
 
 def shaping_line(cfg: Any) -> str:

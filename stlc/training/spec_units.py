@@ -13,7 +13,7 @@ config.toml, so evaluation and export rebuild the same agent spec without the pl
 """
 from __future__ import annotations
 
-from typing import Any, Mapping
+from typing import Any, Callable, Mapping
 
 import numpy as np
 
@@ -70,6 +70,27 @@ def resolve(config: Any, plant: Any, spec: Any) -> Any:
     if config.spec_units != "auto":
         return config
     return config.replace(spec_units=signal_ranges(plant, spec, config.reset_options))
+
+
+def margin_of(spec: Any, config: Any) -> Callable[[Any], float]:
+    """Each predicate's margin in the spec's own units: ``spec_margin`` × its span (or the margin
+    itself in raw units), as the normalized spec's tightening asks for it."""
+    ranges = config.signal_ranges()
+    if ranges is None:
+        return lambda predicate: config.spec_margin
+
+    def margin(predicate: Any) -> float:
+        span = spec.predicate_span(predicate, ranges)
+        return config.spec_margin * (span if 0 < span < float("inf") else 1.0)   # normalize's rule
+
+    return margin
+
+
+def tightened_as_written(spec: Any, config: Any) -> Any:
+    """The formula the agent's margins ask for, in the spec's own units (for messages)."""
+    from stlc.check.tighten import tighten_each, tighten_time
+
+    return tighten_each(tighten_time(spec.checked, config.spec_time_margin).formula, margin_of(spec, config))
 
 
 def describe(spec: Any, config: Any) -> str | None:

@@ -140,16 +140,25 @@ def test_a_resumed_sweep_sees_no_change_in_the_old_trials_plants_or_scaling() ->
 
 
 def test_no_generic_module_names_the_robot() -> None:
-    """Outside the robot's module and the env registry only doctest examples may use it."""
+    """Only the robot's module and the env registry name it, docstring examples included (those of
+    the generic wrappers run on a generic plant: the next test)."""
     allowed = {"stlc/env/robot.py", "stlc/__init__.py", "stlc/env/__init__.py"}
     hits = []
     for path in sorted((ROOT / "stlc").rglob("*.py")):
         name = path.relative_to(ROOT).as_posix()
         for number, line in enumerate(path.read_text(encoding="utf-8").splitlines(), 1):
-            if name not in allowed and re.search(r"TwoWheeledRobot|ROBOT_ID|ROBOT_SHIFT", line) \
-                    and not line.lstrip().startswith((">>>", "...")):
+            if name not in allowed and re.search(r"TwoWheeledRobot|ROBOT_ID|ROBOT_SHIFT", line):
                 hits.append(f"{name}:{number}: {line.strip()}")
     assert not hits, "\n".join(hits)
+
+
+@pytest.mark.parametrize("module", ["stlc.env.taud_mdp", "stlc.env.vector"])
+def test_the_wrappers_examples_run_on_a_generic_plant(module: str) -> None:
+    import doctest
+    import importlib
+
+    result = doctest.testmod(importlib.import_module(module), optionflags=doctest.ELLIPSIS)
+    assert result.attempted > 0 and result.failed == 0
 
 
 def test_the_paper_config_keeps_the_plant_s_scaling() -> None:

@@ -157,13 +157,13 @@ def test_a_run_with_margins_says_what_the_agent_learns(tmp_path: Path, capsys: p
     cfg = CFG.replace(steps=24, spec_margin=0.25, spec_time_margin=1)
     train(EnvFactory(), stlc.loads(SPEC), cfg, tmp_path / "r", seeds=[0], progress="log")
     err = capsys.readouterr().err
-    assert ("the agent learns the spec with spec_margin = 0.25, spec_time_margin = 1 instead of the spec: "
-            "G[0,10] (F[1,2]") in err
+    assert ("the agent learns the spec tightened by spec_margin = 0.25, spec_time_margin = 1 instead of the "
+            "spec: G[0,10] (F[1,2]") in err
     assert "success is judged on the spec as written" in err
     train(EnvFactory(), stlc.loads(SPEC), cfg.replace(spec_margin_mode="bonus"), tmp_path / "b", seeds=[0],
           progress="log")
     assert ("spec_time_margin = 1 beside the spec (half the reward for each; flags of both): G[0,10] "
-            "(F[0,2]") in capsys.readouterr().err
+            "(F[1,2]") in capsys.readouterr().err
     train(EnvFactory(), stlc.loads(SPEC), cfg, tmp_path / "quiet", seeds=[0], progress="none")
     assert "the agent learns" not in capsys.readouterr().err
 
