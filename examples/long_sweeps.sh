@@ -59,7 +59,7 @@ sweep_table=(
   "beyond_paper/floor_nstep.toml       floor_nstep beyond_paper/results"
   "beyond_paper/pink.toml              pink     beyond_paper/results"
   "beyond_paper/confirm_pink.toml      confirm_pink beyond_paper/results"
-  "beyond_paper/confirm_horizon.toml   confirm_horizon beyond_paper/results"
+  "beyond_paper/horizon_terminal.toml  horizon_terminal beyond_paper/results"
 )
 files=() dirs=() results=()   # the table's columns, index by index
 for entry in "${sweep_table[@]}"; do

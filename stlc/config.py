@@ -190,12 +190,16 @@ class TrainConfig:
     """``fixed``: the delays are d_sc and d_ca (the paper).  ``episode``: drawn uniformly from
     [0, d_sc_max] and [0, d_ca_max] at each reset.  ``step``: redrawn at every decision from those
     ranges, packets that arrive out of order handled by the newest-packet rule (stlc.env.delays)."""
-    horizon_end: str = "terminal"
-    """What the step that reaches the spec's horizon T is.  ``terminal`` (stlc): the spec is decided
-    there and nothing after it is rewarded, so the last transition is not bootstrapped.
-    ``truncate`` (the paper, the authors' code): a time limit, bootstrapped from a state no
-    transition starts from — on a spec of horizon 10–25 that is a tenth of the buffer and the
-    critic diverges (docs/DESIGN.md, "The spec's horizon")."""
+    horizon_end: str = "auto"
+    """What the step that reaches the spec's horizon T is.  ``terminal``: the spec is decided there
+    and nothing after it is rewarded, so the last transition is not bootstrapped.  ``truncate``
+    (the paper, the authors' code): a time limit, bootstrapped as if the task went on.  ``auto``
+    (stlc): ``terminal`` where T ≤ 1/(1 − γ) (100 steps at γ = 0.99: the end lies within the
+    discount horizon, so it shapes every state's value, and a truncation bootstraps a tenth of the
+    buffer from states no row starts from: on a double integrator, T = 15, the critic diverged),
+    ``truncate`` beyond (the paper's discounted view, confirmed on its T = 999 task, where a
+    termination without the time in the state raised the critic loss 70× and delayed learning;
+    docs/DESIGN.md, "The spec's horizon")."""
     time_left: bool = False
     """Append the fraction of the episode left, (T − k)/T, to the agent's state (and the plant
     critic's), which makes a terminal horizon Markov (Pardo et al. 2018).  Off by default: on a
@@ -261,6 +265,13 @@ class TrainConfig:
         ``unmet`` (also what ``auto`` is there), or None for the bare R_z."""
         return {"none": None, "robustness": "window"}.get(self.reward_shaping, "unmet")
 
+    def horizon_end_for(self, horizon: int) -> str:
+        """``horizon_end`` made definite for a spec of horizon T (``auto``: see the field)."""
+        if self.horizon_end != "auto":
+            return self.horizon_end
+        within = horizon * (1.0 - self.gamma) <= 1.0 + 1e-9    # T ≤ 1/(1 − γ), 1 − 0.99 rounded up
+        return "terminal" if within else "truncate"
+
     def signal_ranges(self) -> Any:
         """The resolved ``spec_units`` as the τd-MDP takes them: (low, high) per signal, or None for
         the spec's own units (``none``; ``auto`` before a run has resolved it, which
@@ -325,7 +336,7 @@ both run the same update) and the shaping's sizes (inert while a preset's ``rewa
 _CHOICES = {"update_order": ("joint", "sequential"), "alpha_loss": ("alpha", "log_alpha"),
             "delay_model": ("fixed", "episode", "step"), "reward_shaping": ("none", "robustness", "unmet", "auto"), "shaping_and": ("min", "sum"),
             "learner": ("fast", "plain"), "critic_input": ("observation", "plant", "auto"),
-            "spec_margin_mode": ("replace", "bonus"), "horizon_end": ("truncate", "terminal")}
+            "spec_margin_mode": ("replace", "bonus"), "horizon_end": ("truncate", "terminal", "auto")}
 
 
 _POSITIVE_INT = ("steps", "hidden", "buffer_size", "batch_size", "updates_per_step", "policy_delay", "n_step",

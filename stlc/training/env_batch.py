@@ -176,9 +176,10 @@ class VectorEnvs:
     def of_plant(cls, make_batched: Callable[[], Any], spec: Any, config: Any, obs_scale: Any,
                  shaping: Any = None, privileged: bool = False) -> "VectorEnvs":
         """Over the batched plant ``make_batched()`` builds (a plant's ``stlc_batched(n, ...)``)."""
+        from stlc.env.engine import as_compiled_spec
         from stlc.env.vector import TauDMDPVectorEnv
 
-        delays = config.delays()
+        delays, spec = config.delays(), as_compiled_spec(spec)
         vec = TauDMDPVectorEnv(make_batched(), spec, delays["d_sc"],
                                delays["d_ca"], config.d_sc_max, config.d_ca_max,
                                delay_model=delays["delay_model"], preprocess=config.preprocess,
@@ -187,7 +188,7 @@ class VectorEnvs:
                                privileged=privileged, spec_margin=config.spec_margin,
                                spec_time_margin=config.spec_time_margin,
                                spec_margin_mode=config.spec_margin_mode,
-                               horizon_end=config.horizon_end, time_left=config.time_left,
+                               horizon_end=config.horizon_end_for(spec.horizon), time_left=config.time_left,
                                signal_ranges=config.signal_ranges())
         return cls(vec, config.reset_options)
 
@@ -244,3 +245,4 @@ def episode_seed(seed: int, stream: int, episode: int) -> int:
 
 
 TRAIN_STREAM, EVAL_STREAM, ACTION_STREAM = 1, 2, 3
+

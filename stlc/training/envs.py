@@ -141,7 +141,7 @@ def wrap(plant: Any, spec: Any, config: TrainConfig, obs_scale: Any) -> Any:
                    beta=config.beta, obs_scale=obs_scale, shaping=shaping_of(config),
                    privileged=config.wants_privileged(), spec_margin=config.spec_margin,
                    spec_time_margin=config.spec_time_margin, spec_margin_mode=config.spec_margin_mode,
-                   horizon_end=config.horizon_end, time_left=config.time_left,
+                   horizon_end=config.horizon_end_for(_horizon(spec)), time_left=config.time_left,
                    signal_ranges=config.signal_ranges())
 
 
@@ -221,3 +221,10 @@ def seed_list(seeds: Sequence[int]) -> list[int]:
     if not out or len(set(out)) != len(out) or min(out) < 0:
         raise UsageError(f"seeds must be distinct non-negative integers, got {out}")
     return out
+
+
+def _horizon(spec: Any) -> int:
+    """T = hrz(Φ) of a compiled spec, or of one given as a path or text."""
+    from stlc.env.engine import as_compiled_spec
+
+    return int(as_compiled_spec(spec).horizon)

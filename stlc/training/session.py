@@ -54,6 +54,16 @@ def _rounded(text: str) -> str:
     return re.sub(r"\d+\.\d{13,}", lambda m: format(float(m.group()), ".12g"), text)
 
 
+def horizon_line(horizon: int, cfg: Any) -> str:
+    """How ``horizon_end = "auto"`` ends this spec's episodes (printed at the start of a run)."""
+    end = cfg.horizon_end_for(horizon)
+    limit = 1.0 / (1.0 - cfg.gamma)
+    how = ("≤ 1/(1 − γ) = {:g}: an episode ends there as a termination (nothing after T is rewarded)"
+           if end == "terminal" else "> 1/(1 − γ) = {:g}: an episode ends there as a time limit, "
+           "bootstrapped (the paper's)").format(limit)
+    return f"the spec's horizon T = {horizon} {how}; horizon_end = auto, set it to terminal or truncate"
+
+
 def shaping_line(cfg: Any) -> str:
     """How the training reward is shaped (printed at the start of a run; evaluation is unshaped)."""
     named = "auto → unmet" if cfg.reward_shaping == "auto" else cfg.reward_shaping
@@ -251,6 +261,8 @@ class Session:
             crowded = room_warning(self.spec, cfg, box) if box is not None else None
             if crowded:
                 rep.message(crowded)
+        if rep.mode != "none" and self.spec is not None and cfg.horizon_end == "auto":
+            rep.message(horizon_line(int(self.spec.horizon), cfg))
         if rep.mode != "none" and st.step < cfg.learning_starts:
             rep.message(f"the first {cfg.learning_starts:,} steps are random warm-up (learning_starts): "
                         + ("nothing is learned in this run's " if cfg.steps <= cfg.learning_starts

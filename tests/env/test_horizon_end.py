@@ -83,3 +83,14 @@ def test_shaping_counts_the_end_as_absorbing():
         if term or trunc:
             break
     assert total == pytest.approx(spec_total - phi0[0])
+
+
+def test_auto_ends_within_the_discount_horizon_as_a_termination():
+    from stlc.config import TrainConfig, preset
+
+    cfg = TrainConfig()
+    assert cfg.horizon_end == "auto"
+    assert [cfg.horizon_end_for(t) for t in (15, 100, 101, 999)] == ["terminal", "terminal", "truncate", "truncate"]
+    assert TrainConfig(gamma=0.9).horizon_end_for(11) == "truncate"
+    assert TrainConfig(horizon_end="terminal").horizon_end_for(999) == "terminal"
+    assert preset("paper").horizon_end_for(15) == preset("authors").horizon_end_for(15) == "truncate"

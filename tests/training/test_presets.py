@@ -17,7 +17,7 @@ ALGORITHM = {f.name for f in dataclasses.fields(TrainConfig)} - RUN_SETTINGS
 def test_every_algorithm_field_is_pinned_by_the_paper_preset() -> None:
     """A new switch must be given its paper value here, or changing its default would change
     the paper preset."""
-    assert RUN_SETTINGS <= {f.name for f in dataclasses.fields(TrainConfig)}
+    assert {f.name for f in dataclasses.fields(TrainConfig)} >= RUN_SETTINGS
     assert set(PRESETS["paper"]) == ALGORITHM == set(OTHER_DEFAULTS)
 
 
@@ -104,20 +104,27 @@ def _changed(config: TrainConfig, reference: TrainConfig) -> set[str]:
 
 
 def test_the_defaults_are_the_confirmed_combination() -> None:
-    """stlc's defaults train what examples/beyond_paper/confirm_horizon.toml confirms (the authors'
-    preset and the winning switches), but for ``auto`` in place of the plant critic and the unmet
-    shaping (the same on a τd-MDP that stlc builds) and the run's length."""
+    """stlc's defaults train what examples/beyond_paper/confirm_pink.toml confirms (the authors'
+    preset and the winning switches), but for the ``auto`` choices — the plant critic and the unmet
+    shaping where stlc builds the τd-MDP, the plant's declared scaling, the paper's truncated horizon
+    for T = 999, the margins in spans — which are the same on the robot (bit for bit:
+    test_robot_defaults_unchanged.py)."""
     from stlc.training.envs import EnvFactory
 
-    confirmed = _trials("confirm_horizon.toml")[0].config
+    confirmed = _trials("confirm_pink.toml")[0].config
     defaults = EnvFactory().resolved(TrainConfig())      # with the robot's own env options, as trials
     assert defaults.resolve_critic_input(privileged_dim=5).critic_input == confirmed.critic_input == "plant"
     assert (defaults.reward_shaping, confirmed.reward_shaping) == ("auto", "unmet")
+    assert (defaults.obs_scale, confirmed.obs_scale) == ("auto", "plant")
+    assert (defaults.horizon_end_for(999), confirmed.horizon_end) == ("truncate", "truncate")
+    # the margins in spans: 2 % and 0.4 of the robot's 5 m arena are confirm_pink's 0.1 m and 2 m
+    assert (defaults.spec_units, confirmed.spec_units) == ("auto", "none")
+    assert (defaults.spec_margin * 5, defaults.shaping_rho_scale * 5) == (confirmed.spec_margin, 2.0)
     differ = {k for k in ALGORITHM if getattr(defaults, k) != getattr(confirmed, k)}
-    assert differ == {"critic_input", "reward_shaping"}
-    sizes = ("shaping_scale", "shaping_rho_scale", "shaping_and")   # run settings: a preset leaves them
+    assert differ == {"critic_input", "reward_shaping", "obs_scale", "horizon_end", "spec_units", "spec_margin"}
+    sizes = ("shaping_scale", "shaping_and")   # run settings: a preset leaves them
     assert [getattr(defaults, k) for k in sizes] == [getattr(confirmed, k) for k in sizes]
-    assert defaults.steps >= confirmed.steps
+    assert defaults.steps == confirmed.steps
 
 
 def test_the_checks_run_the_confirmed_combination_but_for_their_one_change() -> None:
@@ -139,8 +146,8 @@ def test_the_checks_run_the_confirmed_combination_but_for_their_one_change() -> 
                                             ("confirm_pink.toml", {"confirm_pink": {"n_step", "noise_beta"}})])
 def test_the_screens_of_one_change_are_the_confirmed_combination_but_for_it(sweep: str, changes: dict) -> None:
     """floor.toml and rescue.toml screen one change each to the defaults, confirm_nstep.toml confirms
-    one, floor_nstep.toml and pink.toml add one to it, confirm_pink.toml confirms that: each arm is confirm_bonus.toml's trial but for those
-    settings (and its seeds and length)."""
+    one, floor_nstep.toml and pink.toml add one to it, confirm_pink.toml confirms that: each arm is
+    confirm_bonus.toml's trial but for those settings (and its seeds and length)."""
     confirmed = _trials("confirm_bonus.toml")[0].config
     got: dict = {}
     for trial in _trials(sweep):
