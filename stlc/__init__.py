@@ -40,7 +40,10 @@ _LAZY = {
 }
 
 #: gymnasium id -> entry point; a string entry point imports no env code until ``make``
-ENVS = {"stlc/TwoWheeledRobot-v0": "stlc.env.robot:TwoWheeledRobot"}
+ENVS = {"stlc/TwoWheeledRobot-v0": "stlc.env.robot:TwoWheeledRobot",
+        "stlc/Rover-v0": "stlc.env.bench_plants:Rover",
+        "stlc/DoubleIntegrator-v0": "stlc.env.bench_plants:DoubleIntegrator",
+        "stlc/ContinuousCartPole-v0": "stlc.env.bench_plants:ContinuousCartPole"}
 #: the plant ``stlc train`` uses when no ``--env`` is given: the paper's robot
 DEFAULT_ENV = "stlc/TwoWheeledRobot-v0"
 
