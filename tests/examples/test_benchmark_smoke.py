@@ -72,3 +72,12 @@ def test_stlc_trains_on_the_task(name: str, tmp_path: Path) -> None:
     rows = run.progress()
     assert rows and int(rows[-1]["step"]) == 300
     assert 0.0 <= float(rows[-1]["success_rate"]) <= 1.0
+
+
+def test_the_sweep_file_is_generated_from_the_task_list() -> None:
+    """bench.toml is make_sweep.py's output for tasks.toml as committed (a task added joins every method)."""
+    from tests.examples.example_scripts import load_example
+
+    make = load_example("examples/benchmark/make_sweep.py")
+    assert make.SWEEP.read_text(encoding="utf-8") == make.sweep_text(make.load_tasks()), \
+        "examples/benchmark/bench.toml is stale: run python examples/benchmark/make_sweep.py"
