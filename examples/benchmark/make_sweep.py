@@ -18,9 +18,9 @@ from typing import Any
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-from tasks import HERE, Task, load_tasks  # noqa: E402
+from tasks import HERE, Task, load_tasks
 
-from stlc.config import toml_text  # noqa: E402
+from stlc.config import toml_text
 
 SWEEP = HERE / "bench.toml"
 METHODS: dict[str, tuple[dict[str, Any], str]] = {

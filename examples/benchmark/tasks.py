@@ -65,12 +65,16 @@ class Task:
     def make_env(self, **overrides: Any) -> Any:
         """The τd-MDP env of one evaluation episode, built as ``stlc eval`` builds it."""
         from stlc.config import from_mapping
+        from stlc.training import spec_units
         from stlc.training.envs import EnvFactory, for_evaluation, wrap
         from stlc.training.run_setup import load_spec
 
         spec = load_spec(self.spec)[0]
         config = for_evaluation(from_mapping(self.config(**overrides)))
         factory = EnvFactory(self.env)
+        units = factory.make_plant(factory.env_options(config))   # a plant of its own, as a run measures
+        config = spec_units.resolve(config, units, spec)          # its signals' ranges (spec_units)
+        units.close()
         plant = factory.make_plant(factory.env_options(config))
         return wrap(plant, spec, config, factory.resolved_obs_scale(spec, config, plant)[0])
 
