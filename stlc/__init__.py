@@ -47,7 +47,7 @@ ENVS = {"stlc/TwoWheeledRobot-v0": "stlc.env.robot:TwoWheeledRobot",
 #: the plant ``stlc train`` uses when no ``--env`` is given: the paper's robot
 DEFAULT_ENV = "stlc/TwoWheeledRobot-v0"
 
-__all__ = sorted(_LAZY) + ["DEFAULT_ENV", "ENVS", "__version__", "register_envs"]
+__all__ = [*sorted(_LAZY), "DEFAULT_ENV", "ENVS", "__version__", "register_envs"]
 
 
 def register_envs() -> None:

@@ -11,9 +11,10 @@ from Python can be resumed, evaluated or exported from the command line and vice
 from __future__ import annotations
 
 import os
+from collections.abc import Iterable
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Iterable
+from typing import Any
 
 from stlc.errors import UsageError
 
@@ -83,9 +84,9 @@ def train(spec: str | os.PathLike[str] | None, *, out: str | os.PathLike[str], e
     ``run.policy().make_env(plant)`` takes the plant again.  An existing ``out`` is refused unless
     ``resume`` or ``overwrite``.  Errors are :class:`~stlc.errors.UsageError` / ``SpecError`` s.
     """
+    from stlc.training.envs import EnvFactory, env_factory
     from stlc.training.loop import train as train_loop
     from stlc.training.run_dir import check_out
-    from stlc.training.envs import EnvFactory, env_factory
     from stlc.training.run_setup import plan_run
 
     path = _spec_path(spec) if spec is not None else None

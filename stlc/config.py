@@ -15,9 +15,10 @@ from __future__ import annotations
 import dataclasses
 import math
 import sys
+from collections.abc import Mapping
 from dataclasses import dataclass, fields
 from pathlib import Path
-from typing import Any, Mapping
+from typing import Any
 
 from stlc.errors import UsageError
 
@@ -252,7 +253,7 @@ class TrainConfig:
         """Whether training needs the τd-MDP's privileged vectors (``info["privileged"]``)."""
         return self.critic_privileged or self.critic_input in ("plant", "auto")
 
-    def resolve_critic_input(self, privileged_dim: int) -> "TrainConfig":
+    def resolve_critic_input(self, privileged_dim: int) -> TrainConfig:
         """``critic_input = "auto"`` made definite for envs whose privileged vectors are
         ``privileged_dim`` wide (0: a ready-made env, which reports none); other values unchanged."""
         if self.critic_input != "auto":
@@ -289,7 +290,7 @@ class TrainConfig:
     def resolved_target_entropy(self, act_dim: int) -> float:
         return float(-act_dim) if self.target_entropy is None else float(self.target_entropy)
 
-    def replace(self, **changes: Any) -> "TrainConfig":
+    def replace(self, **changes: Any) -> TrainConfig:
         return validate(dataclasses.replace(self, **changes))
 
     def to_dict(self) -> dict[str, Any]:
@@ -334,7 +335,8 @@ RUN_SETTINGS = frozenset({
 both run the same update) and the shaping's sizes (inert while a preset's ``reward_shaping`` is
 ``none``)."""
 _CHOICES = {"update_order": ("joint", "sequential"), "alpha_loss": ("alpha", "log_alpha"),
-            "delay_model": ("fixed", "episode", "step"), "reward_shaping": ("none", "robustness", "unmet", "auto"), "shaping_and": ("min", "sum"),
+            "delay_model": ("fixed", "episode", "step"), "reward_shaping": ("none", "robustness", "unmet", "auto"),
+            "shaping_and": ("min", "sum"),
             "learner": ("fast", "plain"), "critic_input": ("observation", "plant", "auto"),
             "spec_margin_mode": ("replace", "bonus"), "horizon_end": ("truncate", "terminal", "auto")}
 
@@ -416,7 +418,8 @@ def preset(name: str) -> TrainConfig:
     if name in PRESET_BASES:
         base = preset(PRESET_BASES[name])
     else:  # a preset's own tables are whole: the defaults' keys do not leak into them
-        base = dataclasses.replace(TrainConfig(), **{t: {} for t in TABLE_FIELDS if t in PRESETS[name]})
+        empty: dict[str, Any] = {t: {} for t in TABLE_FIELDS if t in PRESETS[name]}
+        base = dataclasses.replace(TrainConfig(), **empty)
     return _overlay({**PRESETS[name], "preset": name}, base)
 
 
@@ -426,7 +429,7 @@ def from_mapping(values: Mapping[str, Any], base: TrainConfig | None = None) -> 
     A ``preset`` key first replaces ``base`` by that preset, then the other keys apply on top,
     so a saved config.toml (preset name plus every resolved field) reloads to itself.
     """
-    if "preset" in values and values["preset"]:
+    if values.get("preset"):
         if not isinstance(values["preset"], str):
             raise UsageError(f"config: preset must be a name, got {values['preset']!r}")
         base = preset(values["preset"])
@@ -505,7 +508,8 @@ def read_toml(path: str | Path, kind: str = "config file") -> dict[str, Any]:
     """A TOML file as a dict; a missing or malformed file is a message naming it."""
     path = Path(path)
     try:
-        return tomllib.loads(path.read_text(encoding="utf-8"))
+        data: dict[str, Any] = tomllib.loads(path.read_text(encoding="utf-8"))
+        return data
     except FileNotFoundError:
         raise UsageError(f"{kind} {path} not found") from None
     except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:

@@ -12,8 +12,9 @@ so the CLI only has to print ``str(err)``.  Several problems found in one pass
 """
 from __future__ import annotations
 
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
-from typing import Iterable, NoReturn, Sequence
+from typing import Any, NoReturn
 
 
 @dataclass(frozen=True)
@@ -61,7 +62,11 @@ class SpecError(ValueError):
         self.hint = hint
         super().__init__(self.render())
 
-    def with_source(self, source: Source) -> "SpecError":
+    def __reduce__(self) -> tuple[Any, ...]:
+        """Pickled by its parts (a pickled spec carries its fragment problems), not its rendering."""
+        return (type(self), (self.message, self.span, self.source, self.hint), self.__dict__)
+
+    def with_source(self, source: Source) -> SpecError:
         """Attach the source text (errors raised deep inside know only the span)."""
         if self.source is None:
             self.source = source
@@ -147,7 +152,10 @@ class SpecErrors(SpecError):
         first = self.errors[0]
         super().__init__(first.message, first.span, first.source, first.hint)
 
-    def with_source(self, source: Source) -> "SpecErrors":
+    def __reduce__(self) -> tuple[Any, ...]:
+        return (type(self), (self.errors,), self.__dict__)
+
+    def with_source(self, source: Source) -> SpecErrors:
         for err in self.errors:
             err.with_source(source)
         self.source = source

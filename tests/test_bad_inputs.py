@@ -47,7 +47,7 @@ from plants import Integrator  # noqa: E402
 from stlc.cli.main import main  # noqa: E402
 from stlc.env.robot import TwoWheeledRobot, TwoWheeledRobotBatch  # noqa: E402
 from stlc.env.taud_mdp import TauDMDP  # noqa: E402
-from stlc.errors import (SpecEncodingError, SpecError, SpecFragmentError, SpecNameError,  # noqa: E402
+from stlc.errors import (SpecEncodingError, SpecError, SpecNameError,  # noqa: E402
                          SpecSyntaxError, SpecTooDeepError, SpecValueError, TraceError)
 from stlc.training import checkpoint  # noqa: E402
 from tests.short_spec import SHORT_ROBOT_SPEC, SMALL_ROBOT_SPEC  # noqa: E402
@@ -228,22 +228,34 @@ def test_row04_syntax_errors_say_what_was_expected_in_words(capsys, tmp_path, te
     (XY + "spec x <= 1\n", 2, 6, "has no temporal operator",
      "wrap it as `G[0,0] G[0,0] (x <= 1)`"),
     (XY + "spec G[0,10] G[0,5] F[0,3] x > 0\n", 2, 21, "nested temporal operator",
-     "there is no τd-MDP rewrite; it is valid STL"),
+     "stlc unrolls it exactly into the fragment"),
 ], ids=["negated_G", "outer_starts_late", "implies", "outer_and", "no_temporal", "nested"])
 def test_row05_outside_the_fragment_names_the_rule_and_the_rewrite(capsys, tmp_path, text, line,
                                                                    col, rule, rewrite):
     path = write_spec(tmp_path, text)
-    # `stlc check`: valid STL, so exit 0, but it says why the τd-MDP cannot take it
+    # `stlc check`: valid STL, so exit 0; it names the rule and the rewrite, and the exact
+    # unrolling the τd-MDP takes instead (issue 29)
     code, out, _ = stlc_cli(capsys, "check", path)
-    assert code == 0 and "valid spec; outside the τd-MDP fragment" in out
+    assert code == 0 and "valid spec; outside the τd-MDP fragment as written; unrolled exactly" in out
     assert rule in header_at(out, path, line, col, kind="note") and f"hint: {rewrite}" in out
     assert_located(out, path, line, col, text.splitlines()[line - 1], kind="note")
+    checked = stlc.load(path).checked
+    assert checked.require_fragment() is checked.unrolled is not None   # what TauDMDP trains on
+
+
+def test_row05_a_spec_too_large_to_unroll_is_refused_by_train(capsys, tmp_path):
+    text = XY + "spec G[0,900] F[0,99] G[0,50] (x >= 0 or F[0,3] y >= 1)\n"
+    line, col, rule, rewrite = 2, 23, "nested temporal operator", "stlc unrolls it exactly"
+    path = write_spec(tmp_path, text)
+    code, out, _ = stlc_cli(capsys, "check", path)
+    assert code == 0 and "valid spec; outside the τd-MDP fragment: nested" in out
+    assert "more than 512 sub-formulae" in out and "M = 10,200" in out
     # `stlc train` needs the fragment: exit 2 with the same rule, caret and rewrite
     code, _, err = stlc_cli(capsys, "train", path, "--out", tmp_path / "run")
     assert code == 2 and rule in err and f"hint: {rewrite}" in err
     assert_located(err, path, line, col, text.splitlines()[line - 1])
-    assert not (tmp_path / "run").exists()
-    with pytest.raises(SpecFragmentError):  # what the Python API's TauDMDP raises (row 17)
+    assert not (tmp_path / "run").exists() and "more than 512 sub-formulae" in err
+    with pytest.raises(SpecError, match="more than 512"):  # what the Python API's TauDMDP raises (row 17)
         stlc.load(path).checked.require_fragment()
 
 
@@ -401,6 +413,15 @@ def _import_module(path: Path) -> Any:
     return module
 
 
+def _parentheses_per_line(source: str) -> dict[int, int]:
+    """How many ``(`` tokens of code (not inside string literals) each line holds."""
+    counts: dict[int, int] = {0: 0}
+    for tok in tokenize.generate_tokens(io.StringIO(source).readline):
+        if tok.type == tokenize.OP and tok.string == "(":
+            counts[tok.start[0]] = counts.get(tok.start[0], 0) + 1
+    return counts
+
+
 def test_row13_generated_python_is_flat_and_names_are_not_code(capsys, tmp_path):
     # 195 nested parentheses of arithmetic: one operation per generated line
     deep = XY + "spec G[0,3] " + "(x + " * 195 + "y" + ")" * 195 + " <= 1\n"
@@ -415,7 +436,7 @@ def test_row13_generated_python_is_flat_and_names_are_not_code(capsys, tmp_path)
         assert code == 0 and f"wrote {module_path}" in out
         source = module_path.read_text()
         compile(source, str(module_path), "exec")  # compiles: no 200-deep expression
-        assert max(line.count("(") for line in source.splitlines()) < 20
+        assert max(_parentheses_per_line(source).values()) < 20   # code, not the formulas' text in strings
         module = _import_module(module_path)
         compiled = stlc.loads(text)
         trace = np.random.default_rng(0).normal(size=(3, compiled.horizon + 4, len(compiled.signals)))
@@ -560,11 +581,13 @@ def test_row17_bad_delays_are_value_errors_at_construction(args, kw, message):
 
 
 def test_row17_spec_outside_the_fragment_and_mismatched_env(capsys, tmp_path):
-    outside = stlc.loads("signal x, y, theta\nspec G[0,10] (x >= 0 U[0,3] y >= 1)\n")
-    with pytest.raises(SpecFragmentError) as raised:   # a SpecError, hence a ValueError
+    unrolled = stlc.loads("signal x, y, theta\nspec G[0,10] (x >= 0 U[0,3] y >= 1)\n")
+    assert TauDMDP(TwoWheeledRobot(), unrolled, 0, 0, 0, 0).observation_space.shape == (3 + 7,)
+    outside = stlc.loads("signal x, y, theta\nspec G[0,10] (x >= 0 U[0,900] y >= 1)\n")
+    with pytest.raises(SpecError) as raised:   # a SpecError, hence a ValueError
         TauDMDP(TwoWheeledRobot(), outside, 0, 0, 0, 0)
     assert isinstance(raised.value, ValueError) and "until" in str(raised.value)
-    assert "hint: " in str(raised.value)
+    assert "hint: " in str(raised.value) and "more than 512 sub-formulae" in str(raised.value)
     with pytest.raises(ValueError, match=r"observation has 1 components but the spec declares 3"):
         TauDMDP(Integrator(), SMALL_ROBOT, 0, 0, 0, 0)
     # a delay model that goes above its stated bound is refused when it first draws

@@ -48,10 +48,16 @@ def check(module: Module) -> CheckedSpec:
     raise_all(sorted(errors, key=_position), source)
     formula = bodies[0]
     horizon = _capped_horizon(formula, table.specs[0], source)
-    fragment, problems = _fragment(formula, lambda n: inlined.get(id(n)) or resolver.show(n), source)
+    show = lambda n: inlined.get(id(n)) or resolver.show(n)  # noqa: E731
+    fragment, problems = _fragment(formula, show, source)
+    unrolled = None
+    if fragment is None:
+        unrolled, refused = _unrolled(formula, horizon, show, table.specs[0])
+        problems += tuple(p.with_source(source) for p in refused)  # type: ignore[misc]
     return CheckedSpec(
         module=module, signals=tuple(table.signals), constants=dict(resolver.constants),
-        formula=formula, horizon=horizon, fragment=fragment, fragment_problems=problems)
+        formula=formula, horizon=horizon, fragment=fragment, fragment_problems=problems,
+        unrolled=unrolled)
 
 
 def _capped_horizon(formula: Node, spec: SpecDecl, source: Source) -> int:
@@ -71,6 +77,23 @@ def _fragment(formula: Node, show: Callable[[Node], str],
     if isinstance(found, Fragment):
         return found, ()
     return None, tuple(p.with_source(source) for p in found)  # type: ignore[misc]
+
+
+def _unrolled(formula: Node, horizon: int, show: Callable[[Node], str],
+              spec: SpecDecl) -> tuple[Fragment | None, list[SpecFragmentError]]:
+    """The exact unrolling into the fragment (stlc.check.unroll), or why there is none."""
+    from stlc.check.unroll import refusal_text, unroll
+
+    try:
+        result = unroll(formula, horizon)
+    except RecursionError:
+        return None, [SpecFragmentError(
+            "the spec nests too deeply around its temporal operators to unroll into the τd-MDP "
+            "fragment", spec.body.span, hint="write it with fewer nested operators")]
+    if result.fragment is not None:
+        return result.fragment, []
+    message, hint = refusal_text(result, show)
+    return None, [SpecFragmentError(message, spec.body.span, hint=hint)]
 
 
 def source_show(source: str) -> Callable[[Node], str]:

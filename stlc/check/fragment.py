@@ -33,6 +33,8 @@ RULE_STATE = "ϕ ::= ψ | ¬ϕ | ϕ ∧ ϕ | ϕ ∨ ϕ"
 MAX_SUBFORMULAS = 100_000
 GENERAL = ("it is valid STL: `robustness` and `satisfied` evaluate it; only `flags`, `reward`, "
            "the τd-MDP and training need the fragment")
+UNROLLS = ("stlc unrolls it exactly into the fragment (one sub-formula per step of a nested "
+           "interval; `stlc check` shows the rewrite), so the τd-MDP takes it as written")
 
 Show = Callable[[Node], str]
 
@@ -162,7 +164,7 @@ def _nested(sub: Union[Always, Eventually], nested: Node, show: Show) -> SpecFra
         hint = (f"`{letter}[a,b] {letter}[c,d] ϕ` is `{letter}[a+c,b+d] ϕ`: "
                 f"write `{letter}[{a + c},{b + d}] {body}`")
     else:
-        hint = "there is no τd-MDP rewrite; " + GENERAL
+        hint = UNROLLS
     return SpecFragmentError(
         f"nested temporal operator: `{show(sub)}` is full STL; the τd-MDP needs each "
         f"sub-formula to be G[ts,te] ϕ or F[ts,te] ϕ with no temporal operator in ϕ "
@@ -173,7 +175,7 @@ def _until_hint(node: Until, show: Show) -> str:
     if isinstance(node.left, BoolConst) and node.left.value:
         body = rw.under_prefix(rw.piece(node.right, show))
         return f"`true U[a,b] q` is `F[a,b] q`: write `F{rw.op_text(node)[1:]} {body}`"
-    return "until has no fragment rewrite; " + GENERAL
+    return "p U[a,b] q is ⋁_{t'=a..b} (G[t',t'] q ∧ G[0,t'−1] p): " + UNROLLS
 
 
 def _outer_start(formula: Union[Always, Eventually], lo: int, hi: int, show: Show,
@@ -212,7 +214,7 @@ def _outer_problem(formula: Node, show: Show) -> SpecFragmentError:
                       else rw.implication(formula, show))  # type: ignore[arg-type]
     return SpecFragmentError(
         f"the spec `{shown[0]}` is not of the form G[0,Te] φ or F[0,Te] φ (rule {RULE_SPEC})",
-        formula.span, hint=f"push the negation inward: `{text}`" if text else GENERAL)
+        formula.span, hint=f"push the negation inward: `{text}`" if text else UNROLLS)
 
 
 def _outer_junction(formula: Union[And, Or], show: Show) -> SpecFragmentError:
@@ -228,7 +230,7 @@ def _outer_junction(formula: Union[And, Or], show: Show) -> SpecFragmentError:
     letter = "G" if kind is Always else "F"
     hint = (f"{letter} distributes over `{word}`: write `{text}`" if text else
             f"no single outer operator covers it (only G over `and` and F over `or` merge, "
-            f"with equal intervals); {GENERAL}")
+            f"with equal intervals); {UNROLLS}")
     return SpecFragmentError(
         f"`{word}` of temporal formulas at the top of the spec (rule {RULE_SPEC})",
         formula.span, hint=hint)

@@ -38,6 +38,14 @@ class Fragment:
     def M(self) -> int:
         return len(self.subformulas)
 
+    @property
+    def formula(self) -> Node:
+        """Φ = G/F[0,Te] φ as a node (no spans): the spec itself, or its unrolling."""
+        from stlc.syntax.ast import Interval, Number
+
+        cls = Always if self.kind == "G" else Eventually
+        return cls(Interval(Number(0.0, "0"), Number(float(self.outer_end), str(self.outer_end))), self.inner)
+
 
 @dataclass(frozen=True)
 class CheckedSpec:
@@ -48,21 +56,33 @@ class CheckedSpec:
     constants: Mapping[str, float]
     formula: Node
     horizon: int                                   # T = hrz(Φ)
-    fragment: Fragment | None                      # None when outside the fragment
+    fragment: Fragment | None                      # None when outside the fragment as written
     fragment_problems: tuple[SpecFragmentError, ...] = field(default=())
+    unrolled: Fragment | None = None
+    """Outside the fragment as written: its exact unrolling Φ' (stlc.check.unroll), if small enough."""
 
     @property
     def in_fragment(self) -> bool:
+        """The spec *as written* is ``G/F[0,Te] φ`` (see :attr:`tau_d` for what the τd-MDP uses)."""
         return self.fragment is not None
 
+    @property
+    def tau_d(self) -> Fragment | None:
+        """The fragment the τd-MDP trains on: the spec's own, else its exact unrolling, else None."""
+        return self.fragment if self.fragment is not None else self.unrolled
+
     def require_fragment(self) -> Fragment:
-        """The fragment view, or the reasons why the τd-MDP cannot use this spec."""
-        if self.fragment is None:
+        """:attr:`tau_d`, or the reasons why the τd-MDP cannot use this spec.
+
+        The one place flags, reward, the τd-MDP and training ask for the fragment: an unrollable
+        spec answers with its unrolling, whose robustness and verdicts equal the spec's."""
+        frag = self.tau_d
+        if frag is None:
             from stlc.errors import raise_all
 
             raise_all(self.fragment_problems or [SpecFragmentError("spec is outside the τd-MDP fragment")])
-        assert self.fragment is not None
-        return self.fragment
+        assert frag is not None
+        return frag
 
     def state_dims(self, n_u: int, d: int) -> tuple[int, int]:
         """Table I: (τ·n_x + d·n_u, n_x + M + d·n_u) for the extended/preprocessed state."""

@@ -74,8 +74,7 @@ def tighten_time(checked: CheckedSpec, steps: int) -> CheckedSpec:
     steps = check_steps(steps)
     if steps == 0:
         return checked
-    outer = checked.formula
-    frag = checked.require_fragment()
+    outer, frag = _fragment_spec(checked)
     retimed: dict[int, Node] = {id(sub): _retime(sub, steps) for sub in frag.subformulas}
     return with_formula(checked, replace(outer, operand=_replace_leaves(frag.inner, retimed)))
 
@@ -84,17 +83,34 @@ def with_room_bonus(checked: CheckedSpec, tightened: CheckedSpec) -> CheckedSpec
     """The fragment spec outer(φ ∧ φ'), φ' the inner formula of ``tightened`` (``spec_margin_mode =
     "bonus"``): its sub-formulae are those of φ and of φ', so its flags tell the agent both how the
     window stands on the spec and how on its tightening (the two halves of the bonus reward)."""
-    outer, frag, tight = checked.formula, checked.require_fragment(), tightened.require_fragment()
+    (outer, frag), tight = _fragment_spec(checked), tightened.require_fragment()
     return with_formula(checked, replace(outer, operand=And(frag.inner, tight.inner)))
 
 
+def _fragment_spec(checked: CheckedSpec) -> tuple[Node, Fragment]:
+    """The formula G/F[0,Te] φ the τd-MDP uses (the spec, or its unrolling) and its fragment.
+
+    The agent's spec is built on it: a spec outside the fragment as written is retimed or
+    doubled on its unrolling, whose φ_1..φ_M are the flags the agent sees."""
+    frag = checked.require_fragment()
+    return (checked.formula if checked.fragment is not None else frag.formula), frag
+
+
 def with_formula(checked: CheckedSpec, formula: Node) -> CheckedSpec:
+    """``checked`` with ``formula`` (an exact rewrite or a tightening of it): its τd-MDP view is
+    derived again the way the checker derives it, in the fragment as written or unrolled."""
     fragment: Fragment | None = None
-    if checked.fragment is not None:
+    unrolled: Fragment | None = None
+    if checked.tau_d is not None:
         view = fragment_of(formula)
-        assert not isinstance(view, list), "tightening keeps the fragment's shape"
-        fragment = view
-    return replace(checked, formula=formula, fragment=fragment)
+        if isinstance(view, Fragment):
+            fragment = view
+        else:
+            from stlc.check.unroll import unroll
+
+            unrolled = unroll(formula, checked.horizon).fragment
+            assert unrolled is not None, "a rewrite keeps the unrolling's shape"
+    return replace(checked, formula=formula, fragment=fragment, unrolled=unrolled)
 
 
 def _retime(sub: Node, steps: int) -> Node:

@@ -15,7 +15,6 @@ from typing import Any
 from stlc.check.spec import CheckedSpec
 from stlc.cli.check_cmd import echo, load_checked
 from stlc.cli.module_file import module_file, write_module
-from stlc.errors import UsageError
 from stlc.syntax.printer import printed
 
 
@@ -49,26 +48,22 @@ def run(args: argparse.Namespace) -> int:
 
 
 def _dims_args(args: argparse.Namespace) -> tuple[int, int] | None:
-    if (args.nu is None) != (args.d is None):
-        raise UsageError("--nu and --d go together: Table I needs both n_u and d")
-    if args.nu is None:
-        return None
-    if args.nu < 1:
-        raise UsageError(f"--nu must be >= 1 (the control input dimension), got {args.nu}")
-    if args.d < 0:
-        raise UsageError(f"--d must be >= 0 (d_sc^max + d_ca^max), got {args.d}")
-    return args.nu, args.d
+    from stlc.cli.check_cmd import dims_args
+
+    return dims_args(args)
 
 
 def summary(name: str, checked: CheckedSpec, dims: tuple[int, int] | None) -> dict[str, Any]:
     """Everything ``stlc compile`` reports, as JSON-ready values."""
-    frag = checked.fragment
+    frag = checked.tau_d          # the spec's own fragment, or its exact unrolling
     info: dict[str, Any] = {
         "file": name,
         "signals": list(checked.signals),
         "formula": printed(checked.formula),
         "horizon": checked.horizon,
         "fragment": frag is not None,
+        "unrolled": checked.unrolled is not None,
+        "unrolled_formula": printed(frag.formula) if checked.unrolled is not None else None,
         "kind": frag.kind if frag else None,
         "outer_end": frag.outer_end if frag else None,
         "tau": frag.tau if frag else None,
@@ -101,7 +96,9 @@ def _fragment_lines(info: dict[str, Any]) -> list[str]:
     if not info["fragment"]:
         return ["fragment:  outside the τd-MDP fragment: " + "; ".join(info["fragment_problems"]),
                 "tau, M:    n/a (the τd-MDP needs a fragment spec; `stlc check` shows the fixes)"]
-    lines = [f"fragment:  τd-MDP, Φ = {info['kind']}[0,Te] φ with Te = {info['outer_end']}",
+    lines = [f"fragment:  outside as written, unrolled exactly: Φ' = {info['kind']}[0,Te] φ' with "
+             f"Te = {info['outer_end']}" if info["unrolled"] else
+             f"fragment:  τd-MDP, Φ = {info['kind']}[0,Te] φ with Te = {info['outer_end']}",
              f"tau:       τ = hrz(φ) + 1 = {info['tau']}",
              f"M:         {info['subformulas']} {_plural(info['subformulas'])}"]
     return lines + [f"  φ_{i} = {text}" for i, text in enumerate(info["subformula_texts"], 1)]

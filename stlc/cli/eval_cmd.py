@@ -22,7 +22,7 @@ if TYPE_CHECKING:
 QUANTILES = (0.0, 0.05, 0.25, 0.5, 0.75, 0.95, 1.0)
 
 
-def register(subparsers: argparse._SubParsersAction) -> None:
+def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p = subparsers.add_parser(
         "eval", help="evaluate a trained checkpoint: success rate, robustness, trajectories",
         description="Run the deterministic policy of a checkpoint from the run's fixed "

@@ -16,7 +16,7 @@ import sys
 # core (measured on a 2-core machine); passive waiting costs ~10% on an idle machine.
 # It only takes effect if set before torch is imported, which the CLI does lazily.
 os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
-from typing import Sequence
+from collections.abc import Sequence
 
 # sub-command modules, in the order `stlc --help` lists them
 COMMANDS = ("check", "compile", "train", "sweep", "eval", "plot", "export")

@@ -14,7 +14,7 @@ from pathlib import Path
 from stlc.errors import UsageError
 
 
-def register(subparsers: argparse._SubParsersAction) -> None:
+def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p = subparsers.add_parser(
         "plot", help="learning curves and success rates of runs (PNG)",
         description="Plot the mean discounted return and the success rate against steps, "

@@ -11,11 +11,15 @@ import shlex
 import shutil
 import sys
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from stlc.errors import UsageError
 
+if TYPE_CHECKING:
+    from stlc.sweep.sweep_file import Sweep, Trial
 
-def register(subparsers: argparse._SubParsersAction) -> None:
+
+def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p = subparsers.add_parser(
         "sweep", help="train a grid of variants × seeds (parallel on Ray), or report on one",
         description="Run every (variant, seed) trial of SWEEP.toml as its own run folder "
@@ -85,7 +89,7 @@ def _reference(text: str) -> tuple[str, Path]:
     return name, path
 
 
-def _selected(trials: list, patterns: list[str]) -> list:
+def _selected(trials: list[Trial], patterns: list[str]) -> list[Trial]:
     """The trials named by ``--only`` patterns (all when none); a pattern that matches nothing
     is a mistake worth saying."""
     import fnmatch
@@ -121,11 +125,11 @@ def _prepare(out: Path, sweep_path: Path, resume: bool) -> None:
         raise UsageError(f"cannot use the sweep folder {out}: {exc.strerror or exc}") from None
 
 
-def launch(sweep: object, out: Path, args: argparse.Namespace) -> int:
+def launch(sweep: Sweep, out: Path, args: argparse.Namespace) -> int:
     from stlc.sweep.engines import iter_unfinished, ray_available, run_ray, run_serial
     from stlc.sweep.monitor import Monitor
 
-    trials = _selected(list(sweep.trials), args.only)  # type: ignore[attr-defined]
+    trials = _selected(list(sweep.trials), args.only)
     todo = list(iter_unfinished(trials, out))
     if args.dry_run:
         for t in trials:
@@ -137,26 +141,25 @@ def launch(sweep: object, out: Path, args: argparse.Namespace) -> int:
     changed = config_mismatches(trials, out) if out.is_dir() else []
     if changed:
         raise UsageError(f"{out}: these trials were trained with other settings than "
-                         f"{sweep.path.name} now asks for:\n" + "\n".join(changed) +  # type: ignore[attr-defined]
+                         f"{sweep.path.name} now asks for:\n" + "\n".join(changed) +
                          "\nhint: give the changed variant a new name (a new folder), or delete its "
                          "folders to train them again")
     use_ray = not args.serial and ray_available()
     if args.address and not use_ray:
         raise UsageError("--address needs Ray: pip install 'stlc[ray]'"
                          if not args.serial else "--address and --serial contradict each other")
-    _prepare(out, sweep.path, args.resume)  # type: ignore[attr-defined]
+    _prepare(out, sweep.path, args.resume)
     if not todo:
         say(f"{out}: all {len(trials)} trials are finished; nothing to do")
         return 0
     engine = ("ray" if args.address is None else f"ray at {args.address}") if use_ray else "serial"
-    say(f"sweep {sweep.path.name}: {len(trials)} trials, {len(trials) - len(todo)} finished, "  # type: ignore[attr-defined]
+    say(f"sweep {sweep.path.name}: {len(trials)} trials, {len(trials) - len(todo)} finished, "
         f"{len(todo)} to run ({engine}) → {out}")
-    if not use_ray:
-        if not args.serial:
-            say("Ray is not installed: the trials run one after another in this process; "
-                "for one trial per core (or a cluster): pip install 'stlc[ray]'")
-    command = shlex.join(["stlc", "sweep", sweep.path.name, "--out", out.name])  # type: ignore[attr-defined]
-    retries = sweep.max_retries  # type: ignore[attr-defined]
+    if not use_ray and not args.serial:
+        say("Ray is not installed: the trials run one after another in this process; "
+            "for one trial per core (or a cluster): pip install 'stlc[ray]'")
+    command = shlex.join(["stlc", "sweep", sweep.path.name, "--out", out.name])
+    retries = sweep.max_retries
     with Monitor(todo, out, stream=sys.stderr) as monitor:
         if use_ray:
             results = run_ray(todo, out, command=command, say=monitor.note, address=args.address,

@@ -23,7 +23,7 @@ _OPTIONS = {"d_sc": int, "d_ca": int, "d_sc_max": int, "d_ca_max": int, "steps":
             "eval_every": int, "device": str, "obs_scale": str}
 
 
-def register(subparsers: argparse._SubParsersAction) -> None:
+def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p = subparsers.add_parser(
         "train", help="train a delay-aware SAC controller for a spec",
         description="Train SAC on the τd-MDP of SPEC (paper, Algorithm 2) and write a run "

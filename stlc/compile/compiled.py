@@ -65,7 +65,7 @@ def plan_jobs(checked: CheckedSpec) -> tuple[list[Job], FragmentView | None]:
     """The programs a spec needs (and its fragment view, if any)."""
     main = lower([checked.formula])
     jobs = [Job("rob", main, ((0, 0),), True, ROB), Job("sat", main, ((0, 0),), True, SAT)]
-    frag = checked.fragment
+    frag = checked.tau_d           # the spec's own fragment, or its exact unrolling
     if frag is None:
         return jobs, None
     subs = frag.subformulas
@@ -130,7 +130,7 @@ class CompiledSpec:
         self.kind: str | None = frag.kind if frag else None
         self.tau: int | None = frag.tau if frag else None
         self.subformulas: tuple[str, ...] | None = (
-            tuple(to_text(s) for s in checked.fragment.subformulas) if checked.fragment else None)
+            tuple(to_text(s) for s in checked.tau_d.subformulas) if checked.tau_d else None)
         self._eval = runtime.Evaluator(
             self.signals, self.horizon, programs, TraceError, self.kind, self.tau,
             frag.kinds if frag else (), frag.spans if frag else (), self._load_torch)
@@ -234,6 +234,19 @@ class CompiledSpec:
         from stlc.compile.tracker import FlagTracker
 
         return FlagTracker(self, batch_size, dtype=dtype)
+
+    def __reduce__(self) -> tuple[Any, tuple[CheckedSpec]]:
+        """Pickled as its checked spec, compiled again on load: the generated programs, and torch's
+        kernels once a tensor was seen, are code, not data (Ray and multiprocessing pickle specs)."""
+        return (CompiledSpec, (self.checked,))
+
+    def __copy__(self) -> "CompiledSpec":
+        return self
+
+    def __deepcopy__(self, memo: dict) -> "CompiledSpec":
+        """Itself, as for ``re.Pattern``: an immutable value whose caches only memoise (gymnasium
+        deep-copies a wrapper's arguments)."""
+        return self
 
     def __repr__(self) -> str:
         extra = f", kind={self.kind!r}, tau={self.tau}, M={self.M}" if self.kind else ""

@@ -21,7 +21,7 @@ from typing import Any
 
 import numpy as np
 
-from stlc.compile.gates import Gates, StateFormulas
+from stlc.compile.gates import Gates, StateFormulas, _flatten
 from stlc.compile.runtime import reward_values
 from stlc.errors import TraceError
 from stlc.syntax.ast import Always, And, BoolConst, Eventually, Implies, Not, Or
@@ -126,10 +126,19 @@ class FlagTracker:
         self._base = np.arange(N * M, dtype=np.int64).reshape(N, M)
         self._idx = np.zeros((N, M), dtype=np.int64)
         self._s_te = self._ring[0]
-        frag = compiled.checked.fragment
+        frag = compiled.checked.require_fragment()
         inputs, gates = combination(frag.inner, frag.subformulas, 1)
         self._sat_table = _sat_table(inputs, gates, M)
         self._combine = (inputs, gates)
+        self._gates: Gates | None = None                  # beyond 16 sub-formulas: built once, for N rows
+        self._input_sub = np.array([max(j, 0) for j, _ in inputs], dtype=np.intp)
+        self._input_pos = np.array([pol or j < 0 for j, pol in inputs])
+        self._input_const = np.array([j < 0 for j, _ in inputs])
+        self._input_value = np.array([j == -2 for j, _ in inputs])
+        # the usual case: φ's inputs are φ_1..φ_M in order, all positive, no constants — then the
+        # bits are the holds themselves (no gather, no where)
+        self._inputs_are_holds = (not self._input_const.any() and bool(self._input_pos.all())
+                                  and np.array_equal(self._input_sub, np.arange(len(inputs))))
         self._rewards: dict[float, np.ndarray] = {}
         self._steps = 0                                   # updates so far, and per row the
         self._origin = np.zeros(N, dtype=np.int64)        # count at its last reset: its time step
@@ -278,11 +287,17 @@ class FlagTracker:
         """x^τ ⊨ φ per stream: G sub-formulas hold iff f = 1, F ones iff f ≠ −inf."""
         if self._sat_table is not None:
             return self._sat_table.take(self._sat_code())
-        inputs, gates = self._combine
-        held = self.held()
-        cols = [held[:, j] if j >= 0 else np.full(self.batch_size, j == -2) for j, _ in inputs]
-        bits = np.stack([c if pol or j < 0 else ~c for c, (j, pol) in zip(cols, inputs)], axis=1)
-        return _run_gates(gates, bits)
+        if self._gates is None:
+            inputs, gates = self._combine
+            self._gates = Gates(len(inputs), _flattened(gates, len(inputs)), gates.outputs, self.batch_size)
+            self._sat_out = np.zeros((self.batch_size, 1), bool)
+        if self._inputs_are_holds:
+            np.not_equal(self._holds.take(self._s_te), 0, out=self._gates.V[:, :len(self._input_sub)])
+        else:
+            bits = np.where(self._input_const, self._input_value, self.held()[:, self._input_sub] == self._input_pos)
+            self._gates.V[:, :bits.shape[1]] = bits
+        self._gates.run(self._sat_out)
+        return self._sat_out[:, 0].copy()
 
     def reward(self, beta: float = 100.0) -> np.ndarray:
         """R_z of the current windows (same formula as ``CompiledSpec.reward``)."""
@@ -294,6 +309,20 @@ class FlagTracker:
             yes, no = reward_values(self._kind, beta)
             table = self._rewards[beta] = np.where(self._sat_table, yes, no).astype(self.dtype)
         return table.take(self._sat_code())
+
+
+def _flattened(gates: Gates, n_in: int) -> list[tuple[str, list[int]]]:
+    """The and/or DAG with single-reader same-kind chains merged: an unrolled spec's balanced
+    ⋁/⋀ trees become one level each, so a step is a few matmuls, not one per tree level."""
+    nodes = [(kind, list(kids)) for kind, kids in gates.nodes]
+    uses = [0] * (n_in + len(nodes))
+    for _, kids in nodes:
+        for c in kids:
+            uses[c] += 1
+    for o in gates.outputs:
+        uses[o] += 1
+    _flatten(nodes, uses, n_in)
+    return nodes
 
 
 def _sparse(values: np.ndarray, where: np.ndarray, size: int, dtype: Any) -> np.ndarray:

@@ -12,6 +12,7 @@ After T = hrz(Φ) steps :meth:`outcome` gives ρ(x_{0:T}, Φ) and satisfaction o
 """
 from __future__ import annotations
 
+import logging
 import math
 import numbers
 import os
@@ -87,6 +88,10 @@ class TauDEngine:
                  signal_ranges: Any = None) -> None:
         self.spec = spec = as_compiled_spec(spec)
         fragment = spec.checked.require_fragment()          # SpecFragmentError: the checker's reasons
+        if spec.checked.unrolled is not None:               # flags and R_z are of the exact unrolling
+            from stlc.check.unroll import summary_line
+
+            logging.getLogger("stlc.env").info("the τd-MDP's spec is %s", summary_line(spec.checked))
         self.signals: tuple[str, ...] = tuple(spec.signals)
         if n_x != len(self.signals):
             raise ValueError(f"the observation has {n_x} components but the spec declares "

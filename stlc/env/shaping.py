@@ -125,15 +125,17 @@ class UnmetPotential(Potential):
     """Φ of the ``unmet`` potential (module docstring) from the newest state and the flags."""
 
     def __init__(self, shaping: RobustnessShaping, engine: Any) -> None:
-        from stlc.compile.parts import compiled_part
+        from stlc.compile.levels import LevelCombiner
+        from stlc.compile.states import LinearStates
         from stlc.compile.tracker import combination
 
         super().__init__(shaping, engine)
         spec = engine.agent_spec                      # the spec the agent's flags are of (margins)
         fragment = spec.checked.require_fragment()
-        self.states = [compiled_part(spec, sub.operand) for sub in fragment.subformulas]   # ϕ_i
+        subs = fragment.subformulas
         inputs, gates = combination(fragment.inner, fragment.subformulas, 1)
         self.nodes, self.output = gates.nodes, gates.outputs[0]
+        self.combine = LevelCombiner(self.nodes, len(inputs), self.output, shaping.conjunction)
         # per input of φ's combination, fixed: its sub-formula (constants read column 0), the sign
         # of ρ it needs, the polarity that counts as met, and the constants' values (true 0, false −1)
         self._sub = np.array([max(j, 0) for j, _ in inputs], dtype=np.intp)
@@ -141,19 +143,54 @@ class UnmetPotential(Potential):
         self._pos = np.array([pos for _, pos in inputs])
         self._const = np.array([j < 0 for j, _ in inputs])
         self._const_value = np.array([0.0 if j == -2 else -1.0 for j, _ in inputs])
+        # the fast path: ρ of each input's ϕ in one evaluator
+        self.states = LinearStates([subs[j].operand for j in self._sub])
+        self._const_cols = np.flatnonzero(self._const)
+        # the usual case, φ's inputs are φ_1..φ_M in order, all positive: no sign, no gather
+        self._plain_inputs = (not self._const.any() and bool(self._pos.all())
+                              and np.array_equal(self._sub, np.arange(len(subs))))
+
+    def rho_plain(self) -> np.ndarray:
+        """ρ(x_k, ϕ_i), (N, M), one compiled part each: what :meth:`leaves` computes in one program."""
+        from stlc.compile.parts import compiled_part
+
+        engine = self.engine
+        if not hasattr(self, "parts"):                # compiled on first use: the plain path is for tests
+            spec = engine.agent_spec
+            self.parts = [compiled_part(spec, sub.operand) for sub in spec.checked.require_fragment().subformulas]
+        x = engine.trajectory[:, engine.k][:, None, :]                       # (N, 1, n): x_k
+        return np.stack([np.asarray(c.robustness(x), dtype=np.float64).reshape(engine.n)
+                         for c in self.parts], axis=1)
 
     def leaves(self) -> np.ndarray:
-        """v_i per input of φ's combination, (N, inputs)."""
+        """v_i per input of φ's combination, (N, inputs): :meth:`leaves_plain` in fewer calls."""
         engine = self.engine
-        x = engine.trajectory[:, engine.k][:, None, :]                       # (N, 1, n): x_k
-        rho = np.stack([np.asarray(c.robustness(x), dtype=np.float64).reshape(engine.n)
-                        for c in self.states], axis=1)                       # (N, M)
-        met = engine.tracker.held()[:, self._sub] == self._pos               # (N, inputs)
+        pull = self.states(engine.trajectory[:, engine.k])                   # (N, inputs) at x_k
+        if not self._plain_inputs:
+            np.multiply(pull, self._sign, out=pull)
+        if self.shaping.rho_scale != 1.0:                                    # as leaves_plain: (±ρ)/scale
+            np.divide(pull, self.shaping.rho_scale, out=pull)
+        np.minimum(pull, 0.0, out=pull)
+        np.maximum(pull, -1.0, out=pull)
+        held = engine.tracker.held()
+        np.putmask(pull, held if self._plain_inputs else held[:, self._sub] == self._pos, 0.0)   # met: no pull
+        if len(self._const_cols):
+            pull[:, self._const_cols] = self._const_value[self._const_cols]
+        return pull
+
+    def leaves_plain(self) -> np.ndarray:
+        """v_i per input, straight from the definition (module docstring), one compiled part per ϕ_i."""
+        rho = self.rho_plain()
+        met = self.engine.tracker.held()[:, self._sub] == self._pos
         pull = np.clip(self._sign * rho[:, self._sub] / self.shaping.rho_scale, -1.0, 0.0)
         return np.where(self._const, self._const_value, np.where(met, 0.0, pull))
 
     def potential(self) -> np.ndarray:
-        values = list(self.leaves().T)
+        return self.shaping.scale * self.combine(self.leaves())
+
+    def potential_plain(self) -> np.ndarray:
+        """Φ node by node, children before parents: what :meth:`potential` computes by levels."""
+        values = list(self.leaves_plain().T)
         conj = np.minimum if self.shaping.conjunction == "min" else np.add
         for kind, kids in self.nodes:                 # children come before their parents
             values.append((conj if kind == "and" else np.maximum).reduce([values[c] for c in kids]))

@@ -13,7 +13,8 @@ updated (Algorithm 1), and the actor maps ẑ_k to a_k.
 from __future__ import annotations
 
 import math
-from typing import Any, Callable, Sequence
+from collections.abc import Callable, Sequence
+from typing import Any
 
 import numpy as np
 
@@ -56,7 +57,8 @@ class Actor:
         a = np.tanh(out[:, :self.act_dim])
         if not self._unit:
             a = self._bias + a * self._scale
-        return a[0] if single else a
+        actions: np.ndarray = a[0] if single else a
+        return actions
 
 
 class WindowFlags:
@@ -123,7 +125,8 @@ class ControllerCore:
 
     def observation(self) -> np.ndarray:
         """ẑ_k of the last decision (float32, as the trainer saw it)."""
-        return self._obs[0].copy()
+        obs: np.ndarray = self._obs[0].copy()
+        return obs
 
     def step(self, x: Any) -> np.ndarray:
         """Decision k: x is the k-th plant sample x_k (x_0, the state given to reset, at k = 0)."""

@@ -112,10 +112,10 @@ def _layers(weights: dict[str, Any], index: int) -> list[tuple[np.ndarray, np.nd
     """The deterministic policy's layers: the averaged actor where the run kept one
     (``actor_average > 0``, what its evaluations ran), else the actor."""
     net = "actor_average" if "actor_average.w0" in weights else "actor"
-    layers = []
+    layers: list[tuple[np.ndarray, np.ndarray]] = []
     while f"{net}.w{len(layers)}" in weights:
-        l = len(layers)
-        w, b = weights[f"{net}.w{l}"], weights[f"{net}.b{l}"]
+        i = len(layers)
+        w, b = weights[f"{net}.w{i}"], weights[f"{net}.b{i}"]
         layers.append((w[index].detach().cpu().numpy().astype(np.float32),
                        b[index].detach().cpu().numpy().astype(np.float32)))
     if not layers:

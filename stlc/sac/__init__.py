@@ -5,7 +5,8 @@ never the other way round.
 """
 from __future__ import annotations
 
-from typing import Any, Sequence
+from collections.abc import Sequence
+from typing import Any
 
 
 def learner_class(config: Any) -> type:

@@ -41,17 +41,25 @@ batched parameters; no autograd, no host sync, nothing shared across seeds.
 from __future__ import annotations
 
 import math
-from typing import Sequence
+from collections.abc import Sequence
 
 import numpy as np
 import torch
 from torch import Tensor
 
-from stlc.sac.buffer import Batch, FullBatch
 from stlc.config import TrainConfig
+from stlc.sac.buffer import Batch, FullBatch
 from stlc.sac.fused import LOG_STD_MAX, LOG_STD_MIN, FlatAdam
-from stlc.sac.networks import (FlatParams, SeedGenerators, action_box, critic_width, derived_seed, init_mlp_,
-                               mlp_forward, mlp_shapes)
+from stlc.sac.networks import (
+    FlatParams,
+    SeedGenerators,
+    action_box,
+    critic_width,
+    derived_seed,
+    init_mlp_,
+    mlp_forward,
+    mlp_shapes,
+)
 from stlc.sac.sequential import SequentialWorkspace, update_sequential
 from stlc.sac.workspace import Workspace
 
@@ -236,8 +244,8 @@ class SACAgent(SeedGenerators):
         a = torch.tanh(a).transpose(1, 2)  # (S, N, A)
         if not self._unit_box:
             a = torch.addcmul(self.action_bias, a, self.action_scale)
-        a = a.cpu().numpy()
-        return a[:, 0] if obs.ndim == 2 else a
+        actions: np.ndarray = a.cpu().numpy()
+        return actions[:, 0] if obs.ndim == 2 else actions
 
     # ------------------------------------------------------------------ learning
     @torch.inference_mode()
@@ -248,7 +256,8 @@ class SACAgent(SeedGenerators):
         instead of drawing them from the seeds' generators; in sequential order
         ``(S, 3B, A)``, the last B rows for α's fresh sample of the updated actor.
         """
-        priv, next_priv = getattr(batch, "priv", None), getattr(batch, "next_priv", None)
+        priv: Tensor | None = getattr(batch, "priv", None)
+        next_priv: Tensor | None = getattr(batch, "next_priv", None)
         if (priv is not None) != self.reads_plant:
             raise ValueError("SACAgent: a privileged critic is built on the plain learner only "
                              "(learner = \"plain\")" if priv is not None else
@@ -276,6 +285,7 @@ class SACAgent(SeedGenerators):
 
         # target: clipped double Q of the target critics at (s', a')
         if self.reads_plant:
+            assert next_priv is not None  # reads_plant: the batch is privileged (checked above)
             w.zt_obs.copy_(next_priv.to(self.device, self.dtype)[:, None])
         else:
             w.zt_obs.copy_(w.x_n_b)
@@ -290,7 +300,11 @@ class SACAgent(SeedGenerators):
         torch.addcmul(rew, w.y, w.v, out=w.y)
 
         # critic inputs [(s, a) ; (s, ã)]
-        w.zc_obs.copy_(priv.to(self.device, self.dtype)[:, None, None] if self.reads_plant else w.x_s_b)
+        if self.reads_plant:
+            assert priv is not None
+            w.zc_obs.copy_(priv.to(self.device, self.dtype)[:, None, None])
+        else:
+            w.zc_obs.copy_(w.x_s_b)
         if self._unit_box:
             w.zc_act.copy_(act[:, None])
         else:
@@ -298,7 +312,7 @@ class SACAgent(SeedGenerators):
             w.zc_act.copy_(w.act_n[:, None])
         w.zc_pi.copy_(w.a_s_t_b)
         policy_turn = self._policy_turn()
-        if self.sequential:
+        if isinstance(w, SequentialWorkspace):  # self.sequential: every workspace is one
             update_sequential(self, w, stats, policy_turn)
         else:
             self._joint_step(w, stats)
@@ -329,7 +343,7 @@ class SACAgent(SeedGenerators):
         return self.policy_delay == 1 or is_policy_turn(int(self.updates), self.policy_delay)
 
     def _fill_noise(self, w: Workspace, noise: Tensor | None) -> None:
-        blocks = [w.eps, w.fresh.eps] if self.sequential else [w.eps]
+        blocks = [w.eps, w.fresh.eps] if isinstance(w, SequentialWorkspace) else [w.eps]
         if noise is None:
             for s, gen in enumerate(self.generators):
                 for block in blocks:

@@ -19,7 +19,8 @@ goes on); those are never sampled, so every sampled row has k = n or ends at an 
 """
 from __future__ import annotations
 
-from typing import NamedTuple, Sequence
+from collections.abc import Sequence
+from typing import NamedTuple
 
 import numpy as np
 import torch

@@ -20,8 +20,10 @@ is then a contiguous row.
 """
 from __future__ import annotations
 
+import itertools
 import math
-from typing import TYPE_CHECKING, Any, NamedTuple, Sequence
+from collections.abc import Sequence
+from typing import TYPE_CHECKING, Any, NamedTuple
 
 import numpy as np
 import torch
@@ -36,7 +38,7 @@ Shapes = dict[str, tuple[int, ...]]
 def mlp_shapes(net: str, sizes: Sequence[int], lead: tuple[int, ...]) -> Shapes:
     """Parameter names and shapes of an MLP ``sizes[0] → … → sizes[-1]`` (ReLU between)."""
     shapes: Shapes = {}
-    for layer, (fan_in, fan_out) in enumerate(zip(sizes[:-1], sizes[1:])):
+    for layer, (fan_in, fan_out) in enumerate(itertools.pairwise(sizes)):
         shapes[f"{net}.w{layer}"] = (*lead, fan_out, fan_in)
         shapes[f"{net}.b{layer}"] = (*lead, fan_out)
     return shapes
@@ -167,7 +169,10 @@ class MLPPass:
         G, R = x.shape[:2]
         n = R if grad_rows is None else grad_rows
         rb = R if backprop_rows is None else backprop_rows
-        new = lambda *shape: torch.empty(shape, dtype=x.dtype, device=x.device)  # noqa: E731
+
+        def new(*shape: int) -> Tensor:
+            return torch.empty(shape, dtype=x.dtype, device=x.device)
+
         self.layers, self.grads, self.x = list(layers), grads, x
         self.h = [new(G, R, layer.w.shape[1]) for layer in layers[:-1]]
         self.inputs = [x, *self.h]

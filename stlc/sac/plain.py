@@ -38,9 +38,10 @@ Noise for ``update``: ``(S, 2B, A)`` standard normals for the rows [s ; s'] (joi
 from __future__ import annotations
 
 import copy
+import itertools
 import math
+from collections.abc import Callable, Iterator, Sequence
 from contextlib import contextmanager
-from typing import Iterator, Sequence
 
 import numpy as np
 import torch
@@ -51,15 +52,14 @@ from stlc.config import TrainConfig
 from stlc.sac.agent import STATS, check_noise, is_policy_turn
 from stlc.sac.buffer import Batch, FullBatch
 from stlc.sac.fused import HALF_LOG_2PI, LOG_2, LOG_STD_MAX, LOG_STD_MIN
-from stlc.sac.networks import (FlatParams, SeedGenerators, action_box, critic_width, derived_seed, init_mlp_,
-                               mlp_shapes)
+from stlc.sac.networks import FlatParams, SeedGenerators, action_box, critic_width, derived_seed, init_mlp_, mlp_shapes
 
 
 def mlp(sizes: Sequence[int], dtype: torch.dtype, device: torch.device,
         layernorm: bool = False) -> nn.Sequential:
     """Linear–ReLU layers; ``layernorm``: Linear–LayerNorm–ReLU in the hidden layers."""
     layers: list[nn.Module] = []
-    for fan_in, fan_out in zip(sizes[:-1], sizes[1:]):
+    for fan_in, fan_out in itertools.pairwise(sizes):
         layers.append(nn.Linear(fan_in, fan_out, dtype=dtype, device=device))
         if layernorm:
             layers.append(nn.LayerNorm(fan_out, dtype=dtype, device=device))
@@ -67,8 +67,9 @@ def mlp(sizes: Sequence[int], dtype: torch.dtype, device: torch.device,
     return nn.Sequential(*layers[:-2 if layernorm else -1])
 
 
-def _of_type(net: nn.Module, kind: type) -> list[nn.Module]:
-    return [m for m in net if isinstance(m, kind)]  # type: ignore[attr-defined]
+def _of_type(net: nn.Module, kind: type[nn.Module]) -> list[nn.Module]:
+    """The layers of one kind in an :func:`mlp`, in order (each layer is its own module)."""
+    return [m for m in net.children() if isinstance(m, kind)]
 
 
 def sample(actor: nn.Module, obs: Tensor, eps: Tensor) -> tuple[Tensor, Tensor]:
@@ -263,10 +264,11 @@ class PlainSAC(SeedGenerators):
     def _slots(self) -> dict[str, list[Tensor]]:
         """Flat name → the tensors it stacks, seed-major (critics: then member)."""
         slots: dict[str, list[Tensor]] = {}
-        nets = {"actor": lambda l: [l.actor], "critic": lambda l: list(l.critics),
-                "critic_target": lambda l: list(l.targets)}
+        nets: dict[str, Callable[[SeedLearner], list[nn.Module]]] = {
+            "actor": lambda learner: [learner.actor], "critic": lambda learner: list(learner.critics),
+            "critic_target": lambda learner: list(learner.targets)}
         if self.config.actor_average > 0:
-            nets["actor_average"] = lambda l: [l.average]
+            nets["actor_average"] = lambda learner: [] if learner.average is None else [learner.average]
         for name, members in nets.items():
             for module, prefix in ((nn.Linear, ""), (nn.LayerNorm, "ln_")):   # ln_: critic_layernorm
                 for k in range(len(_of_type(members(self.learners[0])[0], module))):
@@ -288,7 +290,8 @@ class PlainSAC(SeedGenerators):
         for ln in self.learners:
             for opt in ln.opts.values():
                 if p in opt.state:
-                    return opt.state[p]
+                    state: dict[str, Tensor] = opt.state[p]
+                    return state
         raise KeyError("parameter without optimizer state")
 
     def _lead(self, name: str) -> tuple[int, ...]:
@@ -369,8 +372,9 @@ class PlainSAC(SeedGenerators):
         with torch.enable_grad():
             for s, (learner, gen) in enumerate(zip(self.learners, self.generators)):
                 eps = self._normal(gen, *(n * B for n in blocks)) if noise is None else noise[s].to(obs)
-                rows = [None if t is None else t[s] for t in (discount, priv, next_priv)]
-                stats.append(learner.update(obs[s], act[s], rew[s], next_obs[s], done[s], eps, *rows,
-                                            policy_turn=policy_turn))
+                row_discount, row_priv, row_next_priv = (None if t is None else t[s]
+                                                         for t in (discount, priv, next_priv))
+                stats.append(learner.update(obs[s], act[s], rew[s], next_obs[s], done[s], eps, row_discount,
+                                            row_priv, row_next_priv, policy_turn=policy_turn))
         self.updates.add_(1)
         return {k: torch.stack(v) for k, v in zip(STATS, zip(*stats))}

@@ -27,7 +27,10 @@ class SequentialWorkspace(Workspace):
         super().__init__(agent, B)
         S, A, E = agent.n_seeds, agent.act_dim, agent.critic_obs_dim + agent.act_dim
         G = 2 * S
-        new = lambda *shape: torch.empty(shape, dtype=agent.dtype, device=agent.device)  # noqa: E731
+
+        def new(*shape: int) -> torch.Tensor:
+            return torch.empty(shape, dtype=agent.dtype, device=agent.device)
+
         self.critic_data = MLPPass(agent.critic_layers, self.zc[:, :, 0].view(G, B, E), agent.critic_grads)
         self.critic_pi = MLPPass(agent.critic_layers, self.zc[:, :, 1].view(G, B, E), agent.critic_grads,
                                  grad_rows=0)

@@ -11,8 +11,7 @@ from typing import Any
 
 import torch
 
-from stlc.sac.fused import HALF_LOG_2PI, LOG_2
-from stlc.sac.fused import LOG_STD_MAX, LOG_STD_MIN
+from stlc.sac.fused import HALF_LOG_2PI, LOG_2, LOG_STD_MAX, LOG_STD_MIN
 from stlc.sac.networks import MLPPass
 
 
@@ -24,7 +23,10 @@ class SquashedSample:
 
     def __init__(self, head_t: torch.Tensor, A: int, logp_const: torch.Tensor) -> None:
         S, R = head_t.shape[0], head_t.shape[2]
-        new = lambda *shape: torch.empty(shape, dtype=head_t.dtype, device=head_t.device)  # noqa: E731
+
+        def new(*shape: int) -> torch.Tensor:
+            return torch.empty(shape, dtype=head_t.dtype, device=head_t.device)
+
         self.mu, self.raw, self.logp_const = head_t[:, :A], head_t[:, A:], logp_const
         self.eps, self.log_std, self.std, self.u, self.a, self.tmp, self.tmp2 = (new(S, A, R) for _ in range(7))
         self.logp = new(S, R)
@@ -36,7 +38,7 @@ class SquashedSample:
         torch.tanh(self.u, out=self.a)
         # log π = Σ_A −ε²/2 − log(2π)/2 − log σ − log(1 − tanh²u), with the stable
         # log(1 − tanh²u) = 2(log 2 − u − softplus(−2u)); softplus(−2u) = −2·softplus(u; β=−2)
-        torch._C._nn.softplus(self.u, -2.0, 20.0, out=self.tmp2)
+        torch._C._nn.softplus(self.u, -2.0, 20.0, out=self.tmp2)  # type: ignore[call-arg]  # the stub lacks out=
         torch.addcmul(self.logp_const, self.eps, self.eps, value=-0.5, out=self.tmp)
         self.tmp.sub_(self.log_std).add_(self.u, alpha=2.0).add_(self.tmp2, alpha=-4.0)
         torch.sum(self.tmp, dim=1, out=self.logp)
@@ -54,7 +56,10 @@ class Workspace:
         S, D, A, dt, dev = agent.n_seeds, agent.obs_dim, agent.act_dim, agent.dtype, agent.device
         C = agent.critic_obs_dim   # the critics' state input: D, or the plant state's width
         G = 2 * S
-        new = lambda *shape, dtype=dt: torch.empty(shape, dtype=dtype, device=dev)  # noqa: E731
+
+        def new(*shape: int, dtype: torch.dtype = dt) -> torch.Tensor:
+            return torch.empty(shape, dtype=dtype, device=dev)
+
         self.neg_inv_b = torch.tensor(-1.0 / B, dtype=dt, device=dev)
         self.logp_const = torch.tensor(-HALF_LOG_2PI - 2.0 * LOG_2, dtype=dt, device=dev)
         # actor

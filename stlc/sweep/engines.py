@@ -13,11 +13,13 @@ The same command with ``--resume`` carries on and skips the finished trials.
 """
 from __future__ import annotations
 
+import contextlib
 import os
 import signal
 import threading
+from collections.abc import Callable, Iterator, Mapping, Sequence
 from pathlib import Path
-from typing import Any, Callable, Iterator, Mapping, Sequence
+from typing import Any
 
 from stlc.errors import UsageError
 from stlc.sweep.trial import STOP_FILE, TrialResult, finished_step, run_trial
@@ -48,10 +50,8 @@ class Interrupt:
         if self.requested:
             raise KeyboardInterrupt
         self.requested = True
-        try:
+        with contextlib.suppress(OSError):
             (self.out / STOP_FILE).touch()
-        except OSError:
-            pass
 
     def check(self) -> bool:
         """True once a stop was asked for (Ctrl-C or the stop file); says so once."""
@@ -63,7 +63,7 @@ class Interrupt:
                      "(Ctrl-C again quits at once; the checkpoints written stay intact)")
         return self.requested
 
-    def __enter__(self) -> "Interrupt":
+    def __enter__(self) -> Interrupt:
         self.previous = None
         if threading.current_thread() is threading.main_thread():
             self.previous = signal.signal(signal.SIGINT, self.handle)
@@ -161,7 +161,8 @@ def run_ray(trials: Sequence[Any], out: Path, *, command: str, say: Say, address
     ray = init_ray(address, say)
     task = ray.remote(num_cpus=1, max_retries=max_retries, retry_exceptions=True)(_ray_task)
     capacity = max_concurrent or max(1, int(ray.cluster_resources().get("CPU", 1)))
-    pending, running = list(trials), {}
+    pending = list(trials)
+    running: dict[Any, Any] = {}  # Ray's ObjectRef → its trial
     results: list[TrialResult] = []
     try:
         with Interrupt(out, say) as interrupt:
@@ -187,7 +188,8 @@ def run_ray(trials: Sequence[Any], out: Path, *, command: str, say: Say, address
 
 def _result_of(ray: Any, ref: Any, trial: Any, out: Path, retries: int) -> TrialResult:
     try:
-        return ray.get(ref)
+        result: TrialResult = ray.get(ref)
+        return result
     except Exception as exc:  # retries exhausted: the worker kept dying or crashing
         cause = getattr(exc, "cause", None) or exc
         return TrialResult(trial.name, "failed", finished_step(trial.folder(out)) or 0,

@@ -10,8 +10,9 @@ import math
 import sys
 import threading
 import time
+from collections.abc import Callable, Sequence
 from pathlib import Path
-from typing import Any, Callable, Sequence, TextIO
+from typing import Any, TextIO
 
 from stlc.training.run_dir import read_progress
 
@@ -96,7 +97,7 @@ class Monitor:
                 f"success {num('success_rate', '.2f')}  return {num('return_mean', '8.2f')}  "
                 f"α {num('alpha', '.3g')}  {num('steps_per_s', '.0f')} steps/s  | {self.eta()}")
 
-    def start(self) -> "Monitor":
+    def start(self) -> Monitor:
         def loop() -> None:
             while not self._stop.wait(self.every_s):
                 self.poll()
@@ -112,7 +113,7 @@ class Monitor:
             self._thread.join(timeout=10)
         self.poll()
 
-    def __enter__(self) -> "Monitor":
+    def __enter__(self) -> Monitor:
         return self.start()
 
     def __exit__(self, *exc: Any) -> None:

@@ -11,9 +11,10 @@ import csv
 import io
 import math
 import re
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Sequence
+from typing import Any
 
 import numpy as np
 
@@ -72,7 +73,7 @@ def read_sweep(folder: Path) -> list[Curves]:
     from stlc.training.run_dir import read_run_json
 
     groups: dict[str, dict[int, Path]] = {}
-    infos: dict[Path, dict] = {}
+    infos: dict[Path, dict[str, Any]] = {}
     for run_json in sorted(folder.rglob("run.json")):
         trial = run_json.parent
         if "checkpoints" in trial.relative_to(folder).parts:

@@ -26,10 +26,11 @@ Every mistake names the file and the key; nothing is started until the whole fil
 from __future__ import annotations
 
 import re
+from collections.abc import Mapping
 from dataclasses import dataclass
 from itertools import zip_longest
 from pathlib import Path
-from typing import Any, Mapping
+from typing import Any
 
 from stlc.config import TABLE_FIELDS, TrainConfig, from_mapping, read_toml
 from stlc.errors import UsageError
@@ -230,4 +231,11 @@ def _check_specs(path: Path, trials: list[Trial]) -> dict[Path, Any]:
             specs[spec_path] = load_spec(spec_path)[0]  # compiled once, for the env checks too
         except SpecError as exc:  # its message already points at line:col of the spec
             raise UsageError(f"{path}: spec {spec_path}:\n{exc}") from None
+        if specs[spec_path].checked.unrolled is not None:   # say what the trials train on
+            import sys
+
+            from stlc.check.unroll import summary_line
+
+            print(f"stlc: {spec_path}: {summary_line(specs[spec_path].checked)}; trials train on Φ'",
+                  file=sys.stderr, flush=True)
     return specs

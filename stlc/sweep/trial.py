@@ -37,8 +37,7 @@ def finished_step(folder: Path) -> int | None:
 
     if not (folder / "run.json").is_file():
         return None
-    steps = [checkpoint.step_of(p) for p in checkpoint.list_steps(folder)]
-    steps = [s for s in steps if s is not None]
+    steps = [s for p in checkpoint.list_steps(folder) if (s := checkpoint.step_of(p)) is not None]
     return max(steps) if steps else None
 
 
@@ -111,9 +110,10 @@ def config_mismatches(trials: Any, out: Path) -> list[str]:
 
 def as_saved(config: Any, folder: Path, env_id: str | None, spec: Any) -> Any:
     """``config`` with the existing run's ``obs_scale``, ``env_options`` and ``spec_units`` where they
-    differ from it in name only (``spec_units = "auto"`` is saved as the ranges it resolved to): a run from before ``obs_scale`` existed reads it as ``"plant"`` (the same
-    scaling as ``"auto"`` for a plant that declares one), and one of another plant from before
-    plants declared their options saved the robot's ``wrap_angle``, which it was never built with."""
+    differ from it in name only (``spec_units = "auto"`` is saved as the ranges it resolved to): a
+    run from before ``obs_scale`` existed reads it as ``"plant"`` (the same scaling as ``"auto"``
+    for a plant that declares one), and one of another plant from before plants declared their
+    options saved the robot's ``wrap_angle``, which it was never built with."""
     from stlc.training.envs import env_factory
     from stlc.training.obs_scaling import as_json
     from stlc.training.plant_source import built_options

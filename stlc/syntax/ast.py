@@ -14,7 +14,7 @@ operators are one of ``+ - * /``.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Union
+from typing import TypeAlias
 
 from stlc.errors import Span
 
@@ -50,21 +50,21 @@ class SignalRef:
 
 @dataclass(frozen=True)
 class Neg:
-    operand: "Node"
+    operand: Node
     span: Span | None = _SPAN
 
 
 @dataclass(frozen=True)
 class BinOp:
     op: str  # one of + - * /
-    left: "Node"
-    right: "Node"
+    left: Node
+    right: Node
     span: Span | None = _SPAN
 
 
 @dataclass(frozen=True)
 class Abs:
-    operand: "Node"
+    operand: Node
     span: Span | None = _SPAN
 
 
@@ -74,8 +74,8 @@ class Comparison:
     """A predicate ``left op right``; a chain ``a <= e <= b`` parses to an And of two."""
 
     op: str  # one of <= < >= >
-    left: "Node"
-    right: "Node"
+    left: Node
+    right: Node
     span: Span | None = _SPAN
 
 
@@ -87,28 +87,28 @@ class BoolConst:
 
 @dataclass(frozen=True)
 class Not:
-    operand: "Node"
+    operand: Node
     span: Span | None = _SPAN
 
 
 @dataclass(frozen=True)
 class And:
-    left: "Node"
-    right: "Node"
+    left: Node
+    right: Node
     span: Span | None = _SPAN
 
 
 @dataclass(frozen=True)
 class Or:
-    left: "Node"
-    right: "Node"
+    left: Node
+    right: Node
     span: Span | None = _SPAN
 
 
 @dataclass(frozen=True)
 class Implies:
-    left: "Node"
-    right: "Node"
+    left: Node
+    right: Node
     span: Span | None = _SPAN
 
 
@@ -116,37 +116,37 @@ class Implies:
 class Interval:
     """``[lo, hi]`` as written: Number or Name (a constant) before checking."""
 
-    lo: "Node"
-    hi: "Node"
+    lo: Node
+    hi: Node
     span: Span | None = _SPAN
 
 
 @dataclass(frozen=True)
 class Always:
     interval: Interval
-    operand: "Node"
+    operand: Node
     span: Span | None = _SPAN
 
 
 @dataclass(frozen=True)
 class Eventually:
     interval: Interval
-    operand: "Node"
+    operand: Node
     span: Span | None = _SPAN
 
 
 @dataclass(frozen=True)
 class Until:
     interval: Interval
-    left: "Node"
-    right: "Node"
+    left: Node
+    right: Node
     span: Span | None = _SPAN
 
 
-Node = Union[
-    Number, Name, SignalRef, Neg, BinOp, Abs,
-    Comparison, BoolConst, Not, And, Or, Implies, Always, Eventually, Until,
-]
+Node: TypeAlias = (
+    Number | Name | SignalRef | Neg | BinOp | Abs
+    | Comparison | BoolConst | Not | And | Or | Implies | Always | Eventually | Until
+)
 ARITHMETIC = (Number, Name, SignalRef, Neg, BinOp, Abs)
 TEMPORAL = (Always, Eventually, Until)
 
@@ -163,24 +163,24 @@ class SignalDecl:
 @dataclass(frozen=True)
 class ConstDecl:
     name: str
-    value: "Node"  # arithmetic over numbers and earlier constants
+    value: Node  # arithmetic over numbers and earlier constants
     span: Span | None = _SPAN
 
 
 @dataclass(frozen=True)
 class FormulaDecl:
     name: str
-    body: "Node"
+    body: Node
     span: Span | None = _SPAN
 
 
 @dataclass(frozen=True)
 class SpecDecl:
-    body: "Node"
+    body: Node
     span: Span | None = _SPAN
 
 
-Statement = Union[SignalDecl, ConstDecl, FormulaDecl, SpecDecl]
+Statement: TypeAlias = SignalDecl | ConstDecl | FormulaDecl | SpecDecl
 
 
 @dataclass(frozen=True)

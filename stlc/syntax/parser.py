@@ -39,7 +39,7 @@ from stlc.syntax.diagnostics import syntax_error
 from stlc.syntax.grammar import get_parser
 from stlc.syntax.source import MAX_SOURCE_BYTES, check_size, prepare
 
-__all__ = ["parse", "parse_file", "MAX_SOURCE_BYTES"]
+__all__ = ["MAX_SOURCE_BYTES", "parse", "parse_file"]
 
 
 def parse(text: str | bytes, filename: str | None = None) -> Module:

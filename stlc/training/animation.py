@@ -8,9 +8,10 @@ specs show the path over the regions the spec names; other specs a time plot of 
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Sequence
+from typing import Any
 
 import numpy as np
 
@@ -50,7 +51,7 @@ def episode_of(trajectory: np.ndarray, spec: Any, d_sc: int, d_ca: int, success:
 def _frames(T: int) -> list[int]:
     step = max(1, math.ceil((T + 1) / MAX_FRAMES))
     frames = list(range(0, T + 1, step))
-    return frames if frames[-1] == T else frames + [T]
+    return frames if frames[-1] == T else [*frames, T]
 
 
 def _draw_regions(ax: Any, regions: Sequence[Region], limits: tuple[float, ...]) -> None:
@@ -168,7 +169,7 @@ def animate_episode(ep: Episode, out: Path, *, regions: Sequence[Region] = (),
     outcome = "satisfied" if ep.success else "violated"
     head = fig.suptitle("")
 
-    def frame(t: int) -> list:
+    def frame(t: int) -> list[Any]:
         show(t)
         flags(t)
         k = t - ep.d_sc

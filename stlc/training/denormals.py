@@ -15,8 +15,8 @@ the default measured choice mostly run one thread, where neither matters.
 """
 from __future__ import annotations
 
+from collections.abc import Iterator
 from contextlib import contextmanager
-from typing import Iterator
 
 import numpy as np
 import torch

@@ -9,8 +9,9 @@ finished until ``reset(mask=...)`` is called with the seeds to use.
 """
 from __future__ import annotations
 
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
-from typing import Any, Callable, Mapping, Protocol, Sequence
+from typing import Any, Protocol
 
 import numpy as np
 from gymnasium import spaces
@@ -36,7 +37,8 @@ class StepResult:
 
     @property
     def done(self) -> np.ndarray:
-        return self.terminated | self.truncated
+        done: np.ndarray = self.terminated | self.truncated
+        return done
 
 
 class EnvBatch(Protocol):
@@ -174,7 +176,7 @@ class VectorEnvs:
 
     @classmethod
     def of_plant(cls, make_batched: Callable[[], Any], spec: Any, config: Any, obs_scale: Any,
-                 shaping: Any = None, privileged: bool = False) -> "VectorEnvs":
+                 shaping: Any = None, privileged: bool = False) -> VectorEnvs:
         """Over the batched plant ``make_batched()`` builds (a plant's ``stlc_batched(n, ...)``)."""
         from stlc.env.engine import as_compiled_spec
         from stlc.env.vector import TauDMDPVectorEnv

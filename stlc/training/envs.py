@@ -7,16 +7,17 @@ with Box spaces runs as N wrapped copies stepped in turn.  Either way the traine
 """
 from __future__ import annotations
 
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
-from typing import Any, Callable, Sequence
+from typing import Any
 
 import numpy as np
 from gymnasium import spaces
 
 from stlc import DEFAULT_ENV
-from stlc.errors import UsageError
 from stlc.config import PRESET_BASES, TrainConfig
 from stlc.env.plant_interface import batched_form, declared_env_options, declared_obs_scale
+from stlc.errors import UsageError
 from stlc.training import plant_source
 from stlc.training.env_batch import BatchFactory, EnvBatch, SerialEnvs
 from stlc.training.obs_scaling import resolve_obs_scale

@@ -133,8 +133,7 @@ def evaluate_run(run_dir: str | Path, which: str = "latest", *, episodes: int | 
     from stlc.errors import UsageError
     from stlc.training import checkpoint
     from stlc.training.envs import EnvFactory, batch_factory, for_evaluation
-    from stlc.training.run_dir import (check_config_of_checkpoint, read_config, read_run_json,
-                                       sha256_text, spec_file)
+    from stlc.training.run_dir import check_config_of_checkpoint, read_config, read_run_json, sha256_text, spec_file
     from stlc.training.run_setup import load_spec
 
     run = Path(run_dir)

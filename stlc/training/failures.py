@@ -16,8 +16,9 @@ when no window holds φ: the window nearest to holding it (largest ρ(φ)) is th
 """
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import asdict, dataclass
-from typing import Any, Sequence
+from typing import Any
 
 import numpy as np
 

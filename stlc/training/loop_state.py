@@ -6,8 +6,9 @@ ints), so a checkpoint's ``meta.json`` carries it and nothing needs pickling.
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
-from typing import Any, Mapping, Sequence
+from typing import Any
 
 import numpy as np
 import torch
@@ -33,7 +34,7 @@ class LoopState:
     last_success: float | None = None
 
     @classmethod
-    def fresh(cls, seeds: Sequence[int]) -> "LoopState":
+    def fresh(cls, seeds: Sequence[int]) -> LoopState:
         rngs = [np.random.default_rng([int(s), ACTION_STREAM]) for s in seeds]
         return cls(step=0, episode=[0] * len(seeds), action_rngs=rngs)
 
@@ -46,7 +47,7 @@ class LoopState:
                 "recent_returns": self.recent_returns[-100:], "last_success": self.last_success}
 
     @classmethod
-    def from_json(cls, data: Mapping[str, Any]) -> "LoopState":
+    def from_json(cls, data: Mapping[str, Any]) -> LoopState:
         rngs = []
         for state in data["action_rngs"]:
             gen = np.random.default_rng()

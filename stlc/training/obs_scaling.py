@@ -22,7 +22,8 @@ radians per second does not give them that.  ``obs_scale`` (config field, ``--ob
 """
 from __future__ import annotations
 
-from typing import Any, Sequence
+from collections.abc import Sequence
+from typing import Any
 
 import numpy as np
 
@@ -71,22 +72,28 @@ def derive_obs_scale(box: Any, spec: Any) -> tuple[list[float], list[float], lis
     """Per signal: (shift, scale, where from), from the box's finite bounds, else the spec."""
     low, high = (np.asarray(b, dtype=np.float64).ravel() for b in (box.low, box.high))
     constants = spec_constants(spec)
-    shift, scale, origin = [], [], []
+    shift: list[float] = []
+    scale: list[float] = []
+    origin: list[str] = []
     for i in range(len(spec.signals)):
         lo, hi = (low[i], high[i]) if i < low.size else (-np.inf, np.inf)
         if np.isfinite([lo, hi]).all() and max(abs(lo), abs(hi)) < UNBOUNDED and hi > lo:
-            shift.append(float((lo + hi) / 2)), scale.append(float((hi - lo) / 2))
+            shift.append(float((lo + hi) / 2))
+            scale.append(float((hi - lo) / 2))
             origin.append("the observation box")
             continue
         values = sorted(constants.get(i, ()))
         if values and values[-1] > values[0]:
-            shift.append(float((values[0] + values[-1]) / 2)), scale.append(float((values[-1] - values[0]) / 2))
+            shift.append(float((values[0] + values[-1]) / 2))
+            scale.append(float((values[-1] - values[0]) / 2))
             origin.append("the spec's constants")
         elif values:
-            shift.append(float(values[0])), scale.append(1.0)
+            shift.append(float(values[0]))
+            scale.append(1.0)
             origin.append("the spec (one constant)")
         else:
-            shift.append(0.0), scale.append(1.0)
+            shift.append(0.0)
+            scale.append(1.0)
             origin.append("nothing (unbounded, in no predicate)")
     return shift, scale, origin
 

@@ -21,8 +21,9 @@ import importlib
 import inspect
 import os
 import sys
+from collections.abc import Mapping
 from types import ModuleType
-from typing import Any, Mapping
+from typing import Any
 
 from stlc.errors import UsageError
 
@@ -81,8 +82,8 @@ def plant_class(env: str) -> type | None:
     if env.startswith(PYTHON):
         return None
     found = import_plant_module(module, env) if module else None
-    if found is not None and name.isidentifier() and isinstance(getattr(found, name, None), type):
-        return getattr(found, name)
+    if found is not None and name.isidentifier() and isinstance(cls := getattr(found, name, None), type):
+        return cls
     spec = _registered(env, name, module)
     creator = spec.entry_point
     if isinstance(creator, str):

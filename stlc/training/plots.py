@@ -10,9 +10,10 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Sequence
+from typing import Any
 
 import numpy as np
 
@@ -38,7 +39,7 @@ class Curve:
     success: list[np.ndarray]
 
     @staticmethod
-    def from_series(label: str, series: Sequence[tuple[np.ndarray, np.ndarray, np.ndarray]]) -> "Curve":
+    def from_series(label: str, series: Sequence[tuple[np.ndarray, np.ndarray, np.ndarray]]) -> Curve:
         """Align (steps, returns, success) series of different lengths on the union of steps."""
         steps = np.unique(np.concatenate([s for s, _, _ in series])) if series else np.zeros(0)
         rets, succ = [], []
@@ -208,7 +209,7 @@ def _limits(paths: Sequence[np.ndarray], regions: Sequence[Region],
     """Axis limits: the arena (if any) grown to every path, else paths and finite region sides."""
     xs = [p[:, 0] for p in paths] + [np.array([v for v in r.x if math.isfinite(v)]) for r in regions]
     ys = [p[:, 1] for p in paths] + [np.array([v for v in r.y if math.isfinite(v)]) for r in regions]
-    x, y = np.concatenate(xs + [np.zeros(0)]), np.concatenate(ys + [np.zeros(0)])
+    x, y = np.concatenate([*xs, np.zeros(0)]), np.concatenate([*ys, np.zeros(0)])
     if arena is not None:
         x, y = np.concatenate([x, arena[:2]]), np.concatenate([y, arena[2:]])
     if not len(x):
@@ -239,7 +240,8 @@ def plot_trajectories(paths: Sequence[np.ndarray], success: Sequence[bool], regi
     norm = plt.Normalize(0, max(t_max, 1))
     for path, ok in zip(paths, success):
         seg = np.stack([path[:-1, :2], path[1:, :2]], axis=1)
-        lc = LineCollection(seg, cmap="viridis", norm=norm, linewidths=1.0, alpha=0.8)
+        # (the stub asks for a Sequence; matplotlib documents an (n, points, 2) array too)
+        lc = LineCollection(seg, cmap="viridis", norm=norm, linewidths=1.0, alpha=0.8)  # type: ignore[arg-type]
         lc.set_array(np.arange(len(seg)))
         ax.add_collection(lc)
         ax.plot(*path[0, :2], "o", color="k", ms=3)

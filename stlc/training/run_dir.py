@@ -21,11 +21,12 @@ import itertools
 import json
 import os
 import shutil
+from collections.abc import Iterable, Mapping
 from pathlib import Path
-from typing import Any, Iterable, Mapping
+from typing import Any
 
-from stlc.errors import UsageError
 from stlc.config import TrainConfig, dump_toml, from_mapping, preset, read_toml
+from stlc.errors import UsageError
 
 PROGRESS_COLUMNS = ("step", "seed", "return_mean", "return_std", "success_rate",
                     "robustness_mean", "alpha", "critic_loss", "actor_loss",

@@ -7,14 +7,15 @@ whose spaces do not fit the spec, a bad config key, CUDA asked for but absent.
 from __future__ import annotations
 
 import sys
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Mapping, Sequence
+from typing import Any
 
 import numpy as np
 
-from stlc.errors import UsageError
 from stlc.config import TrainConfig, from_mapping, load_toml, toml_text
+from stlc.errors import UsageError
 from stlc.training.envs import EnvFactory, check_box_spaces, env_factory, wrap
 from stlc.training.obs_scaling import as_json
 from stlc.training.plant_source import plant_record
@@ -125,7 +126,7 @@ def check_device(config: TrainConfig) -> None:
         raise UsageError(f"config: device must be cpu or cuda, got {config.device!r}")
 
 
-def plan_run(*, spec_path: str | None, env_id: Any, seeds: Sequence[int] | None,
+def plan_run(*, spec_path: str | Path | None, env_id: Any, seeds: Sequence[int] | None,
              overrides: Mapping[str, Any], config_file: str | None, out: Path, resume: bool,
              command: str) -> RunPlan:
     """Resolve a new run, or a resumed one (whose saved choices fill what is not given).
@@ -149,6 +150,10 @@ def plan_run(*, spec_path: str | None, env_id: Any, seeds: Sequence[int] | None,
     config = from_mapping(overrides, config)
     check_device(config)
     spec, text = load_spec(str(spec_path))
+    if spec.checked.unrolled is not None:     # say what the agent's flags and reward are of
+        from stlc.check.unroll import summary_line
+
+        print(f"stlc: {spec_path}: {summary_line(spec.checked)}; training on Φ'", file=sys.stderr, flush=True)
     if resume and given_spec and saved.get("spec_sha256") not in (None, sha256_text(text)):
         # (the run's own copy changed: check_compatible names the sha256s at the resume)
         raise UsageError(f"{spec_path} is not the spec {out} was trained on (sha256 differs; the run's "

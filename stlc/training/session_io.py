@@ -8,8 +8,9 @@ from __future__ import annotations
 
 import shlex
 import sys
+from collections.abc import Mapping
 from pathlib import Path
-from typing import Any, Mapping
+from typing import Any
 
 import torch
 
@@ -19,8 +20,6 @@ from stlc.training import checkpoint
 from stlc.training.control import NonFiniteError
 from stlc.training.loop_state import LoopState
 from stlc.training.run_dir import RESUMABLE, config_differences, read_run_json
-
-
 
 
 def identity_of(run_info: Mapping[str, Any], obs_space: dict[str, Any],
@@ -109,7 +108,7 @@ def _best_on_disk(out: Path, best: list[float] | None) -> list[float] | None:
     """best/ may come from after the checkpoint: never let a replay overwrite it with worse."""
     path = checkpoint.checkpoints_dir(out) / "best"
     try:
-        on_disk = checkpoint.load(path).meta["loop"]["best"]
+        on_disk: list[float] | None = checkpoint.load(path).meta["loop"]["best"]
     except (UsageError, KeyError, TypeError):
         return best
     if best is None or (on_disk is not None and on_disk > best):

@@ -6,10 +6,11 @@ come from ``bench_specs.py`` (this one adds an unused constant for the checker t
 from __future__ import annotations
 
 import pytest
-from bench_specs import M, PAPER, generated_spec
 
 from stlc.check.checker import check
 from stlc.syntax.parser import parse
+
+from bench_specs import PAPER, M, generated_spec
 
 CONSTANTS = "const c = 3\n"
 

@@ -14,15 +14,15 @@ from __future__ import annotations
 import statistics
 import sys
 import time
+from collections.abc import Callable
 from pathlib import Path
-from typing import Callable
 
 import numpy as np
 import pytest
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # tests/ → `reference`
 
-from reference import semantics as ref  # noqa: E402
+from reference import semantics as ref
 
 SPEC = Path(__file__).resolve().parents[2] / "specs" / "two_wheeled_robot.stl"
 STEPS = 1000

@@ -10,8 +10,8 @@ issue "Defaults that beat the paper" asks for no worse than half the env-steps/s
 algorithm.  The ratios are printed from medians of this run only.
 
 Run: ``pytest tests/benchmarks/test_bench_defaults.py --benchmark-enable -s
---benchmark-columns=median,iqr,rounds`` (not ``--benchmark-only``, which skips the ratio test).  Disabled (the default addopts), each config trains a few
-hundred steps once, as a smoke test.
+--benchmark-columns=median,iqr,rounds`` (not ``--benchmark-only``, which skips the ratio test).
+Disabled (the default addopts), each config trains a few hundred steps once, as a smoke test.
 """
 from __future__ import annotations
 

@@ -6,11 +6,12 @@ come from ``bench_specs.py`` (parse + check lives in ``test_bench_check.py``).
 from __future__ import annotations
 
 import pytest
-from bench_specs import M, PAPER, generated_spec
 
 from stlc.syntax.ast import SpecDecl
 from stlc.syntax.parser import parse
 from stlc.syntax.walk import iter_nodes
+
+from bench_specs import PAPER, M, generated_spec
 
 
 @pytest.mark.benchmark(group="parse")

@@ -16,7 +16,7 @@ With benchmarks disabled (the default addopts) each test runs once, as a smoke t
 """
 from __future__ import annotations
 
-from typing import Callable, Iterator
+from collections.abc import Callable, Iterator
 
 import numpy as np
 import pytest
@@ -24,9 +24,9 @@ import torch
 import torch.nn.functional as F
 from torch import nn
 
+from stlc.sac.agent import SACAgent
 from stlc.sac.buffer import Batch, FullBatch, ReplayBuffer
 from tests.paper_config import paper_config
-from stlc.sac.agent import SACAgent
 
 OBS, ACT, BATCH, HIDDEN = 25, 2, 64, 256
 LOOP_STEPS = 100

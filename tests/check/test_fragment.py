@@ -122,14 +122,14 @@ def test_outer_start_suggests_the_equivalent_shift() -> None:
 
 def test_nested_temporal_names_full_stl_and_merges_same_kind() -> None:
     ((message, hint),) = problems(Always(iv(0, 9), Always(iv(0, 5), Eventually(iv(0, 3), p()))))
-    assert "full STL" in message and RULE_STATE in message and "`robustness` and `satisfied` evaluate it" in hint
+    assert "full STL" in message and RULE_STATE in message and "unrolls it exactly" in hint
     ((_, hint),) = problems(Always(iv(0, 9), Always(iv(1, 5), Always(iv(2, 3), p()))))
     assert "G[3,8]" in hint
 
 
-def test_until_has_no_rewrite_except_true_until() -> None:
+def test_until_is_unrolled_and_true_until_is_eventually() -> None:
     ((message, hint),) = problems(Always(iv(0, 9), Until(iv(0, 3), p(0), p(1))))
-    assert "until" in message and "`robustness` and `satisfied` evaluate it" in hint
+    assert "until" in message and "G[0,t'−1] p" in hint and "unrolls it exactly" in hint
     ((_, hint),) = problems(Always(iv(0, 9), Until(iv(0, 3), BoolConst(True), p(1))))
     assert "F[0,3]" in hint
 
@@ -148,7 +148,7 @@ def test_outer_and_of_equal_always_suggests_distributing() -> None:
     assert "`and`" in message and RULE_SPEC in message
     assert "G[0,9] (" in hint and "distributes" in hint
     ((_, hint),) = problems(Or(left, right))  # G does not distribute over or
-    assert "`robustness` and `satisfied` evaluate it" in hint
+    assert "unrolls it exactly" in hint
 
 
 def test_state_formula_among_subformulas_suggests_g00() -> None:

@@ -103,7 +103,10 @@ def test_long_chains_of_named_formulas() -> None:
 
 
 def test_require_fragment_raises_the_reasons() -> None:
-    checked = check(module(SignalDecl("x"), SpecDecl(Always(iv(1, 5), Eventually(iv(0, 1), le(Name("x"), num(0)))))))
+    late = check(module(SignalDecl("x"), SpecDecl(Always(iv(1, 5), Eventually(iv(0, 1), le(Name("x"), num(0)))))))
+    assert late.require_fragment() is late.unrolled and late.unrolled.outer_end == 4   # shifted exactly
+    nested = Always(iv(0, 5), Eventually(iv(0, 300), Always(iv(0, 1), le(Name("x"), num(0)))))
+    checked = check(module(SignalDecl("x"), SpecDecl(Always(iv(1, 5), nested))))
     with pytest.raises(SpecError, match="starts at 1"):
         checked.require_fragment()
 

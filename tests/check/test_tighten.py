@@ -182,7 +182,21 @@ def test_time_margin_errors_name_the_sub_formula_and_where_it_is():
     for bad in (-1, 1.5, True, "2"):
         with pytest.raises(ValueError, match="whole number of steps >= 0"):
             check_steps(bad)
-    from stlc.errors import SpecFragmentError
+    from stlc.errors import SpecError
 
-    with pytest.raises(SpecFragmentError, match="no τd-MDP form"):
-        tighten_time(api.loads("signal x\nspec F[0,3] x >= 1 until[0,2] x <= 0").checked, 1)
+    with pytest.raises(SpecError, match="more than 512 sub-formulae"):
+        tighten_time(api.loads("signal x\nspec F[0,3] x >= 1 until[0,900] x <= 0").checked, 1)
+
+
+def test_margins_of_an_unrolled_spec_apply_to_its_unrolling():
+    """A spec outside the fragment as written is tightened, retimed and doubled on its unrolling."""
+    from stlc.compile import api
+
+    spec = api.loads("signal x\nspec (x <= 2) U[0,3] x >= 1 and F[0,4] G[0,2] x >= 0")
+    assert not spec.checked.in_fragment and spec.checked.unrolled is not None
+    for tight in (spec.tightened(0.25), spec.tightened(0.25, 1), spec.tightened(0.25, 1, "bonus")):
+        assert (tight.kind, tight.tau, tight.horizon) == (spec.kind, spec.tau, spec.horizon)
+    assert spec.tightened(0.25).M == spec.tightened(0.25, 1).M == spec.M
+    assert spec.tightened(0.25, 1, "bonus").M == 2 * spec.M
+    trace = np.array([[2.0], [1.5], [1.25], [1.0], [0.5], [0.5], [0.5], [0.5]])
+    assert float(spec.tightened(0.25).robustness(trace)) == float(spec.robustness(trace)) - 0.25

@@ -36,12 +36,31 @@ def test_fragment_spec(capsys: pytest.CaptureFixture[str]) -> None:
 
 
 def test_valid_spec_outside_the_fragment(capsys: pytest.CaptureFixture[str], tmp_path: Path) -> None:
-    path = write(tmp_path, "signal x\nspec G[0,9] not F[0,5] x <= 1\n")
+    path = write(tmp_path, "signal x\nspec G[0,900] F[0,99] G[0,50] (x >= 0 or F[0,3] x >= 1)\n")
     code, out, _ = run(capsys, "check", path)
     assert code == 0
     first = out.splitlines()[0]
-    assert first.startswith(f"{path}: valid spec; outside the τd-MDP fragment: negated sub-formula")
-    assert "note:" in out and "^" in out and "G[0,5] not (x <= 1)" in out and "error" not in out
+    assert first.startswith(f"{path}: valid spec; outside the τd-MDP fragment: nested temporal operator")
+    assert "note:" in out and "^" in out and "more than 512 sub-formulae" in out and "error" not in out
+
+
+def test_unrolled_spec_shows_the_rewrite_and_its_numbers(capsys: pytest.CaptureFixture[str],
+                                                        tmp_path: Path) -> None:
+    path = write(tmp_path, "signal x\nspec G[0,9] not F[0,5] x <= 1\n")
+    code, out, _ = run(capsys, "check", path, "--nu", "1", "--d", "2")
+    assert code == 0
+    lines = out.splitlines()
+    assert lines[0] == (f"{path}: valid spec; outside the τd-MDP fragment as written; unrolled exactly "
+                        "into Φ' = G[0,9] φ' with M = 1, τ = 6, T = 14")
+    assert lines[1] == "  Φ' = G[0,9] G[0,5] not x <= 1"
+    assert "n_x + M + d·n_u = 4" in out and "G[0,5] not (x <= 1)" in out and "error" not in out
+    import json
+
+    code, out, _ = run(capsys, "check", path, "--json", "--nu", "1", "--d", "2")
+    report = json.loads(out)
+    assert not report["in_fragment"] and report["tau_d"] and report["preprocessed_state_dim"] == 4
+    assert report["unrolled"]["subformulas"] == ["G[0,5] not x <= 1"]
+    assert (report["unrolled"]["M"], report["unrolled"]["tau"], report["unrolled"]["horizon"]) == (1, 6, 14)
 
 
 def test_invalid_spec_exits_2_with_the_message(capsys: pytest.CaptureFixture[str], tmp_path: Path) -> None:
@@ -107,7 +126,8 @@ def test_json_gives_every_problem_with_its_place(capsys: pytest.CaptureFixture[s
     code, out, err = run(capsys, "check", path, "--json")
     report = json.loads(out)
     assert code == 2 and err == "" and report["valid"] is False
-    assert [(e["line"], e["column"], e["end_column"]) for e in report["errors"]] == [(2, 14, 15), (2, 26, 32), (2, 33, 34)]
+    spans = [(e["line"], e["column"], e["end_column"]) for e in report["errors"]]
+    assert spans == [(2, 14, 15), (2, 26, 32), (2, 33, 34)]
     assert report["errors"][0]["message"] == "unknown signal or constant `z`"
     assert report["errors"][1]["hint"] == "write [0, 10]"
     code, out, _ = run(capsys, "check", write(tmp_path, "signal x\nspec G[0,3] (x <=\n", "syntax.stl"), "--json")
@@ -116,9 +136,11 @@ def test_json_gives_every_problem_with_its_place(capsys: pytest.CaptureFixture[s
     report = json.loads(out)
     assert code == 0 and report["in_fragment"] and report["horizon"] == 999
     assert report["fragment"] == {"kind": "G", "outer_end": 900, "tau": 100, "M": 2}
-    code, out, _ = run(capsys, "check", write(tmp_path, "signal x\nspec G[0,9] not F[0,5] x <= 1\n", "neg.stl"), "--json")
+    neg = write(tmp_path, "signal x\nspec G[0,9] not F[0,5] x <= 1\n", "neg.stl")
+    code, out, _ = run(capsys, "check", neg, "--json")
     report = json.loads(out)
     assert code == 0 and not report["in_fragment"] and report["fragment"] is None
     assert report["fragment_problems"][0]["hint"].startswith("push the negation inside")
+    assert report["tau_d"] and report["unrolled"]["M"] == 1
     code, out, err = run(capsys, "check", str(tmp_path / "missing.stl"), "--json")
     assert code == 2 and out == "" and "no such file" in err

@@ -62,12 +62,21 @@ def test_text_output(capsys: pytest.CaptureFixture[str]) -> None:
 def test_outside_the_fragment(capsys: pytest.CaptureFixture[str], tmp_path: Path) -> None:
     path = tmp_path / "nested.stl"
     path.write_text("const c = 2\nsignal p\nspec G[0,10] G[0,5] F[0,3] p > c\n", encoding="utf-8")
-    info = as_json(capsys, str(path), "--nu", "1", "--d", "3")
-    assert info["fragment"] is False and info["horizon"] == 18
+    info = as_json(capsys, str(path), "--nu", "1", "--d", "3")      # unrolled exactly: G[0,10] ⋀ F[t,t+3]
+    assert info["fragment"] and info["unrolled"] and (info["tau"], info["subformulas"]) == (9, 6)
+    assert info["subformula_texts"][:2] == ["F[0,3] p > 2", "F[1,4] p > 2"]
+    assert info["preprocessed_state_dim"] == 1 + 6 + 3
+    path.write_text("const c = 2\nsignal p\nspec G[0,10] G[0,500] F[0,3] p > c\n", encoding="utf-8")
+    info = as_json(capsys, str(path), "--nu", "1", "--d", "3")      # 501 sub-formulae: within the limit
+    assert info["subformulas"] == 501
+    path.write_text("const c = 2\nsignal p\nspec G[0,10] G[0,5] F[0,3] (p > c or G[0,99] F[0,1] p < c)\n",
+                    encoding="utf-8")
+    info = as_json(capsys, str(path), "--nu", "1", "--d", "3")      # too large to unroll
+    assert info["fragment"] is False and info["horizon"] == 118
     assert info["tau"] is None and info["subformulas"] is None and info["subformula_texts"] is None
     assert info["extended_state_dim"] is None and info["preprocessed_state_dim"] is None
     assert "full STL" in info["fragment_problems"][0]
-    assert info["formula"] == "G[0,10] G[0,5] F[0,3] p > 2"            # constant folded
+    assert info["formula"] == "G[0,10] G[0,5] F[0,3] (p > 2 or G[0,99] F[0,1] p < 2)"   # constant folded
     code, out, _ = run(capsys, "compile", str(path))
     assert code == 0 and "outside the τd-MDP fragment" in out and "n/a" in out
 
@@ -119,6 +128,6 @@ def test_exponentially_shared_formula_is_summarised(capsys: pytest.CaptureFixtur
     lines = ["signal x", "a0 = F[0,1] x > 0"]
     lines += [f"a{i} = a{i - 1} and a{i - 1}" for i in range(1, 41)]
     path = tmp_path / "dag.stl"
-    path.write_text("\n".join(lines + ["spec G[0,5] a40", ""]), encoding="utf-8")
+    path.write_text("\n".join([*lines, "spec G[0,5] a40", ""]), encoding="utf-8")
     info = as_json(capsys, str(path))
     assert info["horizon"] == 6 and info["formula"].startswith("<more than 100,000 nodes")

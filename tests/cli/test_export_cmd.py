@@ -15,7 +15,7 @@ import stlc
 from stlc.cli.main import main
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "policy"))
-from tiny_run import make_tiny_run  # noqa: E402
+from tiny_run import make_tiny_run
 
 BLOCK = """
 import importlib.abc, sys
@@ -79,7 +79,7 @@ def test_same_actions_as_the_controller_and_torch(run, exported):
 
     mod = load(exported)
     policy = stlc.load_policy(run.folder, "latest", seed=1)
-    assert (mod.CHECKPOINT, mod.STEP, mod.SEED) == (policy.checkpoint, policy.step, 1)
+    assert (policy.checkpoint, policy.step, 1) == (mod.CHECKPOINT, mod.STEP, mod.SEED)
     rng = np.random.default_rng(2)
     obs = rng.normal(0, 1, (64, mod.OBS_DIM)).astype(np.float32)
     np.testing.assert_array_equal(mod.act(obs), policy.act(obs))
@@ -93,7 +93,7 @@ def test_same_actions_as_the_controller_and_torch(run, exported):
     ours, theirs = mod.Controller(), policy.controller()
     ours.reset(x)
     theirs.reset(x)
-    for k in range(mod.HORIZON + 5):
+    for _k in range(mod.HORIZON + 5):
         np.testing.assert_array_equal(ours.step(x), theirs.step(x))
         np.testing.assert_array_equal(ours.observation(), theirs.observation())
         x = x + rng.normal(0, 0.15, 3)
@@ -127,7 +127,7 @@ def test_spec_text_cannot_break_out_of_the_docstring(run, tmp_path):
     out = tmp_path / "tricky_controller.py"
     assert main(["export", str(copy), "-o", str(out)]) == 0
     mod = load(out)
-    assert mod.SPEC_TEXT == text
+    assert text == mod.SPEC_TEXT
     assert text.splitlines()[-1] in ast.get_docstring(ast.parse(out.read_text()))
 
 

@@ -59,7 +59,7 @@ def test_missing_spec(capsys: pytest.CaptureFixture[str], tmp_path: Path) -> Non
 
 def test_spec_outside_the_fragment(capsys: pytest.CaptureFixture[str], tmp_path: Path) -> None:
     path = tmp_path / "until.stl"
-    path.write_text("signal x, y, theta\nspec (x <= 1) U[0,5] (y >= 2)\n")
+    path.write_text("signal x, y, theta\nspec (x <= 1) U[0,600] (y >= 2)\n")   # unrolls past M = 512
     rc, err = stlc(capsys, "train", path, "--out", tmp_path / "r")
     assert rc == 2 and "until.stl:2" in err and "fragment" in err
 

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 import stlc
-from stlc.errors import SpecFragmentError, TraceError
+from stlc.errors import SpecError, TraceError
 
 ROOT = Path(__file__).parents[2]
 PAPER = ROOT / "specs" / "two_wheeled_robot.stl"
@@ -121,12 +121,21 @@ def test_reward_formulas_and_no_overflow(paper):
 
 
 def test_outside_the_fragment():
-    spec = stlc.loads("signal p\nspec G[0,10] G[0,5] F[0,3] p > 2")
+    spec = stlc.loads("signal p\nspec G[0,10] G[0,5] F[0,300] G[0,2] p > 2")   # M = 6·301 unrolled
     assert spec.kind is None and spec.tau is None and spec.subformulas is None
-    with pytest.raises(SpecFragmentError):
+    with pytest.raises(SpecError, match="more than 512"):
         spec.flags(np.zeros((1, 4, 1)))
-    with pytest.raises(SpecFragmentError):
+    with pytest.raises(SpecError, match="more than 512"):
         spec.flag_tracker(4)
+    assert spec.robustness(np.zeros((318, 1))) == -2.0
+
+
+def test_outside_the_fragment_as_written_the_flags_are_the_unrollings():
+    spec = stlc.loads("signal p\nspec G[0,10] G[0,5] F[0,3] p > 2")
+    assert (spec.kind, spec.tau, spec.M) == ("G", 9, 6) and spec.subformulas[1] == "F[1,4] p > 2"
+    window = np.zeros((1, 9, 1))
+    window[0, 4] = 3.0                                   # p > 2 at step 4 only: F[1,4] .. F[4,7] see it
+    np.testing.assert_array_equal(spec.flags(window, raw=True)[0] > -np.inf, [False] + [True] * 4 + [False])
     assert spec.robustness(np.zeros((19, 1))) == -2.0
 
 
@@ -187,8 +196,8 @@ def test_reward_refuses_a_beta_that_is_not_a_number(paper, beta):
 
 
 def test_flags_of_a_spec_outside_the_fragment_say_what_still_works():
-    spec = stlc.loads("signal x\nspec (x <= 1) U[0,3] (x >= 2)")
-    with pytest.raises(SpecFragmentError) as caught:
+    spec = stlc.loads("signal x\nspec (x <= 1) U[0,600] (x >= 2)")        # too large to unroll
+    with pytest.raises(SpecError) as caught:
         spec.flags(np.zeros((1, 4, 1)))
     assert "`robustness` and `satisfied` evaluate it" in str(caught.value)
-    assert float(spec.robustness(np.zeros((4, 1)))) == pytest.approx(-2.0)   # x >= 2 never holds
+    assert float(spec.robustness(np.zeros((601, 1)))) == pytest.approx(-2.0)   # x >= 2 never holds

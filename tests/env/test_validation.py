@@ -13,7 +13,7 @@ from stlc.env.taud_mdp import TauDMDP
 from stlc.env.vector import TauDMDPVectorEnv
 from stlc.errors import SpecError
 
-OUTSIDE_FRAGMENT = "signal x, y, theta\nspec G[0,10] (x >= 0 U[0,3] y >= 1)\n"
+OUTSIDE_FRAGMENT = "signal x, y, theta\nspec G[0,10] (x >= 0 U[0,900] y >= 1)\n"   # too large to unroll
 
 
 def make(spec, *args, **kw):

@@ -12,7 +12,7 @@ from stlc.cli.main import main
 from stlc.training.animation import animate_episode, episode_of
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from tiny_run import make_tiny_run  # noqa: E402
+from tiny_run import make_tiny_run
 
 
 @pytest.fixture(scope="module")

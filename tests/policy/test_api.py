@@ -11,7 +11,7 @@ import stlc
 from stlc.errors import UsageError
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from tiny_run import SPEC, make_tiny_run  # noqa: E402
+from tiny_run import SPEC, make_tiny_run
 
 
 def python(code: str) -> str:

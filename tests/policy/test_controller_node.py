@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from tiny_run import make_tiny_run  # noqa: E402
+from tiny_run import make_tiny_run
 
 SCRIPT = Path(__file__).resolve().parents[2] / "examples" / "controller_node" / "run_controller.py"
 

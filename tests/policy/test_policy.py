@@ -15,7 +15,7 @@ from stlc.policy.core import Actor
 from stlc.training.envs import wrap
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from tiny_run import make_tiny_run  # noqa: E402
+from tiny_run import make_tiny_run
 
 
 @pytest.fixture(scope="module", autouse=True)
@@ -132,8 +132,8 @@ def test_raw_window_and_tau_mdp_variants(run, preprocess, past_actions):
 
 
 def test_actor_rescales_to_other_bounds():
-    from tests.paper_config import paper_config
     from stlc.sac.agent import SACAgent
+    from tests.paper_config import paper_config
 
     low, high = np.array([-2.0, 0.0]), np.array([3.0, 0.5])
     agent = SACAgent(5, 2, low, high, paper_config(hidden=8), seeds=[3])
@@ -172,7 +172,7 @@ def test_make_env_is_the_run_s_taud_mdp_and_a_wrong_width_says_so(run):
     env = policy.make_env()
     seen, _ = env.reset(seed=5)
     got = []
-    for a in actions:
+    for _a in actions:
         got.append(seen)
         seen, _, term, trunc, info = env.step(policy.act(seen))
     np.testing.assert_array_equal(np.array(got), obs)

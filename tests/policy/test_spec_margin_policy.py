@@ -14,7 +14,7 @@ import stlc
 from stlc.cli.main import main
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from tiny_run import make_tiny_run  # noqa: E402
+from tiny_run import make_tiny_run
 
 MARGIN, TIME_MARGIN = 0.25, 3
 

@@ -8,12 +8,21 @@ reward derived from ρ ≥ 0, the F flag at the earliest instead of the latest h
 from __future__ import annotations
 
 import math
-from typing import Callable
+from collections.abc import Callable
 
 import numpy as np
 
 from stlc.syntax.ast import (
-    Always, And, Comparison, Eventually, Implies, Node, Not, Or, Until, interval_bounds,
+    Always,
+    And,
+    Comparison,
+    Eventually,
+    Implies,
+    Node,
+    Not,
+    Or,
+    Until,
+    interval_bounds,
 )
 
 from . import semantics as ref
@@ -106,8 +115,8 @@ def flags_f_earliest(subs, window) -> list[float]:
     for i, phi in enumerate(subs):
         if isinstance(phi, Eventually):
             ts, te = interval_bounds(phi.interval)
-            hits = [(l - ts + 1) / (te - ts + 1) for l in range(ts, te + 1)
-                    if ref.sat(phi.operand, window, l)]
+            hits = [(j - ts + 1) / (te - ts + 1) for j in range(ts, te + 1)
+                    if ref.sat(phi.operand, window, j)]
             out[i] = min(hits, default=-math.inf)
     return out
 

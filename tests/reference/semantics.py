@@ -20,11 +20,25 @@ A *trace* is a sequence of states, a state a sequence of floats indexed by
 from __future__ import annotations
 
 import math
-from typing import Sequence
+from collections.abc import Sequence
 
 from stlc.syntax.ast import (
-    Abs, Always, And, BinOp, BoolConst, Comparison, Eventually, Implies, Neg, Node,
-    Not, Number, Or, SignalRef, Until, interval_bounds,
+    Abs,
+    Always,
+    And,
+    BinOp,
+    BoolConst,
+    Comparison,
+    Eventually,
+    Implies,
+    Neg,
+    Node,
+    Not,
+    Number,
+    Or,
+    SignalRef,
+    Until,
+    interval_bounds,
 )
 
 Trace = Sequence[Sequence[float]]
@@ -185,11 +199,11 @@ def flags(subformulas: Sequence[Always | Eventually], window: Trace) -> list[flo
     for phi in subformulas:
         ts, te = interval_bounds(phi.interval)
         if isinstance(phi, Always):
-            values = [(te - l + 1) / (te - ts + 1) for l in range(ts, te + 1)
-                      if all(sat(phi.operand, window, k) for k in range(l, te + 1))]
+            values = [(te - j + 1) / (te - ts + 1) for j in range(ts, te + 1)
+                      if all(sat(phi.operand, window, k) for k in range(j, te + 1))]
         elif isinstance(phi, Eventually):
-            values = [(l - ts + 1) / (te - ts + 1) for l in range(ts, te + 1)
-                      if sat(phi.operand, window, l)]
+            values = [(j - ts + 1) / (te - ts + 1) for j in range(ts, te + 1)
+                      if sat(phi.operand, window, j)]
         else:
             raise TypeError(f"not a sub-formula G/F: {phi!r}")
         out.append(max(values, default=-INF))

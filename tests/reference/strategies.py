@@ -14,15 +14,30 @@ from __future__ import annotations
 
 import os
 from dataclasses import dataclass
-from typing import Optional
 
-from hypothesis import HealthCheck, settings
-from hypothesis import strategies as st
+from hypothesis import HealthCheck, settings, strategies as st
 
 from stlc.check.spec import CheckedSpec, Fragment
 from stlc.syntax.ast import (
-    Abs, Always, And, BinOp, BoolConst, Comparison, Eventually, Implies, Interval, Module,
-    Neg, Node, Not, Number, Or, SignalDecl, SignalRef, SpecDecl, Until,
+    Abs,
+    Always,
+    And,
+    BinOp,
+    BoolConst,
+    Comparison,
+    Eventually,
+    Implies,
+    Interval,
+    Module,
+    Neg,
+    Node,
+    Not,
+    Number,
+    Or,
+    SignalDecl,
+    SignalRef,
+    SpecDecl,
+    Until,
 )
 
 from .semantics import hrz
@@ -174,7 +189,7 @@ def _combine(draw: st.DrawFn, parts: list[Node]) -> Node:
 
 @st.composite
 def fragment_formulas(draw: st.DrawFn, n_signals: int, max_te: int = 4,
-                      extended: Optional[bool] = None) -> tuple[Node, Fragment]:
+                      extended: bool | None = None) -> tuple[Node, Fragment]:
     """Φ = G/F[0,Te] φ, φ an ∧/∨ tree of sub-formulas G/F[ts,te] ϕ_i (Sec. II).
 
     Returns the formula and its :class:`Fragment` view (φ_1..φ_M left to right);
@@ -225,7 +240,7 @@ class Case:
     formula: Node
     signals: tuple[str, ...]
     traces: list            # [batch][time][signal]
-    fragment: Optional[Fragment] = None
+    fragment: Fragment | None = None
 
     @property
     def horizon(self) -> int:
@@ -241,7 +256,7 @@ def cases(draw: st.DrawFn, fragment: bool = False, extra: int = 4, max_batch: in
     block-based sliding min/max (van Herk) whose bugs hide at block boundaries.
     """
     n = draw(st.integers(1, len(SIGNALS)))
-    frag: Optional[Fragment] = None
+    frag: Fragment | None = None
     if fragment:
         formula, frag = draw(fragment_formulas(n, max_te=12 if wide else 4))
     elif wide:
@@ -263,8 +278,8 @@ def windows(draw: st.DrawFn, max_batch: int = 3) -> tuple[Node, Fragment, tuple[
 
 
 def checked_spec(formula: Node, signals: tuple[str, ...],
-                 fragment: Optional[Fragment] = None) -> CheckedSpec:
+                 fragment: Fragment | None = None) -> CheckedSpec:
     """The CheckedSpec the checker would produce for ``spec formula`` (no parser needed)."""
-    statements = tuple(SignalDecl(s) for s in signals) + (SpecDecl(formula),)
+    statements = (*tuple(SignalDecl(s) for s in signals), SpecDecl(formula))
     return CheckedSpec(module=Module(statements), signals=tuple(signals), constants={},
                        formula=formula, horizon=hrz(formula), fragment=fragment)

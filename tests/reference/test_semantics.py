@@ -6,11 +6,19 @@ from __future__ import annotations
 
 import math
 
-from hypothesis import given
-from hypothesis import strategies as st
+from hypothesis import given, strategies as st
 
 from stlc.syntax.ast import (
-    Always, And, BoolConst, Comparison, Eventually, Implies, Not, Or, SignalRef, Until,
+    Always,
+    And,
+    BoolConst,
+    Comparison,
+    Eventually,
+    Implies,
+    Not,
+    Or,
+    SignalRef,
+    Until,
 )
 
 from . import semantics as ref

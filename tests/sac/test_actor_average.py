@@ -10,12 +10,12 @@ from __future__ import annotations
 import numpy as np
 import pytest
 import torch
+from test_plain_vs_fast import assert_same, random_batch
 
-from tests.paper_config import paper_config
 from stlc.errors import UsageError
 from stlc.sac.agent import SACAgent
 from stlc.sac.plain import PlainSAC
-from test_plain_vs_fast import assert_same, random_batch
+from tests.paper_config import paper_config
 
 D, A, S, B, H = 3, 2, 2, 8, 6
 

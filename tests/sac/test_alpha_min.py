@@ -7,11 +7,11 @@ import numpy as np
 import pytest
 import torch
 
-from tests.paper_config import paper_config
 from stlc.errors import UsageError
 from stlc.sac.agent import SACAgent
 from stlc.sac.buffer import Batch
 from stlc.sac.plain import PlainSAC
+from tests.paper_config import paper_config
 
 
 def batches(n: int, S: int = 2, B: int = 8, D: int = 3, A: int = 2) -> list[Batch]:

@@ -5,10 +5,10 @@ import numpy as np
 import pytest
 import torch
 
-from tests.paper_config import paper_config
 from stlc.sac.agent import SACAgent
 from stlc.sac.buffer import Batch
 from stlc.sac.plain import PlainSAC
+from tests.paper_config import paper_config
 
 CFG = paper_config(hidden=6, critic_layernorm=True, lr=1e-2)
 

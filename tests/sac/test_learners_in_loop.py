@@ -7,12 +7,12 @@ from pathlib import Path
 import pytest
 import torch
 
-from tests.paper_config import paper_config
 from stlc.training import checkpoint
 from stlc.training.loop import train
+from tests.paper_config import paper_config
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "training"))
-from test_loop_fakes import BandEnv  # noqa: E402  (the trainer tests' 1-D episode env)
+from test_loop_fakes import BandEnv
 
 CFG = paper_config(steps=40, hidden=32, buffer_size=100, batch_size=8, learning_starts=10,
                   eval_every=20, eval_episodes=3, checkpoint_every=20, threads=1)

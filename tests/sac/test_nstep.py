@@ -8,13 +8,12 @@ from __future__ import annotations
 import numpy as np
 import pytest
 import torch
-from hypothesis import given, settings
-from hypothesis import strategies as st
+from hypothesis import given, settings, strategies as st
 
-from tests.paper_config import paper_config
 from stlc.sac.agent import STATS, SACAgent
 from stlc.sac.buffer import Batch, FullBatch, ReplayBuffer
 from stlc.sac.plain import PlainSAC
+from tests.paper_config import paper_config
 
 
 def episode_data(rng: np.random.Generator, S: int, steps: int, p_end: float) -> dict[str, np.ndarray]:
@@ -133,7 +132,7 @@ def test_resume_with_open_windows_is_exact() -> None:
     fill(b, data, 17, 30)
     np.testing.assert_array_equal(a.state_dict()["data"], b.state_dict()["data"])
     for f, g in zip(a.sample(9), b.sample(9)):
-        assert f is None and g is None or torch.equal(f, g)
+        assert (f is None and g is None) or torch.equal(f, g)
     with pytest.raises(ValueError, match="open 4-step windows"):
         ReplayBuffer(16, 2, 1, n_seeds=2, n_step=4).load_state_dict(
             {k: v for k, v in a.state_dict().items() if k != "open"})

@@ -13,9 +13,9 @@ import pytest
 import torch
 
 from stlc.config import TrainConfig
-from tests.paper_config import paper_config
 from stlc.sac.buffer import Batch
 from stlc.sac.plain import PlainSAC
+from tests.paper_config import paper_config
 
 S, D, A, B, H = 2, 2, 2, 5, 3
 LOW, HIGH = np.array([-2.0, 0.0]), np.array([1.0, 0.5])

@@ -9,14 +9,13 @@ from __future__ import annotations
 import numpy as np
 import pytest
 import torch
-from hypothesis import given, settings
-from hypothesis import strategies as st
+from hypothesis import given, settings, strategies as st
 
 from stlc.config import TrainConfig
-from tests.paper_config import paper_config
 from stlc.sac.agent import STATS, SACAgent
 from stlc.sac.buffer import Batch
 from stlc.sac.plain import PlainSAC
+from tests.paper_config import paper_config
 
 ORDERS = ("joint", "sequential")
 ALPHA_LOSSES = ("alpha", "log_alpha")

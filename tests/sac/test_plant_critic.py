@@ -11,17 +11,16 @@ from __future__ import annotations
 import numpy as np
 import pytest
 import torch
-from hypothesis import given, settings
-from hypothesis import strategies as st
+from hypothesis import given, settings, strategies as st
+from test_plain_vs_fast import assert_same
 
 import stlc
-from tests.paper_config import paper_config
 from stlc.errors import UsageError
 from stlc.sac.agent import STATS, SACAgent
 from stlc.sac.buffer import FullBatch
 from stlc.sac.plain import PlainSAC, sample
 from stlc.training.applied_state import AppliedInputRows, AppliedStateRows
-from test_plain_vs_fast import assert_same
+from tests.paper_config import paper_config
 from tests.reference.delays import latest_index
 from tests.short_spec import SHORT_ROBOT_SPEC
 
@@ -89,8 +88,8 @@ def test_lanes_that_drift_apart_are_refused() -> None:
     rows = AppliedStateRows(2, 1, 1, 1, 1)
     z, s, no = np.zeros((2, 1)), np.zeros((2, 3)), np.zeros(2, bool)
     rows.push(z, z, np.zeros(2), z, np.array([True, False]), no, s, s)   # lane 0's episode ended
-    with pytest.raises(UsageError, match='(?s)start and end its episodes together.*'
-                                         'hint: set critic_input = "observation"'):
+    with pytest.raises(UsageError, match=r'(?s)start and end its episodes together.*'
+                                         r'hint: set critic_input = "observation"'):
         rows.push(z, z, np.zeros(2), z, no, no, s, s)
 
 
@@ -169,8 +168,9 @@ def test_per_step_delays_in_the_taud_mdp_credit_the_applied_decision() -> None:
     obs, info = env.reset(seed=5)
     n_state = len(spec.signals) + int(env.engine.tracker.M)
     rows = AppliedInputRows(n, 5, obs.shape[1], 2, n_state)
-    gen, priv, acts, states, js, emitted = np.random.default_rng(1), info["privileged"], [], [info["privileged"]], [], []
-    for t in range(env.engine.T):
+    gen, priv, acts, js, emitted = np.random.default_rng(1), info["privileged"], [], [], []
+    states = [info["privileged"]]
+    for _ in range(env.engine.T):
         a = gen.uniform(env.single_action_space.low, env.single_action_space.high, (n, 2)).astype(np.float32)
         next_obs, r, term, trunc, info = env.step(a)
         acts.append(a)
@@ -209,7 +209,7 @@ def test_the_stored_state_is_the_plants_where_the_action_is_applied(d_sc: int, d
     rows = AppliedStateRows(n, D, obs.shape[1], 2, n_state)
     priv = info["privileged"]
     acts, states, rewards, emitted = [], [priv], [], []
-    for j in range(env.engine.T):
+    for _j in range(env.engine.T):
         a = gen.uniform(env.single_action_space.low, env.single_action_space.high, (n, 2)).astype(np.float32)
         next_obs, r, term, trunc, info = env.step(a)
         acts.append(a)

@@ -12,15 +12,14 @@ from __future__ import annotations
 import numpy as np
 import pytest
 import torch
-from hypothesis import given, settings
-from hypothesis import strategies as st
+from hypothesis import given, settings, strategies as st
+from test_plain_vs_fast import assert_same, random_batch, scrambled
 
-from stlc.errors import UsageError
 from stlc.config import validate
+from stlc.errors import UsageError
 from stlc.sac.agent import SACAgent
 from stlc.sac.plain import PlainSAC
 from tests.paper_config import paper_config
-from test_plain_vs_fast import assert_same, random_batch, scrambled
 
 D, A, S, B, H = 3, 2, 2, 8, 6
 POLICY = ("actor.", "actor_average.", "log_alpha", "adam.exp_avg.actor.", "adam.exp_avg_sq.actor.",

@@ -9,10 +9,10 @@ import numpy as np
 import pytest
 import torch
 
-from tests.paper_config import paper_config
 from stlc.sac.agent import SACAgent
 from stlc.sac.buffer import Batch, FullBatch, ReplayBuffer
 from stlc.sac.plain import PlainSAC
+from tests.paper_config import paper_config
 
 D, P, A, S, B = 3, 2, 2, 2, 8
 

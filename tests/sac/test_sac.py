@@ -11,10 +11,10 @@ import numpy as np
 import pytest
 import torch
 
-from stlc.sac.buffer import Batch, ReplayBuffer
 from stlc.config import TrainConfig
-from tests.paper_config import paper_config
 from stlc.sac.agent import STATS, SACAgent
+from stlc.sac.buffer import Batch, ReplayBuffer
+from tests.paper_config import paper_config
 
 S, D, A, B, H = 2, 2, 1, 5, 3
 LOW, HIGH = np.array([-2.0]), np.array([1.0])
@@ -35,10 +35,10 @@ def tiny_agent(cfg: TrainConfig = CFG, seeds: tuple[int, ...] = (3, 4)) -> SACAg
     """Float64 agent with fixed, deterministic weights and distinct α per seed."""
     agent = SACAgent(D, A, LOW, HIGH, cfg, seeds=seeds, dtype=torch.float64)
     rng = np.random.default_rng(7)
-    for name, view in agent.params.views.items():
+    for _name, view in agent.params.views.items():
         view.copy_(torch.from_numpy(rng.uniform(-1.0, 1.0, view.shape)))
     agent.params["log_alpha"].copy_(torch.tensor([0.3, -0.5][: len(seeds)], dtype=torch.float64))
-    for name, view in agent.target.views.items():
+    for _name, view in agent.target.views.items():
         view.copy_(torch.from_numpy(rng.uniform(-1.0, 1.0, view.shape)))
     return agent
 

@@ -10,9 +10,9 @@ import numpy as np
 import pytest
 import torch
 
+from stlc.sac.agent import SACAgent
 from stlc.sac.buffer import ReplayBuffer
 from tests.paper_config import paper_config
-from stlc.sac.agent import SACAgent
 
 T = 50
 STEPS, WARMUP, LEARNING_STARTS = 3000, 500, 256

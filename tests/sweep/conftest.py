@@ -4,6 +4,7 @@ from __future__ import annotations
 from pathlib import Path
 
 import pytest
+
 from tests.short_spec import SHORT_ROBOT_SPEC
 
 SMALL = SHORT_ROBOT_SPEC

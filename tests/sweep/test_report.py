@@ -51,7 +51,8 @@ def test_the_table_matches_a_hand_computed_one(tmp_path: Path) -> None:
     assert lines[3] == ("| group/slow | 1/2 | 0.00 ± 0.00 | 0.10 ± 0.00 (n=1) | 0.000 @ 100k | "
                         "0.00 ± 0.00 @ 100k | 0.00 (seed 0) | 110 | 24.2 min |")  # (2000 + 900) / 2 s
     assert (tmp_path / "report.png").read_bytes()[:4] == b"\x89PNG"
-    rows = list(csv.DictReader(open(tmp_path / "report.csv")))
+    with open(tmp_path / "report.csv") as fh:
+        rows = list(csv.DictReader(fh))
     assert [r["variant"] for r in rows] == ["group/fast", "group/slow"]
     assert float(rows[0]["200k_std"]) == pytest.approx(0.2)
     assert float(rows[1]["200k_n"]) == 1

@@ -92,7 +92,7 @@ def test_missing_spec_key_and_missing_spec_file(tmp_path: Path) -> None:
 
 def test_a_spec_outside_the_fragment_is_refused_with_its_position(tmp_path: Path) -> None:
     path = write_sweep(tmp_path, TWO_VARIANTS)
-    (tmp_path / "small.stl").write_text("signal x\nspec G[0,3] F[0,2] G[0,1] x <= 1\n")
+    (tmp_path / "small.stl").write_text("signal x\nspec (x <= 1) U[0,600] (x >= 2)\n")   # M > 512 unrolled
     with pytest.raises(UsageError, match=r"small\.stl:2:"):
         sweep_file.load(path)
 

@@ -154,7 +154,7 @@ def test_ctrl_c_then_resume_gives_the_uninterrupted_result(reference: tuple[Path
 def test_collect_copies_the_small_files_of_finished_trials(reference: tuple[Path, dict],
                                                            tmp_path: Path,
                                                            capsys: pytest.CaptureFixture[str]) -> None:
-    path, table = reference
+    path, _table = reference
     out = path.parent / "out"
     assert main(["sweep", "--collect", str(out), str(tmp_path / "res")]) == 0
     assert "copied 4 trial(s)" in capsys.readouterr().out

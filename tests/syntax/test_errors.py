@@ -32,7 +32,7 @@ def error_for(text: str | bytes) -> SpecError:
     return info.value
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def case_error(name: str) -> SpecError:
     """The error of a case, computed once (some cases take a second to parse)."""
     return error_for(CASES[name][0])

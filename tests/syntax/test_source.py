@@ -89,7 +89,7 @@ def test_a_huge_file_is_refused_before_it_is_read(tmp_path: Path) -> None:
 
 
 def test_unreadable_paths_are_usage_errors(tmp_path: Path) -> None:
-    with pytest.raises(UsageError, match="cannot read spec file .*missing.stl"):
+    with pytest.raises(UsageError, match=r"cannot read spec file .*missing\.stl"):
         parse_file(tmp_path / "missing.stl")
     with pytest.raises(UsageError, match="cannot read spec file"):
         parse_file(tmp_path)

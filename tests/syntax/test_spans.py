@@ -42,7 +42,7 @@ def test_offsets_and_line_columns_agree() -> None:
 
 
 def test_declarations_point_at_their_names() -> None:
-    signal_x, signal_y, const, formula, spec = module().statements
+    _signal_x, signal_y, const, formula, spec = module().statements
     assert signal_y.span == Span(1, 11, 1, 12, 10, 11)
     assert text_of(const.span) == "c"
     assert text_of(formula.span) == "near"

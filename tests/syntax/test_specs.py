@@ -14,6 +14,7 @@ SPECS = sorted((Path(__file__).parents[2] / "specs").glob("*.stl"))
 EXPECTED = {
     "two_wheeled_robot": True, "reach_avoid": True, "patrol": True, "cartpole_settling": True,
     "pendulum_swing_up": True, "dock_until": False, "request_response": False,
+    "reach_hold": False, "door_key_until": False, "reach_avoid_conjunction": False,   # unrolled (issue 29)
 }
 
 

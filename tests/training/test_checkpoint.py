@@ -51,7 +51,7 @@ def test_corrupt_latest_is_refused_naming_the_last_good(tmp_path: Path) -> None:
         checkpoint.load_latest(tmp_path)
     other = _save(tmp_path / "other", 1)
     (other / "buffer.safetensors").unlink()
-    with pytest.raises(CorruptCheckpoint, match="buffer.safetensors: missing"):
+    with pytest.raises(CorruptCheckpoint, match=r"buffer\.safetensors: missing"):
         checkpoint.load(other)
 
 
@@ -107,7 +107,7 @@ def test_a_full_disk_leaves_the_previous_checkpoint(tmp_path: Path, monkeypatch:
         raise OSError(28, "No space left on device")
 
     monkeypatch.setattr(checkpoint, "_write", full)
-    with pytest.raises(UsageError, match="could not write checkpoint ckpt_20.*No space left.*intact"):
+    with pytest.raises(UsageError, match=r"could not write checkpoint ckpt_20.*No space left.*intact"):
         _save(tmp_path, 20)
     assert [p.name for p in (tmp_path / "checkpoints").iterdir()] == ["ckpt_10"]
     assert checkpoint.load_latest(tmp_path).step == 10  # type: ignore[union-attr]

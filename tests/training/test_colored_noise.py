@@ -7,12 +7,11 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
-from hypothesis import strategies as st
+from hypothesis import given, settings, strategies as st
 
 import stlc
-from stlc.errors import UsageError
 from stlc.config import validate
+from stlc.errors import UsageError
 from stlc.sac.agent import SACAgent
 from stlc.sac.plain import PlainSAC
 from stlc.training.colored_noise import NOISE_STREAM, EpisodeNoise, powerlaw_gaussian

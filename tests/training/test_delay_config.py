@@ -6,9 +6,9 @@ import pytest
 
 import stlc
 from stlc.config import from_mapping
-from tests.paper_config import paper_config
 from stlc.errors import UsageError
 from stlc.training.envs import EnvFactory, batch_factory
+from tests.paper_config import paper_config
 from tests.short_spec import SHORT_ROBOT_SPEC
 
 SPEC = SHORT_ROBOT_SPEC

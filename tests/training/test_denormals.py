@@ -8,9 +8,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from tests.paper_config import paper_config
 from stlc.training.denormals import denormals_flushed, flushing
 from stlc.training.loop import train
+from tests.paper_config import paper_config
+
 from test_loop_fakes import BandEnv
 
 

@@ -14,6 +14,7 @@ from stlc.training.divergence import DivergenceMonitor, SeedStats, eval_note
 from stlc.training.loop import train
 from stlc.training.run_dir import read_config, read_progress
 from tests.paper_config import paper_config
+
 from test_loop_fakes import BandEnv, FakeAgent
 
 REPO = Path(__file__).resolve().parents[2]

@@ -10,8 +10,17 @@ import pytest
 from stlc.syntax import ast
 from stlc.training.env_batch import SerialEnvs
 from stlc.training.evaluate import evaluate
-from stlc.training.plots import (Curve, Region, csv_curve, plot_curves, plot_robustness,
-                              plot_trajectories, regions_of, runs_curve)
+from stlc.training.plots import (
+    Curve,
+    Region,
+    csv_curve,
+    plot_curves,
+    plot_robustness,
+    plot_trajectories,
+    regions_of,
+    runs_curve,
+)
+
 from test_loop_fakes import BandEnv, FakeAgent
 
 

@@ -15,8 +15,8 @@ from stlc.syntax.ast import Eventually, interval_bounds
 from stlc.training.failures import explain_failures
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # tests/ → `reference`
-from reference import semantics as ref  # noqa: E402
-from reference.strategies import REFERENCE, cases, checked_spec  # noqa: E402
+from reference import semantics as ref
+from reference.strategies import REFERENCE, cases, checked_spec
 
 
 def reference_late(sub, trace, t) -> int | None:
@@ -24,7 +24,7 @@ def reference_late(sub, trace, t) -> int | None:
     if not isinstance(sub, Eventually):
         return None
     end = t + interval_bounds(sub.interval)[1]
-    return next((l - end for l in range(end + 1, len(trace)) if ref.sat(sub.operand, trace, l)), None)
+    return next((k - end for k in range(end + 1, len(trace)) if ref.sat(sub.operand, trace, k)), None)
 
 
 def reference_misses(frag, trace) -> list[tuple[int, int, float, int | None]]:

@@ -10,13 +10,14 @@ import numpy as np
 import pytest
 import torch
 
+from stlc.config import TrainConfig
 from stlc.errors import UsageError
 from stlc.training import checkpoint
-from stlc.config import TrainConfig
-from tests.paper_config import paper_config
 from stlc.training.control import NonFiniteError, StopFlag
 from stlc.training.loop import train
 from stlc.training.run_dir import PROGRESS_COLUMNS
+from tests.paper_config import paper_config
+
 from test_loop_fakes import BandEnv, FakeAgent
 
 CFG = paper_config(steps=60, hidden=32, buffer_size=200, batch_size=8, learning_starts=20,
@@ -66,6 +67,12 @@ def _final_weights(out: Path) -> dict[str, torch.Tensor]:
     return checkpoint.load(checkpoint.list_steps(out)[-1]).weights
 
 
+def _progress_fields(out: Path) -> list[list[str]]:
+    """progress.csv's rows but for wall time and speed, which differ between runs."""
+    with open(out / "progress.csv") as fh:
+        return [r[:8] for r in csv.reader(fh)]
+
+
 def test_resume_matches_an_uninterrupted_run(tmp_path: Path) -> None:
     run(tmp_path / "full", CFG.replace(steps=80), seeds=[0, 1])
     run(tmp_path / "half", CFG.replace(steps=40), seeds=[0, 1])
@@ -74,9 +81,7 @@ def test_resume_matches_an_uninterrupted_run(tmp_path: Path) -> None:
     assert full.keys() == half.keys()
     for key in full:
         assert torch.equal(full[key], half[key]), key
-    rows = lambda p: [r for r in csv.reader(open(p / "progress.csv"))]  # noqa: E731
-    strip = lambda rs: [r[:8] for r in rs]  # noqa: E731  (wall time and speed differ)
-    assert strip(rows(tmp_path / "full")) == strip(rows(tmp_path / "half"))
+    assert _progress_fields(tmp_path / "full") == _progress_fields(tmp_path / "half")
 
 
 
@@ -101,8 +106,7 @@ def test_a_torn_progress_csv_resumes_with_the_file_kept(tmp_path: Path, cut: str
     run(tmp_path / "half", CFG.replace(steps=80), seeds=[0], resume=True)
     assert (tmp_path / "half" / "progress.csv.torn").read_text() == broken
     assert "progress.csv.torn" in capsys.readouterr().err
-    rows = lambda p: [r[:8] for r in csv.reader(open(p / "progress.csv"))]  # noqa: E731
-    full, half = rows(tmp_path / "full"), rows(tmp_path / "half")
+    full, half = _progress_fields(tmp_path / "full"), _progress_fields(tmp_path / "half")
     assert half == [r for r in full if r[0] != "40"]         # the torn row (step 40) is dropped
 
 

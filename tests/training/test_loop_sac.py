@@ -7,8 +7,9 @@ import pytest
 import torch
 
 from stlc.training import checkpoint
-from tests.paper_config import paper_config
 from stlc.training.loop import train
+from tests.paper_config import paper_config
+
 from test_loop_fakes import BandEnv
 
 CFG = paper_config(steps=40, hidden=32, buffer_size=100, batch_size=8, learning_starts=10,

@@ -4,7 +4,6 @@ by m iff hi ≥ c + m; under a negation ``not (x >= c)`` asks x < c, tightened x
 from __future__ import annotations
 
 import numpy as np
-import pytest
 from gymnasium import spaces
 from hypothesis import assume, given, settings, strategies as st
 
@@ -74,7 +73,7 @@ def test_a_shared_formula_and_many_signals_cost_their_size() -> None:
     signal among twelve is judged on its own signal's bounds (corners included)."""
     lines = ["signal " + ", ".join(f"s{i}" for i in range(12)), "a0 = F[0,1] s3 >= 0.95"]
     lines += [f"a{i} = a{i - 1} and a{i - 1}" for i in range(1, 41)]
-    spec = stlc.loads("\n".join(lines + ["spec G[0,5] a40", ""]))
+    spec = stlc.loads("\n".join([*lines, "spec G[0,5] a40", ""]))
     box = spaces.Box(-1.0, 1.0, shape=(12,), dtype=np.float32)
     assert predicates_without_room(spec, 0.1, box) == [("s3 >= 0.95", "s3 >= 1.05", "s3 ∈ [-1, 1]")]
     assert predicates_without_room(spec, 0.05, box) == []      # exactly 1.0 at the box's corner

@@ -8,8 +8,14 @@ from hypothesis import given, settings, strategies as st
 
 import stlc
 from stlc.errors import UsageError
-from stlc.training.obs_scaling import (as_json, derive_obs_scale, describe_obs_scale,
-                                       parse_obs_scale_text, resolve_obs_scale, spec_constants)
+from stlc.training.obs_scaling import (
+    as_json,
+    derive_obs_scale,
+    describe_obs_scale,
+    parse_obs_scale_text,
+    resolve_obs_scale,
+    spec_constants,
+)
 
 SPEC = stlc.loads("signal a, b, c\nspec G[0,4] (2 * a + 1 <= 9 and a >= -2 and b > 3 and a - c <= 1)\n")
 
@@ -33,7 +39,7 @@ def test_each_signal_takes_the_first_source_that_has_its_size() -> None:
 
 def test_a_huge_finite_bound_counts_as_unbounded() -> None:
     big = float(np.finfo(np.float32).max)
-    shift, scale, origin = derive_obs_scale(box([-big] * 3, [big] * 3), SPEC)
+    _shift, scale, origin = derive_obs_scale(box([-big] * 3, [big] * 3), SPEC)
     assert origin[0] == "the spec's constants" and scale[0] == 3.0
 
 

@@ -64,7 +64,7 @@ class Dots(gym.Env):
         self.gain, self.x = gain, np.zeros(2)
 
     @classmethod
-    def stlc_batched(cls, n: int, **options: float) -> "DotsBatch":
+    def stlc_batched(cls, n: int, **options: float) -> DotsBatch:
         return DotsBatch(n, **options)
 
     def reset(self, *, seed=None, options=None):

@@ -6,24 +6,24 @@ lock-step robot alike, in training and in evaluation.
 """
 from __future__ import annotations
 
-import tomllib
 from pathlib import Path
 
 import gymnasium as gym
 import numpy as np
 import pytest
+import tomllib
 from hypothesis import given, settings, strategies as st
 
 import stlc
+from stlc import DEFAULT_ENV
 from stlc.cli.main import main
 from stlc.cli.train_cmd import _overrides
-from stlc.config import TrainConfig, dump_toml, from_mapping
-from tests.paper_config import paper_config
+from stlc.config import dump_toml, from_mapping
 from stlc.errors import UsageError
 from stlc.sweep import sweep_file
-from stlc import DEFAULT_ENV
 from stlc.training.envs import EnvFactory, batch_factory, for_evaluation
 from stlc.training.run_setup import check_env
+from tests.paper_config import paper_config
 from tests.short_spec import SHORT_ROBOT_SPEC
 
 PENDULUM_SPEC = "signal c, s, w\nspec F[0,5] G[0,2] c >= 0.9\n"

@@ -11,6 +11,7 @@ from stlc.training import session as session_module
 from stlc.training.loop import train
 from stlc.training.threads import cpu_model
 from tests.paper_config import paper_config
+
 from test_loop_fakes import BandEnv
 
 CFG = paper_config(steps=20, hidden=8, buffer_size=50, batch_size=4, learning_starts=5, eval_every=10,

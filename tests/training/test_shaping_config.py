@@ -7,14 +7,15 @@ import numpy as np
 import pytest
 
 import stlc
-from tests.paper_config import paper_config
 from stlc.errors import UsageError
 from stlc.training import checkpoint
 from stlc.training.envs import EnvFactory, batch_factory, for_evaluation
 from stlc.training.loop import train
 from stlc.training.session import Session
-from test_loop_fakes import BandEnv
+from tests.paper_config import paper_config
 from tests.short_spec import SHORT_ROBOT_SPEC
+
+from test_loop_fakes import BandEnv
 
 SPEC = SHORT_ROBOT_SPEC
 SHAPED = paper_config(reward_shaping="robustness", shaping_scale=2.0, shaping_rho_scale=5.0, d_sc=1, d_ca=1,

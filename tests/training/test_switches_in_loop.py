@@ -16,12 +16,13 @@ import pytest
 import torch
 
 import stlc
-from tests.paper_config import paper_config
 from stlc.training import checkpoint
 from stlc.training.envs import EnvFactory
 from stlc.training.loop import train
-from test_loop_fakes import BandEnv
+from tests.paper_config import paper_config
 from tests.short_spec import SHORT_ROBOT_SPEC
+
+from test_loop_fakes import BandEnv
 
 SPEC = SHORT_ROBOT_SPEC
 CFG = paper_config(steps=48, hidden=16, buffer_size=100, batch_size=8, learning_starts=6,
@@ -101,8 +102,8 @@ def test_a_privileged_critic_is_refused_on_the_fast_learner(tmp_path: Path) -> N
         _run(tmp_path / "fast_ln", True, "band", {"critic_layernorm": True})
     with pytest.raises(UsageError, match="critic_privileged needs the τd-MDP built by stlc"):
         _run(tmp_path / "band", True, "band", {"critic_privileged": True, "learner": "plain"})
-    with pytest.raises(UsageError, match='(?s)critic_input = "plant" needs the τd-MDP built by stlc.*'
-                                         'hint: .*set critic_input = "observation"'):
+    with pytest.raises(UsageError, match=r'(?s)critic_input = "plant" needs the τd-MDP built by stlc.*'
+                                         r'hint: .*set critic_input = "observation"'):
         _run(tmp_path / "band_plant", True, "band", {"critic_input": "plant"})
 
 

@@ -1,0 +1,87 @@
+"""An and/or DAG of min/max (or sum) over input columns, evaluated level by level.
+
+The ``unmet`` potential combines one value per input of φ (a sub-formula, or a constant) as φ
+combines them: ∧ → min (or sum), ∨ → max; the state formulas' robustness is the same over
+predicate values (:mod:`stlc.compile.states`).  A node at a time is a numpy call per node, 30 and more for a spec
+unrolled into M = 34 sub-formulae; here the nodes of one depth and kind are one gather and one
+``reduceat``.  Chains of the same min/max are merged first (exact: min and max are associative),
+so an unrolled ⋁_t (…) is one level, not log M.  A sum is kept as written (float addition is not
+associative), so it gives the node-by-node loop's values exactly.
+"""
+from __future__ import annotations
+
+from typing import Sequence
+
+import numpy as np
+
+
+class LevelCombiner:
+    """``__call__(leaves)``: (N, n_inputs) → the output node's value (N,), or with a list of
+    ``output`` s their values (N, outputs)."""
+
+    def __init__(self, nodes: Sequence[tuple[str, list[int]]], n_inputs: int, output: int | Sequence[int],
+                 conjunction: str = "min") -> None:
+        kinds = [kind for kind, _ in nodes]
+        kids = [list(k) for _, k in nodes]
+        if conjunction == "min":
+            kids = _merged(kinds, kids, n_inputs)
+        self.n_inputs, self.output = n_inputs, output
+        outputs = [output] if isinstance(output, int) else list(output)
+        level = [0] * (n_inputs + len(nodes))
+        for k, children in enumerate(kids):
+            level[n_inputs + k] = 1 + max((level[c] for c in children), default=0)
+        live = _reachable(n_inputs, outputs, kids)       # merged-away chain nodes are no longer read
+        ops = {"and": np.minimum if conjunction == "min" else np.add, "or": np.maximum}
+        # columns: the inputs, then each step's nodes side by side (a step writes one slice)
+        col = list(range(n_inputs)) + [-1] * len(nodes)
+        self.steps: list[tuple[np.ufunc, np.ndarray, np.ndarray, int, int]] = []
+        width = n_inputs
+        for lv in range(1, max(level, default=0) + 1):
+            for kind in ("and", "or"):
+                group = [k for k in range(len(nodes))
+                         if k in live and level[n_inputs + k] == lv and kinds[k] == kind]
+                if not group:
+                    continue
+                cols = np.array([col[c] for k in group for c in kids[k]], dtype=np.intp)
+                starts = np.cumsum([0] + [len(kids[k]) for k in group[:-1]]).astype(np.intp)
+                for g, k in enumerate(group):
+                    col[n_inputs + k] = width + g
+                self.steps.append((ops[kind], cols, starts, width, width + len(group)))
+                width += len(group)
+        self.width = width
+        self.out_cols = np.array([col[o] for o in outputs], dtype=np.intp)
+        self._values = np.zeros((0, self.width))
+
+    def __call__(self, leaves: np.ndarray) -> np.ndarray:
+        if self._values.shape[0] != leaves.shape[0]:
+            self._values = np.zeros((leaves.shape[0], self.width))
+        V = self._values
+        V[:, :self.n_inputs] = leaves
+        for op, cols, starts, a, b in self.steps:
+            op.reduceat(V.take(cols, axis=1), starts, axis=1, out=V[:, a:b])
+        out = V.take(self.out_cols, axis=1)
+        return out[:, 0] if isinstance(self.output, int) else out
+
+
+def _merged(kinds: list[str], kids: list[list[int]], n_inputs: int) -> list[list[int]]:
+    """Each node's children with same-kind child nodes replaced by their children (children first)."""
+    out: list[list[int]] = []
+    for k, children in enumerate(kids):
+        flat: list[int] = []
+        for c in children:
+            j = c - n_inputs
+            flat.extend(out[j] if j >= 0 and kinds[j] == kinds[k] else [c])
+        out.append(flat)
+    return out
+
+
+def _reachable(n_inputs: int, outputs: list[int], kids: list[list[int]]) -> set[int]:
+    """The nodes the outputs read, directly or through other nodes."""
+    seen: set[int] = set()
+    stack = [o - n_inputs for o in outputs if o >= n_inputs]
+    while stack:
+        k = stack.pop()
+        if k not in seen:
+            seen.add(k)
+            stack.extend(c - n_inputs for c in kids[k] if c >= n_inputs)
+    return seen

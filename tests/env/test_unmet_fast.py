@@ -1,0 +1,70 @@
+"""The ``unmet`` potential's fast path equals its plain one (issue 29: O(M) shaping per step).
+
+ρ of the state formulas in one evaluator (:class:`LinearStates`, predicates ``signal ⋈ c`` in one
+multiply-add) equals one compiled part per ϕ_i; the level-by-level combination equals the
+node-by-node loop, min and sum; on hypothesis-generated state formulas with ties, and on rollouts
+of unrolled specs whose sub-formulae get met and unmet.
+"""
+from __future__ import annotations
+
+import gc
+import sys
+from pathlib import Path
+
+import numpy as np
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+import stlc
+from stlc.compile.states import LinearStates, StateRobustness
+from stlc.env.shaping import RobustnessShaping, UnmetPotential
+from stlc.env.taud_mdp import TauDMDP
+from tests.env.plants import Integrator
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # tests/ → `reference`
+
+from reference import semantics as ref  # noqa: E402
+from reference.strategies import POOL, REFERENCE, state_formulas  # noqa: E402
+
+
+@settings(REFERENCE, max_examples=min(REFERENCE.max_examples, 80))
+@given(data=st.data(), n=st.integers(1, 3))
+def test_state_robustness_in_one_evaluator_equals_the_reference(data, n):
+    formulas = data.draw(st.lists(state_formulas(n, 2, extended=True), min_size=1, max_size=4))
+    formulas = formulas + formulas[:1]                       # a repeated object, as unrolling makes
+    x = np.array(data.draw(st.lists(st.lists(st.sampled_from(POOL), min_size=n, max_size=n),
+                                    min_size=1, max_size=3)))
+    want = np.array([[ref.rho(f, [row.tolist()], 0) for f in formulas] for row in x])
+    np.testing.assert_array_equal(LinearStates(formulas)(x), want)
+    np.testing.assert_array_equal(StateRobustness(formulas)(x), want)
+
+
+SPECS = [
+    "signal x, y\nspec G[0,12] F[0,4] (G[0,2] x >= 1 or G[0,2] y <= -1) and G[0,0] F[0,3] not x > 2",
+    "signal x, y\nspec (abs(x) <= 2 and not y >= 1.5) U[0,9] (x >= 1 and y >= 1 or x * y > 3)",
+    "signal x, y\nspec F[0,8] (x >= 1 and y >= 0.5) and G[0,8] not (x >= 2)",
+]
+
+
+def test_the_fast_potential_equals_the_plain_one_on_rollouts():
+    partial = False
+    for text in SPECS:
+        for conjunction, rho_scale in (("min", 1.0), ("sum", 0.3)):
+            shaping = RobustnessShaping(gamma=0.99, potential="unmet", conjunction=conjunction,
+                                        rho_scale=rho_scale)
+            env = TauDMDP(Integrator(2, bound=0.5), stlc.loads(text), 0, 1, 0, 1, shaping=shaping)
+            potential = next(o for o in gc.get_objects() if isinstance(o, UnmetPotential)
+                             and o.engine is env.engine)
+            rng, seen = np.random.default_rng(0), set()
+            for episode in range(3):
+                env.reset(seed=episode)
+                done = False
+                while not done:
+                    _, _, term, trunc, _ = env.step(rng.uniform(-0.5, 0.5, 2))
+                    done = term or trunc
+                    np.testing.assert_array_equal(potential.leaves(), potential.leaves_plain())
+                    np.testing.assert_array_equal(potential.potential(), potential.potential_plain())
+                    seen.update(np.unique(potential.leaves()).round(3).tolist())
+            assert 0.0 in seen and min(seen) < 0, text          # met and unmet inputs both occur
+            partial = partial or any(-1 < v < 0 for v in seen)
+    assert partial                                              # and pulls short of saturation
