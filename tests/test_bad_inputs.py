@@ -27,8 +27,9 @@ import subprocess
 import sys
 import tokenize
 import tracemalloc
+from collections.abc import Callable
 from pathlib import Path
-from typing import Any, Callable
+from typing import Any
 
 import numpy as np
 import pytest
@@ -39,18 +40,26 @@ ROOT = HERE.parent
 sys.path[:0] = [str(HERE / "env"), str(HERE / "train")]  # plants.py (tests/env) helpers
 
 import stlc  # noqa: E402
-import stlc.env  # noqa: E402,F401  (registers stlc/TwoWheeledRobot-v0)
-import stlc.cli.train_cmd  # noqa: E402,F401  (imported up front: row 14 measures memory)
-import stlc.training.loop  # noqa: E402,F401
-import stlc.training.run_setup  # noqa: E402,F401
-from plants import Integrator  # noqa: E402
+import stlc.cli.train_cmd  # noqa: E402  (imported up front: row 14 measures memory)
+import stlc.env  # noqa: E402  (registers stlc/TwoWheeledRobot-v0)
+import stlc.training.loop  # noqa: E402
+import stlc.training.run_setup  # noqa: E402
 from stlc.cli.main import main  # noqa: E402
 from stlc.env.robot import TwoWheeledRobot, TwoWheeledRobotBatch  # noqa: E402
 from stlc.env.taud_mdp import TauDMDP  # noqa: E402
-from stlc.errors import (SpecEncodingError, SpecError, SpecNameError,  # noqa: E402
-                         SpecSyntaxError, SpecTooDeepError, SpecValueError, TraceError)
+from stlc.errors import (  # noqa: E402
+    SpecEncodingError,
+    SpecError,
+    SpecNameError,
+    SpecSyntaxError,
+    SpecTooDeepError,
+    SpecValueError,
+    TraceError,
+)
 from stlc.training import checkpoint  # noqa: E402
 from tests.short_spec import SHORT_ROBOT_SPEC, SMALL_ROBOT_SPEC  # noqa: E402
+
+from plants import Integrator  # noqa: E402
 
 PENDULUM = ROOT / "specs" / "pendulum_swing_up.stl"
 XY = "signal x, y\n"
@@ -442,7 +451,7 @@ def test_row13_generated_python_is_flat_and_names_are_not_code(capsys, tmp_path)
         trace = np.random.default_rng(0).normal(size=(3, compiled.horizon + 4, len(compiled.signals)))
         np.testing.assert_array_equal(module.robustness(trace, all_times=True),
                                       compiled.robustness(trace, all_times=True))
-        assert module.SIGNALS == compiled.signals
+        assert compiled.signals == module.SIGNALS
     # `pwned` (a user's signal name) occurs in the module only inside string literals
     tokens = tokenize.generate_tokens(io.StringIO((tmp_path / "gen_names.py").read_text()).readline)
     assert not [t for t in tokens if t.type == tokenize.NAME and t.string == "pwned"]

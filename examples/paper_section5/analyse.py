@@ -20,8 +20,7 @@ from typing import Any
 
 import numpy as np
 
-from stlc.sweep.report import (Curves, bootstrap_ci, evaluated_at as at, read_reference, read_sweep,
-                               write_results_block)
+from stlc.sweep.report import Curves, bootstrap_ci, evaluated_at as at, read_reference, read_sweep, write_results_block
 
 HERE = Path(__file__).resolve().parent
 AUTHORS = HERE / "authors_results"

@@ -8,7 +8,7 @@ refused as a Python number before any evaluator sees it.
 from __future__ import annotations
 
 import math
-from typing import Callable
+from collections.abc import Callable
 
 from stlc.check.horizon import MAX_HORIZON
 from stlc.errors import SpecError, SpecTypeError, SpecValueError

@@ -10,7 +10,7 @@ bounded STL is valid input, and the reasons travel in ``fragment_problems``.
 """
 from __future__ import annotations
 
-from typing import Callable
+from collections.abc import Callable, Mapping
 
 from stlc.check.fragment import fragment_of
 from stlc.check.horizon import MAX_HORIZON, hrz
@@ -20,7 +20,13 @@ from stlc.check.rewrite import default_show
 from stlc.check.spec import CheckedSpec, Fragment
 from stlc.check.walk import preorder
 from stlc.errors import (
-    Source, Span, SpecError, SpecFragmentError, SpecNameError, SpecTypeError, SpecValueError,
+    Source,
+    Span,
+    SpecError,
+    SpecFragmentError,
+    SpecNameError,
+    SpecTypeError,
+    SpecValueError,
     raise_all,
 )
 from stlc.syntax.ast import Module, Name, Node, SignalRef, SpecDecl
@@ -117,7 +123,7 @@ def _position(err: SpecError) -> tuple[int, int, int]:
     return (1, 0, 0) if span is None else (0, span.line, span.column)
 
 
-def _references(body: Node, pool: dict) -> tuple[list[str], dict[str, Span | None]]:
+def _references(body: Node, pool: Mapping[str, object]) -> tuple[list[str], dict[str, Span | None]]:
     """Names in ``pool`` used by ``body`` (in order), with the span of each first use."""
     spans: dict[str, Span | None] = {}
     for node in preorder(body):
@@ -126,7 +132,7 @@ def _references(body: Node, pool: dict) -> tuple[list[str], dict[str, Span | Non
     return list(spans), spans
 
 
-def _order(resolver: Resolver, pool: dict, bodies: dict[str, Node], what: str) -> list[str]:
+def _order(resolver: Resolver, pool: Mapping[str, object], bodies: dict[str, Node], what: str) -> list[str]:
     """Dependency order of ``pool``'s names, with each cycle reported once (and skipped)."""
     graph, first_use = {}, {}
     for name, body in bodies.items():

@@ -14,7 +14,8 @@ and iterate, so deep formulas are fine.
 """
 from __future__ import annotations
 
-from typing import Callable, Literal, Union
+from collections.abc import Callable
+from typing import Literal
 
 from stlc.check import rewrite as rw
 from stlc.check.spec import Fragment, SubFormula
@@ -22,7 +23,15 @@ from stlc.check.state_formula import _BOOLEAN, is_predicate, is_state_formula
 from stlc.check.walk import preorder
 from stlc.errors import SpecFragmentError
 from stlc.syntax.ast import (
-    Always, And, BoolConst, Eventually, Implies, Node, Not, Or, Until,
+    Always,
+    And,
+    BoolConst,
+    Eventually,
+    Implies,
+    Node,
+    Not,
+    Or,
+    Until,
     interval_bounds,
 )
 
@@ -61,7 +70,7 @@ def is_fragment_spec(node: Node) -> bool:
             and is_inner(node.operand))
 
 
-def fragment_of(formula: Node, show: Show | None = None) -> Union[Fragment, list[SpecFragmentError]]:
+def fragment_of(formula: Node, show: Show | None = None) -> Fragment | list[SpecFragmentError]:
     """The τd-MDP view of a resolved spec, or every reason it has none.
 
     Each problem names the rule it breaks and, where one exists, the rewrite that
@@ -152,7 +161,7 @@ def _judge_leaf(node: Node, show: Show, problems: list[SpecFragmentError]) -> bo
     return False
 
 
-def _nested(sub: Union[Always, Eventually], nested: Node, show: Show) -> SpecFragmentError:
+def _nested(sub: Always | Eventually, nested: Node, show: Show) -> SpecFragmentError:
     inner = sub.operand
     if isinstance(nested, Until):
         hint = _until_hint(nested, show)
@@ -178,7 +187,7 @@ def _until_hint(node: Until, show: Show) -> str:
     return "p U[a,b] q is ⋁_{t'=a..b} (G[t',t'] q ∧ G[0,t'−1] p): " + UNROLLS
 
 
-def _outer_start(formula: Union[Always, Eventually], lo: int, hi: int, show: Show,
+def _outer_start(formula: Always | Eventually, lo: int, hi: int, show: Show,
                  inner_bad: bool) -> SpecFragmentError:
     letter = "G" if isinstance(formula, Always) else "F"
     text = None if inner_bad else rw.attempt(
@@ -217,7 +226,7 @@ def _outer_problem(formula: Node, show: Show) -> SpecFragmentError:
         formula.span, hint=f"push the negation inward: `{text}`" if text else UNROLLS)
 
 
-def _outer_junction(formula: Union[And, Or], show: Show) -> SpecFragmentError:
+def _outer_junction(formula: And | Or, show: Show) -> SpecFragmentError:
     word, kind = ("and", Always) if isinstance(formula, And) else ("or", Eventually)
     found = rw.flatten(formula, type(formula)) or []
     parts = [p for p in found if isinstance(p, (Always, Eventually)) and type(p) is kind]

@@ -8,21 +8,23 @@ resolves each before its users and reports the cycles.
 from __future__ import annotations
 
 import difflib
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
-from typing import Literal, Mapping, Sequence, Union
+from typing import Literal
 
-from stlc.errors import SpecError, SpecNameError, Span
+from stlc.errors import Span, SpecError, SpecNameError
 from stlc.syntax.ast import ConstDecl, FormulaDecl, Module, SignalDecl, SpecDecl
 
 #: Words of the language that can never name a signal, constant or formula.
-KEYWORDS = frozenset(
-    "signal const spec not and or implies until always eventually G F U abs true false".split()
-)
+KEYWORDS = frozenset({
+    "signal", "const", "spec", "not", "and", "or", "implies", "until", "always", "eventually",
+    "G", "F", "U", "abs", "true", "false",
+})
 #: Names users reach for that stlc deliberately lacks.
 NOT_NUMBERS = frozenset({"nan", "NaN", "inf", "Inf", "infinity", "Infinity"})
 
 Kind = Literal["signal", "constant", "formula"]
-Decl = Union[SignalDecl, ConstDecl, FormulaDecl]
+Decl = SignalDecl | ConstDecl | FormulaDecl
 _KIND: dict[type, Kind] = {SignalDecl: "signal", ConstDecl: "constant", FormulaDecl: "formula"}
 
 
@@ -151,7 +153,7 @@ def dependency_order(graph: Mapping[str, Sequence[str]]) -> tuple[list[str], lis
                 state[done] = 2
                 order.append(done)
             elif state.get(nxt) == 1:
-                cycle = path[path.index(nxt):] + [nxt]
+                cycle = [*path[path.index(nxt):], nxt]
                 if frozenset(cycle) not in seen_cycles:
                     seen_cycles.add(frozenset(cycle))
                     cycles.append(cycle)

@@ -17,8 +17,8 @@ the same on every spec.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import replace
-from typing import Callable
 
 from stlc.check.spec import CheckedSpec
 from stlc.check.tighten import map_predicates, with_formula

@@ -14,17 +14,38 @@ from __future__ import annotations
 
 import math
 import operator
-from typing import Callable, NamedTuple, Optional, Union
+from collections.abc import Callable
+from typing import NamedTuple
 
 from stlc.check.bounds import (
-    FINITE_HINT, Show, bound_error, check_interval, check_literal, format_number,
+    FINITE_HINT,
+    Show,
+    bound_error,
+    check_interval,
+    check_literal,
+    format_number,
 )
 from stlc.check.names import Table, unknown_name
 from stlc.check.walk import children
 from stlc.errors import SpecError, SpecTypeError, SpecValueError
 from stlc.syntax.ast import (
-    Abs, Always, And, BinOp, BoolConst, Comparison, Eventually, Implies, Interval, Name, Neg,
-    Node, Not, Number, Or, SignalRef, Until,
+    Abs,
+    Always,
+    And,
+    BinOp,
+    BoolConst,
+    Comparison,
+    Eventually,
+    Implies,
+    Interval,
+    Name,
+    Neg,
+    Node,
+    Not,
+    Number,
+    Or,
+    SignalRef,
+    Until,
 )
 
 ARITH, FORMULA, ERROR = "arithmetic", "formula", "error"
@@ -38,13 +59,13 @@ class Resolved(NamedTuple):
 
     node: Node
     kind: str
-    value: Optional[float] = None
+    value: float | None = None
 
 
 def parts(node: Node) -> tuple[Node, ...]:
     """Children including interval bounds (bounds first), as the resolver visits them."""
     if type(node) in _TEMPORAL:
-        return (node.interval.lo, node.interval.hi) + children(node)  # type: ignore[union-attr]
+        return (node.interval.lo, node.interval.hi, *children(node))  # type: ignore[union-attr]
     return children(node)
 
 
@@ -149,7 +170,7 @@ class Resolver:
             return Resolved(rebuilt, ERROR)
         return Resolved(Number(value, format_number(value), node.span), ARITH, value)
 
-    def _temporal(self, node: Union[Always, Eventually, Until], kids: list[Resolved]) -> Resolved:
+    def _temporal(self, node: Always | Eventually | Until, kids: list[Resolved]) -> Resolved:
         srcs = parts(node)
         bounds = [self._bound(src, kid) for src, kid in zip(srcs[:2], kids[:2])]
         for src, kid in zip(srcs[2:], kids[2:]):

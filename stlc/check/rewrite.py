@@ -8,17 +8,26 @@ fit on a line, and the caller then falls back to describing the rewrite in words
 """
 from __future__ import annotations
 
-from typing import Callable, Optional, Union
+from collections.abc import Callable
 
 from stlc.check.state_formula import is_state_formula
 from stlc.check.walk import children
 from stlc.syntax.ast import (
-    Always, And, BoolConst, Comparison, Eventually, Implies, Node, Not, Or, Until,
+    Always,
+    And,
+    BoolConst,
+    Comparison,
+    Eventually,
+    Implies,
+    Node,
+    Not,
+    Or,
+    Until,
     interval_bounds,
 )
 
 Show = Callable[[Node], str]
-Temporal = Union[Always, Eventually, Until]
+Temporal = Always | Eventually | Until
 Piece = tuple[str, str]          # (text, shape): shape is atom | prefix | cmp | binary
 MAX_HINT = 160                   # characters
 _DEPTH = 40                      # recursion budget of the composers below
@@ -94,7 +103,7 @@ def _short(text: str, shape: str) -> Piece:
     return text, shape
 
 
-def fits(p: Piece) -> Optional[str]:
+def fits(p: Piece) -> str | None:
     return p[0] if len(p[0]) <= MAX_HINT else None
 
 
@@ -139,7 +148,7 @@ def shifted(inner: Node, by: int, show: Show, depth: int = 0) -> Piece:
     raise NoRewrite
 
 
-def flatten(node: Node, kind: type[And] | type[Or], limit: int = 1_000) -> Optional[list[Node]]:
+def flatten(node: Node, kind: type[And] | type[Or], limit: int = 1_000) -> list[Node] | None:
     """The operands of a chain ``a and b and c`` (any bracketing), left to right.
 
     None beyond ``limit`` operands: a hint cannot quote them, and a DAG of shared
@@ -157,7 +166,7 @@ def flatten(node: Node, kind: type[And] | type[Or], limit: int = 1_000) -> Optio
     return out
 
 
-def attempt(build: Callable[[], Piece]) -> Optional[str]:
+def attempt(build: Callable[[], Piece]) -> str | None:
     """The rewrite's text, or None when it does not exist or is too long for a hint."""
     try:
         return fits(build())

@@ -5,13 +5,14 @@ Everything downstream (compiler, τd-MDP, trainer) accepts only a
 """
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass, field
-from typing import Literal, Mapping, Union
+from typing import Literal
 
 from stlc.errors import SpecFragmentError
 from stlc.syntax.ast import Always, Eventually, Module, Node
 
-SubFormula = Union[Always, Eventually]
+SubFormula = Always | Eventually
 
 
 @dataclass(frozen=True)
@@ -39,7 +40,7 @@ class Fragment:
         return len(self.subformulas)
 
     @property
-    def formula(self) -> Node:
+    def formula(self) -> SubFormula:
         """Φ = G/F[0,Te] φ as a node (no spans): the spec itself, or its unrolling."""
         from stlc.syntax.ast import Interval, Number
 

@@ -29,13 +29,25 @@ from __future__ import annotations
 
 import math
 import numbers
+from collections.abc import Callable
 from dataclasses import replace
-from typing import Callable
+from typing import Any, cast
 
 from stlc.check.fragment import fragment_of
-from stlc.check.spec import CheckedSpec, Fragment
+from stlc.check.spec import CheckedSpec, Fragment, SubFormula
 from stlc.syntax.ast import (
-    Always, And, BinOp, Comparison, Eventually, Implies, Interval, Node, Not, Number, Or, Until,
+    Always,
+    And,
+    BinOp,
+    Comparison,
+    Eventually,
+    Implies,
+    Interval,
+    Node,
+    Not,
+    Number,
+    Or,
+    Until,
     interval_bounds,
 )
 
@@ -87,13 +99,15 @@ def with_room_bonus(checked: CheckedSpec, tightened: CheckedSpec) -> CheckedSpec
     return with_formula(checked, replace(outer, operand=And(frag.inner, tight.inner)))
 
 
-def _fragment_spec(checked: CheckedSpec) -> tuple[Node, Fragment]:
+def _fragment_spec(checked: CheckedSpec) -> tuple[SubFormula, Fragment]:
     """The formula G/F[0,Te] φ the τd-MDP uses (the spec, or its unrolling) and its fragment.
 
     The agent's spec is built on it: a spec outside the fragment as written is retimed or
     doubled on its unrolling, whose φ_1..φ_M are the flags the agent sees."""
     frag = checked.require_fragment()
-    return (checked.formula if checked.fragment is not None else frag.formula), frag
+    if checked.fragment is not None:        # in the fragment as written: the spec is G/F[0,Te] φ
+        return cast(SubFormula, checked.formula), frag
+    return frag.formula, frag
 
 
 def with_formula(checked: CheckedSpec, formula: Node) -> CheckedSpec:
@@ -113,8 +127,8 @@ def with_formula(checked: CheckedSpec, formula: Node) -> CheckedSpec:
     return replace(checked, formula=formula, fragment=fragment, unrolled=unrolled)
 
 
-def _retime(sub: Node, steps: int) -> Node:
-    ts, te = interval_bounds(sub.interval)  # type: ignore[union-attr]
+def _retime(sub: SubFormula, steps: int) -> Node:
+    ts, te = interval_bounds(sub.interval)
     if isinstance(sub, Eventually):
         if ts + steps > te:
             from stlc.syntax.printer import to_text
@@ -125,7 +139,7 @@ def _retime(sub: Node, steps: int) -> Node:
         ts += steps
     else:
         ts = max(ts - steps, 0)
-    return replace(sub, interval=Interval(_integer(ts), _integer(te)))  # type: ignore[type-var]
+    return replace(sub, interval=Interval(_integer(ts), _integer(te)))
 
 
 def _replace_leaves(inner: Node, new: dict[int, Node]) -> Node:
@@ -183,7 +197,8 @@ def map_predicates(formula: Node, rewrite: Callable[[Comparison, bool], Node]) -
             stack.append((node, positive, True))
             stack.extend((kid, pol, False) for kid, pol in kids if (id(kid), pol) not in done)
             continue
-        done[key] = replace(node, **{s: done[(id(kid), pol)] for s, (kid, pol) in zip(sides, kids)})
+        new_sides: dict[str, Any] = {s: done[(id(kid), pol)] for s, (kid, pol) in zip(sides, kids)}
+        done[key] = replace(node, **new_sides)
     return done[(id(formula), True)]
 
 
@@ -196,12 +211,14 @@ def _polarity(node: Node, side: str, positive: bool) -> bool:
 def _shift(predicate: Comparison, amount: float) -> Comparison:
     """``predicate`` with ρ raised by ``amount``, folded into a literal side where there is one."""
     up, down = ("right", "left") if predicate.op in ("<=", "<") else ("left", "right")  # ρ = up − down
+    side: dict[str, Any]                    # the one side replaced, named at run time
     if isinstance(getattr(predicate, up), Number):
-        return replace(predicate, **{up: _plus(getattr(predicate, up), amount)})
-    if isinstance(getattr(predicate, down), Number):
-        return replace(predicate, **{down: _plus(getattr(predicate, down), -amount)})
-    term = getattr(predicate, up)
-    return replace(predicate, **{up: BinOp("+" if amount > 0 else "-", term, _number(abs(amount)))})
+        side = {up: _plus(getattr(predicate, up), amount)}
+    elif isinstance(getattr(predicate, down), Number):
+        side = {down: _plus(getattr(predicate, down), -amount)}
+    else:
+        side = {up: BinOp("+" if amount > 0 else "-", getattr(predicate, up), _number(abs(amount)))}
+    return replace(predicate, **side)
 
 
 def _plus(literal: Number, amount: float) -> Number:

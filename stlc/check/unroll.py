@@ -31,12 +31,23 @@ that would unroll into millions of sub-formulae is refused in a few steps, with 
 """
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Callable, Literal, Union
+from typing import Literal
 
 from stlc.check.spec import CheckedSpec, Fragment
 from stlc.syntax.ast import (
-    Always, And, BoolConst, Eventually, Implies, Interval, Node, Not, Number, Or, Until,
+    Always,
+    And,
+    BoolConst,
+    Eventually,
+    Implies,
+    Interval,
+    Node,
+    Not,
+    Number,
+    Or,
+    Until,
     interval_bounds,
 )
 
@@ -68,7 +79,7 @@ class _Junction:
     """⋀ (``conj``) or ⋁ of parts (result, first shift, count): copies at shifts off..off+count−1."""
 
     conj: bool
-    parts: tuple[tuple["_Result", int, int], ...]
+    parts: tuple[tuple[_Result, int, int], ...]
     size: int
     reach: int
     mergeable: bool          # a top-level part (through same-op junctions) merges into a window
@@ -82,7 +93,7 @@ class _Opaque:
     reach: int
 
 
-_Result = Union[_Leaf, _Junction, _Opaque]
+_Result = _Leaf | _Junction | _Opaque
 
 
 def _mergeable(x: _Result, conj: bool) -> bool:
@@ -291,7 +302,7 @@ def unroll(formula: Node, horizon: int, limit: int = MAX_UNROLLED_M) -> Unrolled
     multiplier = multiplier if kept is not None else u.multiplier
     candidates = tuple(c for c in (kept, whole) if c is not None)
     for c in candidates:
-        if c.M <= limit:
+        if limit >= c.M:
             return Unrolled(_fragment(c, horizon), candidates, limit, multiplier)
     return Unrolled(None, candidates, limit, multiplier)
 
@@ -301,15 +312,16 @@ def _keep_outer(u: _Unroller, formula: Node) -> Candidate | None:
     node, pos = formula, True
     while isinstance(node, Not):
         node, pos = node.operand, not pos
-    parts = [node]
+    parts: list[Node] = [node]
     if isinstance(node, (And, Or)):
         from stlc.check.rewrite import flatten
 
         parts = flatten(node, type(node)) or []
         conj = isinstance(node, And) == pos
-        same = parts and all(isinstance(p, (Always, Eventually)) and (isinstance(p, Always) == pos) == conj
-                             and interval_bounds(p.interval) == interval_bounds(parts[0].interval)
-                             for p in parts)
+        head = parts[0] if parts else None
+        same = isinstance(head, (Always, Eventually)) and all(
+            isinstance(p, (Always, Eventually)) and (isinstance(p, Always) == pos) == conj
+            and interval_bounds(p.interval) == interval_bounds(head.interval) for p in parts)
         if not same:
             return None
     first = parts[0]

@@ -8,10 +8,21 @@ and cost O(size) per lookup.
 """
 from __future__ import annotations
 
-from typing import Callable, Iterator
+from collections.abc import Callable, Iterator
 
 from stlc.syntax.ast import (
-    Abs, Always, And, BinOp, Comparison, Eventually, Implies, Neg, Node, Not, Or, Until,
+    Abs,
+    Always,
+    And,
+    BinOp,
+    Comparison,
+    Eventually,
+    Implies,
+    Neg,
+    Node,
+    Not,
+    Or,
+    Until,
 )
 
 

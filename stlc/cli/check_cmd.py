@@ -16,7 +16,7 @@ from stlc.errors import SpecError, SpecErrors, UsageError
 from stlc.syntax.ast import Module
 
 
-def register(subparsers: argparse._SubParsersAction) -> None:
+def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     parser = subparsers.add_parser(
         "check", help="check a .stl spec: valid or not, in the τd-MDP fragment or not, and why",
         description="Check a .stl spec (a text file, not a 3D mesh). Exit 0 when the spec is "
@@ -120,7 +120,7 @@ def summary_lines(name: str, checked: CheckedSpec, dims: tuple[int, int] | None 
     if frag is not None:
         return [f"{name}: valid spec; in the τd-MDP fragment",
                 f"  Φ = {frag.kind}[0,{frag.outer_end}] φ: horizon T = {checked.horizon}, "
-                f"τ = {frag.tau}, M = {frag.M}"] + table
+                f"τ = {frag.tau}, M = {frag.M}", *table]
     problems = checked.fragment_problems
     if checked.unrolled is not None:
         from stlc.syntax.printer import to_text

@@ -18,8 +18,7 @@ from stlc.cli.module_file import module_file, write_module
 from stlc.syntax.printer import printed
 
 
-
-def register(subparsers: argparse._SubParsersAction) -> None:
+def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     parser = subparsers.add_parser(
         "compile", help="show the normalised formula, horizon, τ, M and Table I dimensions",
         description="Summarise what stlc compiles from a .stl spec (a text file, not a mesh).")
@@ -63,7 +62,7 @@ def summary(name: str, checked: CheckedSpec, dims: tuple[int, int] | None) -> di
         "horizon": checked.horizon,
         "fragment": frag is not None,
         "unrolled": checked.unrolled is not None,
-        "unrolled_formula": printed(frag.formula) if checked.unrolled is not None else None,
+        "unrolled_formula": printed(frag.formula) if frag is not None and checked.unrolled is not None else None,
         "kind": frag.kind if frag else None,
         "outer_end": frag.outer_end if frag else None,
         "tau": frag.tau if frag else None,

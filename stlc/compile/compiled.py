@@ -29,10 +29,10 @@ from stlc.check.spec import CheckedSpec
 from stlc.compile import runtime
 from stlc.compile.numpy_backend import ROB, SAT, ProgramShape, compile_source, emit_numpy_program
 from stlc.compile.plan import Plan, horizon, lower, predicate_checks
-from stlc.syntax.printer import to_text
 from stlc.compile.writer import Writer
 from stlc.errors import TraceError
 from stlc.syntax.ast import Always, interval_bounds
+from stlc.syntax.printer import to_text
 
 
 @dataclass(frozen=True)
@@ -142,7 +142,7 @@ class CompiledSpec:
             self._torch_source = emit_programs(self.jobs, "torch")[0]
         return self._torch_source
 
-    def _load_torch(self) -> tuple[Any, dict]:
+    def _load_torch(self) -> tuple[Any, dict[str, Any]]:
         from stlc.compile import kernels_torch
         from stlc.compile.torch_backend import compile_source as compile_torch
 
@@ -176,7 +176,7 @@ class CompiledSpec:
         self.checked.require_fragment()
         return self._eval.reward(windows, beta)
 
-    def tightened(self, margin: float = 0.0, time_margin: int = 0, mode: str = "replace") -> "CompiledSpec":
+    def tightened(self, margin: float = 0.0, time_margin: int = 0, mode: str = "replace") -> CompiledSpec:
         """This spec with every predicate asked to hold with room ``margin`` (ρ' = ρ − margin) and,
         for a fragment spec, every sub-formula with ``time_margin`` steps of slack
         (:mod:`stlc.check.tighten`); compiled once per pair, and (0, 0) gives this spec back.
@@ -199,7 +199,7 @@ class CompiledSpec:
             self._bonus[key] = CompiledSpec(with_room_bonus(self.checked, self._tightened[key].checked))
         return self._bonus[key]
 
-    def normalized(self, signal_ranges: Any) -> "CompiledSpec":
+    def normalized(self, signal_ranges: Any) -> CompiledSpec:
         """This spec with each predicate divided by the span of its robustness over the box of
         ``signal_ranges`` ((lo, hi) per signal; :mod:`stlc.check.normalize`): the same verdicts and
         flags, robustness in units of each predicate's span.  None gives this spec back."""
@@ -240,10 +240,10 @@ class CompiledSpec:
         kernels once a tensor was seen, are code, not data (Ray and multiprocessing pickle specs)."""
         return (CompiledSpec, (self.checked,))
 
-    def __copy__(self) -> "CompiledSpec":
+    def __copy__(self) -> CompiledSpec:
         return self
 
-    def __deepcopy__(self, memo: dict) -> "CompiledSpec":
+    def __deepcopy__(self, memo: dict[int, Any]) -> CompiledSpec:
         """Itself, as for ``re.Pattern``: an immutable value whose caches only memoise (gymnasium
         deep-copies a wrapper's arguments)."""
         return self

@@ -18,7 +18,8 @@ few calls, not few flops.  Two exact tricks:
 from __future__ import annotations
 
 import math
-from typing import Any, Callable, Sequence
+from collections.abc import Callable, Sequence
+from typing import Any
 
 import numpy as np
 
@@ -155,7 +156,8 @@ class DagEvaluator:
     def __call__(self, bits: np.ndarray) -> np.ndarray:
         """(N, outputs) bool for (N, n_bits) bool inputs."""
         if self.table is not None:
-            return self.table[pack(bits)]
+            out: np.ndarray = self.table[pack(bits)]
+            return out
         assert self.gates is not None
         self.gates.V[:, :self.n_bits] = bits
         out = np.zeros((bits.shape[0], len(self.gates.out_cols)), bool)
@@ -168,11 +170,11 @@ def _leaves(plan: Plan) -> tuple[list[tuple[int, int, float, float]], list[int],
     simple, general, consts = [], [], []
     for i, op in enumerate(plan.ops):
         if op.kind == "pred":
-            l, r = (plan.ops[a] for a in op.args)
-            if l.kind == "signal" and r.is_const:
-                simple.append((i, l.index, *signed_bound(op.cmp, r.value)))
-            elif r.kind == "signal" and l.is_const:
-                simple.append((i, r.index, *signed_bound(_MIRROR[op.cmp], l.value)))
+            lhs, rhs = (plan.ops[a] for a in op.args)
+            if lhs.kind == "signal" and rhs.is_const:
+                simple.append((i, lhs.index, *signed_bound(op.cmp, rhs.value)))
+            elif rhs.kind == "signal" and lhs.is_const:
+                simple.append((i, rhs.index, *signed_bound(_MIRROR[op.cmp], lhs.value)))
             else:
                 general.append(i)
         elif op.is_const and op.truth is not None:
@@ -240,12 +242,14 @@ class StateFormulas:
     def codes(self, x: np.ndarray) -> np.ndarray:
         """(N, 1) float ``code·M`` (exact integers) for the flat truth table."""
         self._bits(x)
-        return np.dot(self.bits, self.weights)
+        codes: np.ndarray = np.dot(self.bits, self.weights)
+        return codes
 
     def __call__(self, x: np.ndarray) -> np.ndarray:
         """The roots on states ``x`` (N, n): (N, M) bool."""
         if self.table is not None:
-            return self.table.take((self.codes(x) + self.columns).astype(np.intp))
+            roots: np.ndarray = self.table.take((self.codes(x) + self.columns).astype(np.intp))
+            return roots
         self._bits(x)
         return self.dag(self.bits)
 

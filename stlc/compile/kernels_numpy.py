@@ -28,7 +28,8 @@ min(B1,B2))``, and every composite is idempotent (``f∘f = f``), so a window of
 from __future__ import annotations
 
 import math
-from typing import Any, Sequence
+from collections.abc import Sequence
+from typing import Any
 
 import numpy as np
 from numpy.lib.stride_tricks import as_strided

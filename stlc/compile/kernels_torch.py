@@ -16,7 +16,8 @@ It converges to the exact value as ``T → 0`` and is smooth everywhere.
 """
 from __future__ import annotations
 
-from typing import Any, Callable, Sequence
+from collections.abc import Callable, Sequence
+from typing import Any
 
 import torch
 
@@ -28,6 +29,12 @@ Tensor = torch.Tensor
 
 def _like(v: Any, ref: Tensor) -> Tensor:
     return v if torch.is_tensor(v) else torch.full_like(ref, float(v))
+
+
+def _apply(function: type[torch.autograd.Function], *args: Any) -> Tensor:
+    """``function.apply(*args)``, typed: torch leaves ``Function.apply`` unannotated."""
+    out: Tensor = function.apply(*args)  # type: ignore[no-untyped-call]
+    return out
 
 
 class _Pick(torch.autograd.Function):
@@ -53,13 +60,13 @@ class _Pick(torch.autograd.Function):
 
 def _min(a: Tensor, b: Tensor) -> Tensor:
     if a.requires_grad or b.requires_grad:
-        return _Pick.apply(a, b, False)
+        return _apply(_Pick, a, b, False)
     return torch.minimum(a, b)
 
 
 def _max(a: Tensor, b: Tensor) -> Tensor:
     if a.requires_grad or b.requires_grad:
-        return _Pick.apply(a, b, True)
+        return _apply(_Pick, a, b, True)
     return torch.maximum(a, b)
 
 
@@ -149,12 +156,13 @@ def sliding(kind: str, x: Tensor, w: int, T: float | None) -> Tensor:
         sign = -1.0 if kind == "min" else 1.0
         return sign * T * torch.logsumexp(sign * x.unfold(1, w, 1) / T, dim=-1)
     if n == 1:
-        reduce = {"min": torch.amin, "max": torch.amax, "all": torch.all, "any": torch.any}[kind]
-        return reduce(x, dim=1, keepdim=True)
+        reduce: dict[str, Callable[..., Tensor]] = {"min": torch.amin, "max": torch.amax, "all": torch.all,
+                                                    "any": torch.any}
+        return reduce[kind](x, dim=1, keepdim=True)
     if w >= VAN_HERK_MIN_WINDOW:
         return _van_herk(kind, x, w, n)
     if x.requires_grad:
-        return _Window.apply(x, w, kind == "max")
+        return _apply(_Window, x, w, kind == "max")
     op = _EXACT[kind]
     cur, width = x, 1
     while 2 * width < w:
@@ -198,7 +206,8 @@ def until(p: Any, q: Any, a: int, b: int, n: int, sat: bool, T: float | None) ->
     return u
 
 
-def _until_window(lo: Callable, hi: Callable, P: Tensor, Q: Tensor, n: int, w: int) -> Tensor:
+def _until_window(lo: Callable[[Tensor, Tensor], Tensor], hi: Callable[[Tensor, Tensor], Tensor],
+                  P: Tensor, Q: Tensor, n: int, w: int) -> Tensor:
     """(f_t ∘ … ∘ f_{t+w-1})(Q[t+w]) with f_t = (Q[t], P[t]) by doubling (see kernels_numpy)."""
     A, B = Q[:, :n + w - 1], P[:, :n + w - 1]
     width = 1
@@ -241,7 +250,7 @@ def finite(v: Tensor, check: int, start: int) -> None:
     raise NonFinite(check, row, start + col, float(v.detach()[row, col]))
 
 
-def run(fn: Callable[..., tuple], x: Tensor, R: int, roots: Sequence[tuple[int, int, bool]],
+def run(fn: Callable[..., tuple[Any, ...]], x: Tensor, R: int, roots: Sequence[tuple[int, int, bool]],
         sat: bool, T: float | None) -> list[Tensor]:
     """Call a generated torch program on (B, N, n) ``x``; one (B, cols) tensor per root.
 
@@ -267,7 +276,7 @@ def run(fn: Callable[..., tuple], x: Tensor, R: int, roots: Sequence[tuple[int, 
     return [torch.cat(cols) for cols in zip(*parts)]
 
 
-def _run_block(fn: Callable[..., tuple], x: Tensor, R: int, roots: Sequence[tuple[int, int, bool]],
+def _run_block(fn: Callable[..., tuple[Any, ...]], x: Tensor, R: int, roots: Sequence[tuple[int, int, bool]],
                sat: bool, T: float | None) -> list[Tensor]:
     values = fn([x[..., i] for i in range(x.shape[-1])], R, T)
     outs = []

@@ -10,7 +10,7 @@ associative), so it gives the node-by-node loop's values exactly.
 """
 from __future__ import annotations
 
-from typing import Sequence
+from collections.abc import Sequence
 
 import numpy as np
 

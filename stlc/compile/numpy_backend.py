@@ -14,8 +14,9 @@ the root computes when the schedule is symbolic.
 """
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Sequence
+from typing import Any
 
 from stlc.compile.plan import ARITH, SIGNAL, TEMPORAL, Op, Plan, predicate_checks
 from stlc.compile.schedule import Schedule, schedule
@@ -188,7 +189,7 @@ class _OpWriter:
             self.regs.give(t)
 
 
-def compile_source(source: str, names: Sequence[str]) -> dict[str, object]:
+def compile_source(source: str, names: Sequence[str]) -> dict[str, Any]:
     """``exec`` generated program source with the numpy kernels; return the functions."""
     import math
 

@@ -10,7 +10,7 @@ from __future__ import annotations
 import weakref
 from typing import Any
 
-_PARTS: "weakref.WeakKeyDictionary[Any, dict[int, Any]]" = weakref.WeakKeyDictionary()
+_PARTS: weakref.WeakKeyDictionary[Any, dict[int, Any]] = weakref.WeakKeyDictionary()
 
 
 def compiled_part(spec: Any, node: Any) -> Any:

@@ -21,12 +21,25 @@ must produce.
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass, field
-from typing import Sequence
 
 from stlc.syntax.ast import (
-    Abs, Always, And, BinOp, BoolConst, Comparison, Eventually, Implies, Neg, Not,
-    Number, Or, SignalRef, Until, interval_bounds,
+    Abs,
+    Always,
+    And,
+    BinOp,
+    BoolConst,
+    Comparison,
+    Eventually,
+    Implies,
+    Neg,
+    Not,
+    Number,
+    Or,
+    SignalRef,
+    Until,
+    interval_bounds,
 )
 
 SIGNAL, CONST = "signal", "const"
@@ -159,9 +172,9 @@ class _Builder:
     def pred(self, cmp: str, left: int, right: int, node: object = None) -> int:
         lo, ro = self.ops[left], self.ops[right]
         if lo.is_const and ro.is_const:
-            l, r = lo.value, ro.value
-            rho = r - l if cmp in ("<=", "<") else l - r
-            truth = {"<=": l <= r, "<": l < r, ">=": l >= r, ">": l > r}[cmp]
+            lv, rv = lo.value, ro.value
+            rho = rv - lv if cmp in ("<=", "<") else lv - rv
+            truth = {"<=": lv <= rv, "<": lv < rv, ">=": lv >= rv, ">": lv > rv}[cmp]
             return self.const(rho, truth)
         return self.add(Op("pred", (left, right), cmp=cmp, node=node))
 

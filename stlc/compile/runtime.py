@@ -29,7 +29,8 @@ from __future__ import annotations
 
 import math
 import numbers
-from typing import Any, Callable, NamedTuple, Sequence
+from collections.abc import Callable, Sequence
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -40,11 +41,11 @@ CHUNK_BYTES = 1 << 18
 class Program(NamedTuple):
     """A generated numpy function, its pool sizes and root layout, and its torch twin."""
 
-    numpy: Callable[..., tuple]
+    numpy: Callable[..., tuple[Any, ...]]
     n_float: int
     n_bool: int
     roots: tuple[tuple[int, int, bool], ...]
-    torch: Callable[..., tuple] | None = None
+    torch: Callable[..., tuple[Any, ...]] | None = None
     checks: tuple[tuple[str, str], ...] = ()
     """(``line:col``, text) of the predicate of each NaN-rule check the program makes."""
 
@@ -147,13 +148,14 @@ def run_numpy(prog: Program, x: np.ndarray, R: int, dtype: Any, out_dtype: Any,
     return outs
 
 
-def nonfinite_error(prog: Program, exc: BaseException, error: type) -> Exception | None:
+def nonfinite_error(prog: Program, exc: BaseException, error: type[Exception]) -> Exception | None:
     """The spec's error for a kernel's NonFinite (None for any other ArithmeticError)."""
-    if not hasattr(exc, "check") or exc.check >= len(prog.checks):   # type: ignore[attr-defined]
+    found: Any = exc            # duck-typed NonFinite (check, value, row, time), as emitted modules raise it
+    if not hasattr(found, "check") or found.check >= len(prog.checks):
         return None
-    where, text = prog.checks[exc.check]                              # type: ignore[attr-defined]
-    return error(f"predicate {text} at {where} evaluates to {exc.value} at batch index "  # type: ignore[attr-defined]
-                 f"{exc.row}, time step {exc.time} although the trace is finite (NaN rule: "  # type: ignore[attr-defined]
+    where, text = prog.checks[found.check]
+    return error(f"predicate {text} at {where} evaluates to {found.value} at batch index "
+                 f"{found.row}, time step {found.time} although the trace is finite (NaN rule: "
                  "a predicate side must be finite; e.g. a division by a signal that is 0 there)")
 
 
@@ -177,7 +179,8 @@ def event_distance(noevent: np.ndarray) -> np.ndarray:
     """Per row, steps from the last column back to the last False (n if none)."""
     rev = noevent[:, ::-1]
     d = np.argmin(rev, axis=1)
-    return np.where(rev.all(axis=1), noevent.shape[1], d)
+    distance: np.ndarray = np.where(rev.all(axis=1), noevent.shape[1], d)
+    return distance
 
 
 def smooth_temperature(temperature: Any) -> float:
@@ -233,9 +236,9 @@ class Evaluator:
     """
 
     def __init__(self, signals: Sequence[str], horizon: int, programs: dict[str, Program],
-                 error: type, kind: str | None = None, tau: int | None = None,
+                 error: type[Exception], kind: str | None = None, tau: int | None = None,
                  flag_kinds: Sequence[str] = (), flag_spans: Sequence[int] = (),
-                 torch_loader: Callable[[], tuple[Any, dict]] | None = None) -> None:
+                 torch_loader: Callable[[], tuple[Any, dict[str, Any]]] | None = None) -> None:
         self.signals, self.horizon, self.programs = tuple(signals), int(horizon), dict(programs)
         self.error, self.kind, self.tau = error, kind, tau
         self.tk: Any = None
@@ -258,7 +261,7 @@ class Evaluator:
         return (*as_batch(x, self.signals, steps, False, self.error, finite=False), False)
 
     def _run(self, name: str, x: Any, torch: bool, batched: bool, R: int,
-             temperature: float | None = None) -> list:
+             temperature: float | None = None) -> list[Any]:
         prog = self.programs[name]
         if torch:
             return self._guarded(prog, self.tk.run, prog.torch, x, R, prog.roots, name != "rob",
@@ -274,7 +277,7 @@ class Evaluator:
         return self._guarded(prog, run_numpy, prog, x if rob else x.astype(np.float64, copy=False),
                              R, dtype, dtype if rob else np.bool_, check)
 
-    def _guarded(self, prog: Program, run: Callable[..., list], *args: Any) -> list:
+    def _guarded(self, prog: Program, run: Callable[..., list[Any]], *args: Any) -> list[Any]:
         """``run(*args)``, a predicate's NaN/inf turned into the spec's error (NaN rule)."""
         try:
             return run(*args)

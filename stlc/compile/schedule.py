@@ -10,8 +10,8 @@ known at run time (``robustness(all_times=True)``).
 """
 from __future__ import annotations
 
+from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
-from typing import Iterator, Sequence
 
 from stlc.compile.plan import SIGNAL, TEMPORAL, Op, Plan
 
@@ -54,18 +54,19 @@ def schedule(plan: Plan, ranges: Sequence[tuple[int, int]], symbolic: bool) -> S
     def need(i: int, s: int, e: int) -> None:
         if plan.ops[i].is_const:
             return
-        start[i] = s if start[i] is None else min(start[i], s)  # type: ignore[type-var]
-        end[i] = e if end[i] is None else max(end[i], e)  # type: ignore[type-var]
+        old_s, old_e = start[i], end[i]
+        start[i] = s if old_s is None else min(old_s, s)
+        end[i] = e if old_e is None else max(old_e, e)
 
     for r, (s, e) in zip(plan.roots, ranges):
         need(r, s, e)
     for i in range(n - 1, -1, -1):
-        s, e = start[i], end[i]
-        if s is None or e is None:
+        lo, hi = start[i], end[i]
+        if lo is None or hi is None:
             continue
         if plan.ops[i].kind == SIGNAL:
             start[i] = 0  # signals are views of the whole trace
             continue
-        for a, cs, ce in child_windows(plan.ops[i], s, e):
+        for a, cs, ce in child_windows(plan.ops[i], lo, hi):
             need(a, cs, ce)
     return Schedule(tuple(start), tuple(end), symbolic)

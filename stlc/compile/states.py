@@ -8,7 +8,8 @@ value, to ``compiled_part(spec, ϕ_i).robustness(x[:, None])`` (tests/env/test_u
 """
 from __future__ import annotations
 
-from typing import Any, Sequence
+from collections.abc import Sequence
+from typing import Any
 
 import numpy as np
 

@@ -8,7 +8,8 @@ schedule is symbolic, ``T`` the smooth-mode temperature (None: exact).
 """
 from __future__ import annotations
 
-from typing import Sequence
+from collections.abc import Sequence
+from typing import Any
 
 from stlc.compile.numpy_backend import ROB, SAT
 from stlc.compile.plan import SIGNAL, TEMPORAL, Op, Plan, predicate_checks
@@ -106,7 +107,7 @@ def _pointwise(op: Op, args: list[str], mode: str) -> str:
             "or": f"_kt.vmax({', '.join(args)}, T)"}[k]
 
 
-def compile_source(source: str, names: Sequence[str]) -> dict[str, object]:
+def compile_source(source: str, names: Sequence[str]) -> dict[str, Any]:
     """``exec`` generated torch program source with the torch kernels."""
     import math
 

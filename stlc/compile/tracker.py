@@ -27,7 +27,7 @@ from stlc.errors import TraceError
 from stlc.syntax.ast import Always, And, BoolConst, Eventually, Implies, Not, Or
 
 
-def combination(inner: Any, subformulas: tuple, N: int) -> tuple[list[tuple[int, bool]], Gates]:
+def combination(inner: Any, subformulas: tuple[Any, ...], N: int) -> tuple[list[tuple[int, bool]], Gates]:
     """φ as gates over "φ_i holds" inputs: the inputs (sub-formula, polarity) and the gates.
 
     φ is an and/or tree over the sub-formulas (the fragment); ``not``/``implies``
@@ -62,7 +62,7 @@ def combination(inner: Any, subformulas: tuple, N: int) -> tuple[list[tuple[int,
     return inputs, Gates(n_in, nodes, [out], N)
 
 
-def _leaf(node: Any, pos: bool, index: dict[int, int], subformulas: tuple) -> int:
+def _leaf(node: Any, pos: bool, index: dict[int, int], subformulas: tuple[Any, ...]) -> int:
     """Sub-formula index of a leaf; -2 / -1 for a constant true / false input."""
     if isinstance(node, BoolConst):
         return -2 if bool(node.value) == pos else -1
@@ -146,7 +146,7 @@ class FlagTracker:
     def _tables(self, tables: list[np.ndarray], view: Any) -> None:
         """TRANS, F̂, f and "holds" indexed by the state σ (see the class docstring)."""
         sizes = [len(t) for t in tables]
-        offsets = np.cumsum([0] + sizes[:-1]).astype(np.int64)
+        offsets = np.cumsum([0, *sizes[:-1]]).astype(np.int64)
         total, M = sum(sizes), len(sizes)
         truth = self._state.table
         patterns = 0 if truth is None else len(truth) // M
@@ -179,9 +179,9 @@ class FlagTracker:
         self._ones = np.ones(self.batch_size * len(self.signals))
 
     # ----------------------------------------------------------------- internals
-    def _valid(self, x: Any, rows: np.ndarray | None = None) -> np.ndarray:
+    def _valid(self, given: Any, rows: np.ndarray | None = None) -> np.ndarray:
         """Checked states (N, n); with ``rows``, x fills those rows of a zero batch."""
-        x = np.asarray(x)
+        x = np.asarray(given)
         want = (self.batch_size if rows is None else int(rows.sum()), len(self.signals))
         if x.shape != want:
             raise TraceError(f"expected states of shape {want} for signals "
@@ -206,12 +206,13 @@ class FlagTracker:
         try:
             return self._state.codes(x) if codes else self._state(x)
         except ArithmeticError as exc:
-            if not hasattr(exc, "check"):
+            found: Any = exc                  # duck-typed NonFinite (check, value, row, time)
+            if not hasattr(found, "check"):
                 raise
-            where, text = self._state.checks[exc.check]           # type: ignore[attr-defined]
-            row = exc.row                                          # type: ignore[attr-defined]
+            where, text = self._state.checks[found.check]
+            row = found.row
             t = time_from - int(self._origin[row]) if time_from >= 0 else 0
-            raise TraceError(f"predicate {text} at {where} evaluates to {exc.value} at batch "  # type: ignore[attr-defined]
+            raise TraceError(f"predicate {text} at {where} evaluates to {found.value} at batch "
                              f"index {row}, time step {t} although the state is finite (NaN rule: "
                              "a predicate side must be finite)") from None
 
@@ -227,7 +228,8 @@ class FlagTracker:
     def _flags(self, out: np.ndarray | None, raw: bool = False) -> np.ndarray:
         table = self._table_raw if raw else self._table_hat
         if out is None:
-            return table.take(self._s_te)
+            flags: np.ndarray = table.take(self._s_te)
+            return flags
         return table.take(self._s_te, out=out, mode="clip")
 
     # ----------------------------------------------------------------- API
@@ -278,10 +280,12 @@ class FlagTracker:
 
     def held(self) -> np.ndarray:
         """φ_i holds on the current window, per stream and sub-formula (N, M) bool."""
-        return self._holds.take(self._s_te) != 0
+        holds: np.ndarray = self._holds.take(self._s_te) != 0
+        return holds
 
     def _sat_code(self) -> np.ndarray:
-        return self._holds.take(self._s_te).sum(axis=1)
+        code: np.ndarray = self._holds.take(self._s_te).sum(axis=1)
+        return code
 
     def satisfied(self) -> np.ndarray:
         """x^τ ⊨ φ per stream: G sub-formulas hold iff f = 1, F ones iff f ≠ −inf."""
@@ -297,7 +301,8 @@ class FlagTracker:
             bits = np.where(self._input_const, self._input_value, self.held()[:, self._input_sub] == self._input_pos)
             self._gates.V[:, :bits.shape[1]] = bits
         self._gates.run(self._sat_out)
-        return self._sat_out[:, 0].copy()
+        sat: np.ndarray = self._sat_out[:, 0].copy()
+        return sat
 
     def reward(self, beta: float = 100.0) -> np.ndarray:
         """R_z of the current windows (same formula as ``CompiledSpec.reward``)."""

@@ -7,8 +7,8 @@ named by index (``f3``, ``m12``) and numbers go through :func:`number`.
 from __future__ import annotations
 
 import math
+from collections.abc import Iterator
 from contextlib import contextmanager
-from typing import Iterator
 
 
 class Writer:
@@ -38,7 +38,7 @@ class Writer:
         finally:
             self._depth -= 1
 
-    def extend(self, other: "Writer") -> None:
+    def extend(self, other: Writer) -> None:
         """Append another writer's lines, indented by this writer's current depth."""
         for line in other._lines:
             self.writeline(line)

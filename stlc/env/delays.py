@@ -17,8 +17,9 @@ d + 1 actions in flight, not d.
 """
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Protocol, Sequence, Union
+from typing import Protocol, Union
 
 import numpy as np
 

@@ -21,8 +21,7 @@ from typing import Any
 import numpy as np
 from gymnasium import spaces
 
-from stlc.env.delays import (DelayBounds, DelayLine, DelayModel, DelaySchedule, UniformStepDelays,
-                             validate_delays)
+from stlc.env.delays import DelayBounds, DelayLine, DelayModel, DelaySchedule, UniformStepDelays, validate_delays
 from stlc.env.extended import ExtendedState, ObsScale, parse_obs_scale
 from stlc.errors import TraceError
 
@@ -71,6 +70,11 @@ def _idle_action(idle_action: Any, space: spaces.Box) -> np.ndarray:
     return idle
 
 
+def _is_real(value: object) -> bool:
+    """A real number and not a bool (typed ``object``: typeshed does not make float a numbers.Real)."""
+    return isinstance(value, numbers.Real) and not isinstance(value, bool)
+
+
 HORIZON_ENDS = ("truncate", "terminal")
 """What the step that reaches the spec's horizon T is: ``truncate`` (the paper, the authors' code: a
 time limit, bootstrapped as if the task went on) or ``terminal`` (the spec is decided there)."""
@@ -98,7 +102,7 @@ class TauDEngine:
                              f"{len(self.signals)} signals ({', '.join(self.signals)}); they must match, in order")
         bounds, model = _delays(d_sc, d_ca, d_sc_max, d_ca_max, delay_model)
         self.bounds = bounds
-        if isinstance(beta, bool) or not isinstance(beta, numbers.Real) or not 0 < float(beta) < math.inf:
+        if not _is_real(beta) or not 0 < float(beta) < math.inf:
             raise ValueError(f"beta must be a finite number > 0, got {beta!r}")
         self.beta, self.preprocess, self.n = float(beta), bool(preprocess), n_envs
         self.idle = _idle_action(idle_action, action_space)
@@ -110,7 +114,7 @@ class TauDEngine:
         # "bonus": flags of the spec and of its tightening, the reward half of each one's R_z.  The
         # tightening is a strengthening (φ' ⇒ φ), so the agent's tracker of φ ∧ φ' holds when φ' does
         # and only the spec's own needs a tracker of its own.
-        if isinstance(spec_margin, numbers.Real) and not isinstance(spec_margin, bool) and spec_margin < 0:
+        if _is_real(spec_margin) and spec_margin < 0:
             raise ValueError(f"spec_margin must be >= 0 (the room the agent learns to keep), got "
                              f"{spec_margin!r}; a negative one would loosen the spec it learns")
         # ``signal_ranges``: the agent's spec in units of each predicate's span (stlc.check.normalize),
@@ -156,8 +160,8 @@ class TauDEngine:
     def seed(self, seeds: list[int | None]) -> None:
         self.delays.seed(seeds)
 
-    def _check_state(self, x: Any, t: int) -> np.ndarray:
-        x = np.asarray(x, dtype=np.float64)
+    def _check_state(self, given: Any, t: int) -> np.ndarray:
+        x = np.asarray(given, dtype=np.float64)
         if x.shape != (self.n, len(self.signals)):
             raise ValueError(f"plant state at t = {t} has shape {x.shape}, expected {(self.n, len(self.signals))}")
         if not math.isfinite(np.add.reduce(x, axis=None)):   # one scalar test; details only on failure

@@ -7,7 +7,8 @@ here (``obs_scale``); the spec always sees the raw plant state.
 """
 from __future__ import annotations
 
-from typing import Sequence, Union
+from collections.abc import Sequence
+from typing import Union
 
 import numpy as np
 

@@ -27,7 +27,8 @@ every attribute is optional:
 """
 from __future__ import annotations
 
-from typing import Any, Callable, Mapping
+from collections.abc import Callable, Mapping
+from typing import Any
 
 Arena = tuple[float, float, float, float]
 

@@ -16,28 +16,30 @@ the information the agent lacks is the delays, which vary only under ``delay_mod
 """
 from __future__ import annotations
 
-from typing import Any
+from typing import TYPE_CHECKING
 
 import numpy as np
 
+if TYPE_CHECKING:
+    from stlc.env.engine import TauDEngine
 
 DELAY_ENTRIES = 2
 """The trailing entries of p_k that are the delays (d_sc, d_ca); the ones before are the plant's state and flags."""
 
 
-def applied_decision(engine: Any) -> np.ndarray:
+def applied_decision(engine: TauDEngine) -> np.ndarray:
     """(N,) the step j of the decision whose action the actuator applied in the latest step
     (u_k = a_j; −1: the idle input), a copy: which decision a critic on the applied action must
     credit (``info["applied_decision"]``, with the privileged vector)."""
     return engine.line.applied
 
 
-def privileged_dim(engine: Any) -> int:
+def privileged_dim(engine: TauDEngine) -> int:
     """n_x + M (+ 1 with the time left) + 2."""
     return len(engine.signals) + int(engine.tracker.M) + engine.state.t_width + 2
 
 
-def privileged(engine: Any) -> np.ndarray:
+def privileged(engine: TauDEngine) -> np.ndarray:
     """p_k of each of the engine's N envs at its current step, (N, privileged_dim) float32."""
     state, bounds = engine.state, engine.bounds
     x = (engine.trajectory[:, engine.k] - state.shift) * state.inv_scale
@@ -49,4 +51,4 @@ def privileged(engine: Any) -> np.ndarray:
     parts = [x, engine.tracker.flags()]
     if engine.state.t_width:
         parts.append(np.full((engine.n, 1), engine.state.time_left()))
-    return np.concatenate(parts + [d_sc[:, None], d_ca[:, None]], axis=1).astype(np.float32)
+    return np.concatenate([*parts, d_sc[:, None], d_ca[:, None]], axis=1).astype(np.float32)

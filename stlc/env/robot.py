@@ -14,7 +14,8 @@ with ``s`` while the batch steps as arrays (a loop over robots runs only at rese
 """
 from __future__ import annotations
 
-from typing import Any, Sequence
+from collections.abc import Sequence
+from typing import Any, ClassVar
 
 import gymnasium
 import numpy as np
@@ -45,7 +46,7 @@ def robot_dynamics(x: np.ndarray, u: np.ndarray, w: np.ndarray, *, dt: float = D
     u = np.maximum(np.minimum(u, 1.0), -1.0)      # saturation (np.clip's Python layer is slower)
     heading = x[..., 2]
     speed = dt * u[..., 0]
-    out = x + w
+    out: np.ndarray = x + w
     out[..., 0] += speed * np.cos(heading)
     out[..., 1] += speed * np.sin(heading)
     out[..., 2] += dt * u[..., 1]
@@ -74,7 +75,8 @@ def _initial_state(options: dict[str, Any] | None, drawn: np.ndarray) -> np.ndar
         if state.shape != drawn.shape[-1:] and state.shape != drawn.shape:
             shapes = "(3,)" if drawn.ndim == 1 else f"(3,) or {drawn.shape}"
             raise ValueError(f"options['state'] must have shape {shapes}, got {state.shape}")
-        return np.broadcast_to(state, drawn.shape).copy()
+        given: np.ndarray = np.broadcast_to(state, drawn.shape).copy()
+        return given
     return drawn
 
 
@@ -87,17 +89,19 @@ class TwoWheeledRobot(gymnasium.Env):
     True
     """
 
-    metadata = {"render_modes": []}
+    # gymnasium.Env declares `metadata` an instance attribute, so ClassVar would contradict its stubs
+    metadata: dict[str, Any] = {"render_modes": []}  # noqa: RUF012
     # what the robot declares to stlc (stlc.env.plant_interface)
     stlc_obs_scale = ([2.5, 2.5, 0.0], 1.0)
     """The paper normalises x⁰ − 2.5, x¹ − 2.5 (the centre of its 5 × 5 arena), the heading as it is."""
     stlc_arena = (0.0, 5.0, 0.0, 5.0)
     stlc_signal_ranges = ((0.0, 5.0), (0.0, 5.0), (-np.pi, np.pi))   # the 5 m arena, a wrapped heading
-    stlc_env_options = {"": {"wrap_angle": True}, "authors": {"wrap_angle": True}, "paper": {}}
+    stlc_env_options: ClassVar[dict[str, dict[str, Any]]] = {
+        "": {"wrap_angle": True}, "authors": {"wrap_angle": True}, "paper": {}}
     """The heading wrapped to [−π, π) as the authors' code did, except under the paper preset."""
 
     @classmethod
-    def stlc_batched(cls, n: int, **options: Any) -> "TwoWheeledRobotBatch":
+    def stlc_batched(cls, n: int, **options: Any) -> TwoWheeledRobotBatch:
         """N robots as arrays: the lock-step vector env over them has no per-env Python loop."""
         return TwoWheeledRobotBatch(n, **options)
 
@@ -176,7 +180,8 @@ class TwoWheeledRobotBatch:
             drawn[i] = _draw_initial(rng)
             self._noise[i] = _draw_noise(rng, self.noise_std)
         self._x, self._k = _initial_state(options, drawn), 0
-        return self._x.copy()
+        x: np.ndarray = self._x.copy()
+        return x
 
     def step(self, u: np.ndarray) -> np.ndarray:
         if self._k == NOISE_CHUNK:

@@ -21,8 +21,8 @@ still lacks.  Per sub-formula φ_i = G/F[ts,te] ϕ_i (at the polarity φ needs i
     v_i = 0                                   where φ_i holds on the window (its flag says so),
     v_i = clip(±ρ(x_k, ϕ_i) / rho_scale, −1, 0)   where it does not (+ for φ_i, − for ¬φ_i),
 
-and Φ = scale · (the v_i combined as φ combines the φ_i, ∧ → min or sum (``conjunction``), ∨ → max).  A policy that holds
-region 2 and has not found region 1 is pulled toward region 1 by its distance; once a region is
+and Φ = scale · (the v_i combined as φ combines the φ_i, ∧ → min or sum (``conjunction``), ∨ → max).  A policy
+that holds region 2 and has not found region 1 is pulled toward region 1 by its distance; once a region is
 in the window it no longer pulls until its flag runs out.  Φ reads x_k and the flags only — the
 Markov state of the preprocessed τ-MDP and exactly the plant critic's input
 (``critic_input = "plant"``) — so the invariance holds for the MDP that critic learns.
@@ -70,7 +70,7 @@ class RobustnessShaping:
         if self.conjunction not in ("min", "sum"):
             raise ValueError(f"shaping conjunction must be min or sum, got {self.conjunction!r}")
 
-    def bind(self, engine: Any) -> "Potential":
+    def bind(self, engine: Any) -> Potential:
         return (WindowPotential if self.potential == "window" else UnmetPotential)(self, engine)
 
 
@@ -94,7 +94,7 @@ class Potential(ABC):
         new = self.potential()
         if terminated is not None:
             new = np.where(terminated, 0.0, new)
-        out = reward + self.shaping.gamma * new - self.phi
+        out: np.ndarray = reward + self.shaping.gamma * new - self.phi
         self.phi = new
         return out
 
@@ -111,14 +111,16 @@ class WindowPotential(Potential):
         """x^τ of the current step, (N, τ, n_x): the last τ states, x_0 repeated before the start."""
         k, traj = self.engine.k, self.engine.trajectory
         if k + 1 >= self.tau:
-            return traj[:, k + 1 - self.tau:k + 1]
+            recent: np.ndarray = traj[:, k + 1 - self.tau:k + 1]
+            return recent
         pad = np.repeat(traj[:, :1], self.tau - k - 1, axis=1)
         return np.concatenate([pad, traj[:, :k + 1]], axis=1)
 
     def potential(self) -> np.ndarray:
         rho = np.asarray(self.inner.robustness(self.window()), dtype=np.float64).reshape(self.engine.n)
         s = self.shaping
-        return s.scale * np.clip(rho / s.rho_scale, -1.0, 1.0)
+        phi: np.ndarray = s.scale * np.clip(rho / s.rho_scale, -1.0, 1.0)
+        return phi
 
 
 class UnmetPotential(Potential):
@@ -186,7 +188,8 @@ class UnmetPotential(Potential):
         return np.where(self._const, self._const_value, np.where(met, 0.0, pull))
 
     def potential(self) -> np.ndarray:
-        return self.shaping.scale * self.combine(self.leaves())
+        phi: np.ndarray = self.shaping.scale * self.combine(self.leaves())
+        return phi
 
     def potential_plain(self) -> np.ndarray:
         """Φ node by node, children before parents: what :meth:`potential` computes by levels."""
@@ -194,4 +197,5 @@ class UnmetPotential(Potential):
         conj = np.minimum if self.shaping.conjunction == "min" else np.add
         for kind, kids in self.nodes:                 # children come before their parents
             values.append((conj if kind == "and" else np.maximum).reduce([values[c] for c in kids]))
-        return self.shaping.scale * values[self.output]
+        phi: np.ndarray = self.shaping.scale * values[self.output]
+        return phi

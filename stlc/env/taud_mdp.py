@@ -117,10 +117,12 @@ class TauDMDP(gymnasium.Wrapper, gymnasium.utils.RecordConstructorArgs):
 
         A copy: ``info["robustness"]`` is computed from the record, which callers must not change.
         """
-        return self.engine.recorded()[0].copy()
+        states: np.ndarray = self.engine.recorded()[0].copy()
+        return states
 
     def _obs(self) -> np.ndarray:
-        return self.engine.write(np.empty((1, self.engine.state.dim), dtype=np.float32))[0]
+        obs: np.ndarray = self.engine.write(np.empty((1, self.engine.state.dim), dtype=np.float32))[0]
+        return obs
 
     def _delays(self) -> dict[str, int]:
         return {key: int(value[0]) for key, value in self.engine.delay_info().items()}

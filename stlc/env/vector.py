@@ -19,7 +19,8 @@ and after a step ``info["applied_decision"]`` (N,), the decision whose action wa
 """
 from __future__ import annotations
 
-from typing import Any, Protocol, Sequence
+from collections.abc import Sequence
+from typing import Any, Protocol
 
 import numpy as np
 from gymnasium import error, spaces
@@ -36,8 +37,8 @@ class BatchedPlant(Protocol):
     """N plants stepped as arrays; the spaces describe one plant."""
 
     num_envs: int
-    observation_space: spaces.Space
-    action_space: spaces.Space
+    observation_space: spaces.Space[Any]
+    action_space: spaces.Space[Any]
 
     def reset(self, seed: int | Sequence[int | None] | None = None) -> np.ndarray: ...
 
@@ -116,7 +117,8 @@ class TauDMDPVectorEnv(VectorEnv):
 
         A copy (whatever ``copy`` says): the robustness in the final info is computed from the record.
         """
-        return self.engine.recorded().copy()
+        states: np.ndarray = self.engine.recorded().copy()
+        return states
 
     def _out(self) -> np.ndarray:
         return self._obs.copy() if self.copy else self._obs

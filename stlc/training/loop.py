@@ -18,8 +18,9 @@ of a run whose length is not a multiple of T) resumes with fresh episodes.
 """
 from __future__ import annotations
 
+from collections.abc import Callable, Sequence
 from pathlib import Path
-from typing import Any, Callable, Sequence
+from typing import Any
 
 import torch
 

@@ -31,9 +31,9 @@ def predicates_without_room(spec: Any, margin: float, box: Any, seed: int = 0,
     its own, in the spec's units)."""
     from stlc.check.spec import CheckedSpec
     from stlc.check.tighten import tighten_each
-    from stlc.compile.predicate_range import box_samples
     from stlc.compile.api import compile_spec
-    from stlc.syntax.ast import Comparison, SignalRef
+    from stlc.compile.predicate_range import box_samples
+    from stlc.syntax.ast import SignalRef
     from stlc.syntax.printer import to_text
     from stlc.syntax.walk import iter_nodes
 

@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import sys
 import time
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -65,7 +65,7 @@ class Reporter:
             f"success {_fmt(stats.get('success_rate'), '.2f')}, α {_fmt(stats.get('alpha'))}",
             refresh=False)
 
-    def evaluation(self, step: int, rows: list[Mapping[str, Any]]) -> None:
+    def evaluation(self, step: int, rows: Sequence[Mapping[str, Any]]) -> None:
         """One line per evaluation (mean over seeds when there are several)."""
         if self.scalars is not None:
             log_scalars(self.scalars, step, rows)
@@ -95,7 +95,7 @@ def open_tensorboard(directory: Path) -> Any:
     return SummaryWriter(log_dir=str(directory))
 
 
-def log_scalars(writer: Any, step: int, rows: list[Mapping[str, Any]]) -> None:
+def log_scalars(writer: Any, step: int, rows: Sequence[Mapping[str, Any]]) -> None:
     """One scalar per progress.csv column and seed (``success_rate/seed_0``), and their mean."""
     for key in TENSORBOARD_KEYS:
         values = [float(r[key]) for r in rows if r.get(key) not in (None, "")]

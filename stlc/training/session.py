@@ -6,37 +6,36 @@ that module for the algorithm and the checkpoint/resume contract.
 from __future__ import annotations
 
 from collections import deque
+from collections.abc import Callable
 from pathlib import Path
-from typing import Any, Callable
+from typing import Any
 
 import numpy as np
 import torch
 
+from stlc.config import TrainConfig
 from stlc.errors import UsageError
 from stlc.training import checkpoint
-from stlc.config import TrainConfig
 from stlc.training.colored_noise import EpisodeNoise
+from stlc.training.control import CHECK_EVERY, NonFiniteError, StopFlag, TrainResult, now
+from stlc.training.denormals import flushing
+from stlc.training.divergence import DivergenceWatch
 from stlc.training.env_batch import TRAIN_STREAM, EnvBatch, episode_seed
 from stlc.training.envs import batch_factory, describe_space, for_evaluation
 from stlc.training.evaluate import evaluate
-from stlc.training.denormals import flushing
-from stlc.training.divergence import DivergenceWatch
-from stlc.training.control import CHECK_EVERY, NonFiniteError, StopFlag, TrainResult, now
 from stlc.training.loop_state import LoopState, UpdateStats
-from stlc.training.reporting import Reporter
-from stlc.training.run_dir import ProgressLog, read_run_json, sha256_text, write_run_files
-from stlc.training.threads import cpu_model
 from stlc.training.margin_room import room_warning
 from stlc.training.obs_scaling import describe_obs_scale
-from stlc.training.spec_units import describe as describe_units
+from stlc.training.reporting import Reporter
+from stlc.training.run_dir import ProgressLog, read_run_json, sha256_text, write_run_files
 from stlc.training.session_io import identity_of, note, restore, resume_command, save_checkpoint
-
+from stlc.training.spec_units import describe as describe_units
+from stlc.training.threads import cpu_model
 
 
 def agent_spec_line(spec: Any, cfg: Any) -> str:
     """What the agent learns when the margins tighten the spec (printed at the start of a run)."""
     from stlc.syntax.printer import printed
-
     from stlc.training.spec_units import tightened_as_written
 
     how = ("beside the spec (half the reward for each; flags of both)" if cfg.spec_margin_mode == "bonus"
@@ -110,7 +109,8 @@ class Session:
         self.wall_base, self.t_open = 0.0, now()
         self.stop_requested = False
         self.finished = False   # a resume found the run at its steps already: nothing to train
-        self.priv_dim, self.priv = 0, None   # the critic's extra width; the lanes' privileged vectors
+        self.priv_dim = 0                    # the critic's extra width
+        self.priv: np.ndarray | None = None  # the lanes' privileged vectors
         self.applied: Any = None             # critic_input = "plant": the relabelled rows (applied_state)
         self.noise: EpisodeNoise | None = None  # noise_beta > 0: the lanes' coloured exploration draws
 
@@ -232,7 +232,9 @@ class Session:
     def _buffer(self) -> Any:
         make = self.make_buffer
         if make is None:
-            from stlc.sac.buffer import ReplayBuffer as make
+            from stlc.sac.buffer import ReplayBuffer
+
+            make = ReplayBuffer
         extra: dict[str, Any] = {"n_step": self.cfg.n_step, "gamma": self.cfg.gamma} if self.cfg.n_step > 1 else {}
         if self.priv_dim:
             extra["priv_dim"] = self.priv_dim
@@ -344,11 +346,11 @@ class Session:
                                      self.priv, res.privileged, res.applied)
             self.priv = res.privileged
             for row in rows:
-                extra = {"truncated": row.truncated} if self.cfg.n_step > 1 else {}
+                extra: dict[str, Any] = {"truncated": row.truncated} if self.cfg.n_step > 1 else {}
                 self.buffer.add(row.obs, row.act, row.rew, row.next_obs, row.terminated,
                                 priv=row.priv, next_priv=row.next_priv, **extra)
             return
-        extra: dict[str, Any] = {"truncated": res.truncated} if self.cfg.n_step > 1 else {}
+        extra = {"truncated": res.truncated} if self.cfg.n_step > 1 else {}
         if self.priv_dim:
             extra.update(priv=self.priv, next_priv=res.privileged)
             self.priv = res.privileged          # rows of finished lanes are replaced at their reset

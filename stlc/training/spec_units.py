@@ -13,7 +13,8 @@ config.toml, so evaluation and export rebuild the same agent spec without the pl
 """
 from __future__ import annotations
 
-from typing import Any, Callable, Mapping
+from collections.abc import Callable, Mapping
+from typing import Any
 
 import numpy as np
 
@@ -81,7 +82,8 @@ def margin_of(spec: Any, config: Any) -> Callable[[Any], float]:
 
     def margin(predicate: Any) -> float:
         span = spec.predicate_span(predicate, ranges)
-        return config.spec_margin * (span if 0 < span < float("inf") else 1.0)   # normalize's rule
+        scaled: float = config.spec_margin * (span if 0 < span < float("inf") else 1.0)   # normalize's rule
+        return scaled
 
     return margin
 

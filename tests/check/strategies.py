@@ -10,12 +10,25 @@ from __future__ import annotations
 import os
 from dataclasses import dataclass
 
-from hypothesis import HealthCheck, settings
-from hypothesis import strategies as st
+from hypothesis import HealthCheck, settings, strategies as st
 
 from stlc.syntax.ast import (
-    Always, And, BoolConst, Comparison, Eventually, Implies, Interval, Module, Node, Not,
-    Number, Or, SignalDecl, SignalRef, SpecDecl, Until,
+    Always,
+    And,
+    BoolConst,
+    Comparison,
+    Eventually,
+    Implies,
+    Interval,
+    Module,
+    Node,
+    Not,
+    Number,
+    Or,
+    SignalDecl,
+    SignalRef,
+    SpecDecl,
+    Until,
 )
 
 SIGNALS = ("x", "y", "z")
@@ -33,7 +46,7 @@ def iv(lo: int, hi: int) -> Interval:
 
 def module_of(formula: Node) -> Module:
     """A module declaring SIGNALS, with ``formula`` (already resolved) as its spec."""
-    return Module(tuple(SignalDecl(s) for s in SIGNALS) + (SpecDecl(formula),))
+    return Module((*(SignalDecl(s) for s in SIGNALS), SpecDecl(formula)))
 
 
 predicates = st.one_of(

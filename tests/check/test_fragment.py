@@ -6,19 +6,43 @@ from hypothesis import given
 
 from stlc.check.checker import check
 from stlc.check.fragment import (
-    RULE_INNER, RULE_SPEC, RULE_STATE, fragment_of, is_fragment_inner, is_fragment_spec,
-    is_inner, is_predicate, is_state_formula, is_subformula,
+    RULE_INNER,
+    RULE_SPEC,
+    RULE_STATE,
+    fragment_of,
+    is_fragment_inner,
+    is_fragment_spec,
+    is_inner,
+    is_predicate,
+    is_state_formula,
+    is_subformula,
 )
 from stlc.check.spec import Fragment
 from stlc.syntax.ast import (
-    Always, And, BoolConst, Comparison, Eventually, Implies, Node, Not, Or, SignalRef, Until,
+    Always,
+    And,
+    BoolConst,
+    Comparison,
+    Eventually,
+    Implies,
+    Node,
+    Not,
+    Or,
+    SignalRef,
+    Until,
 )
-
 from stlc.syntax.parser import parse
 from stlc.syntax.printer import to_text
 
 from .strategies import (
-    CHECK, SIGNALS, FragmentCase, fragment_specs, iv, module_of, mutated_specs, num,
+    CHECK,
+    SIGNALS,
+    FragmentCase,
+    fragment_specs,
+    iv,
+    module_of,
+    mutated_specs,
+    num,
 )
 
 

@@ -1,12 +1,20 @@
 """hrz against a plain recursive transcription of the paper (Sec. II), plus edge cases."""
 from __future__ import annotations
 
-from hypothesis import given
-from hypothesis import strategies as st
+from hypothesis import given, strategies as st
 
 from stlc.check.horizon import MAX_HORIZON, hrz
 from stlc.syntax.ast import (
-    Always, And, Comparison, Eventually, Implies, Node, Not, Or, SignalRef, Until,
+    Always,
+    And,
+    Comparison,
+    Eventually,
+    Implies,
+    Node,
+    Not,
+    Or,
+    SignalRef,
+    Until,
 )
 
 from .strategies import CHECK, intervals, iv, num, predicates

@@ -12,8 +12,7 @@ import sys
 from pathlib import Path
 
 import numpy as np
-from hypothesis import given
-from hypothesis import strategies as st
+from hypothesis import given, strategies as st
 
 from stlc.check.normalize import scale_predicate
 from stlc.check.tighten import map_predicates
@@ -21,8 +20,8 @@ from stlc.syntax.ast import Comparison, Number, SignalRef
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # tests/ → `reference`
 
-from reference import semantics as ref  # noqa: E402
-from reference.strategies import REFERENCE, cases, checked_spec, windows  # noqa: E402
+from reference import semantics as ref
+from reference.strategies import REFERENCE, cases, checked_spec, windows
 
 SCALES = st.sampled_from([0.5, 2.0, 5.0, 0.125, 3.0])
 

@@ -5,10 +5,25 @@ from __future__ import annotations
 import pytest
 
 from stlc.check.checker import check
-from stlc.errors import SpecError, SpecValueError, Span
+from stlc.errors import Span, SpecError, SpecValueError
 from stlc.syntax.ast import (
-    Always, And, BinOp, Comparison, ConstDecl, Eventually, FormulaDecl, Implies, Interval,
-    Module, Name, Node, Not, Number, SignalDecl, SignalRef, SpecDecl,
+    Always,
+    And,
+    BinOp,
+    Comparison,
+    ConstDecl,
+    Eventually,
+    FormulaDecl,
+    Implies,
+    Interval,
+    Module,
+    Name,
+    Node,
+    Not,
+    Number,
+    SignalDecl,
+    SignalRef,
+    SpecDecl,
 )
 
 from .strategies import iv, num

@@ -14,18 +14,17 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from hypothesis import Phase, find, given, settings
-from hypothesis import strategies as st
+from hypothesis import Phase, find, given, settings, strategies as st
 from hypothesis.errors import NoSuchExample
 
 from stlc.check import tighten as tightening
 from stlc.check.tighten import check_margin, check_steps, tighten, tighten_formula, tighten_time
-from stlc.syntax.ast import Always, Comparison, Eventually, Not, Number, SignalRef, interval_bounds
+from stlc.syntax.ast import Comparison, Eventually, Not, Number, SignalRef, interval_bounds
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # tests/ → `reference`
 
-from reference import semantics as ref  # noqa: E402
-from reference.strategies import REFERENCE, cases, checked_spec, windows  # noqa: E402
+from reference import semantics as ref
+from reference.strategies import REFERENCE, cases, checked_spec, windows
 
 MARGINS = st.sampled_from([0.25, 0.5, 1.0, 0.125, 0.1, -0.25])
 

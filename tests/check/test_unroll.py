@@ -14,8 +14,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
-from hypothesis import strategies as st
+from hypothesis import given, settings, strategies as st
 
 from stlc.check.checker import check
 from stlc.check.fragment import is_fragment_spec
@@ -24,8 +23,8 @@ from stlc.syntax.parser import parse
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # tests/ → `reference`
 
-from reference import semantics as ref  # noqa: E402
-from reference.strategies import REFERENCE, batches, cases, checked_spec, formulas  # noqa: E402
+from reference import semantics as ref
+from reference.strategies import REFERENCE, batches, cases, checked_spec, formulas
 
 SOME = settings(REFERENCE, max_examples=min(REFERENCE.max_examples, 120))
 

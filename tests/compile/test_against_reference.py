@@ -13,21 +13,26 @@ from __future__ import annotations
 
 import importlib.util
 import sys
+from collections.abc import Callable
 from pathlib import Path
-from typing import Any, Callable
+from typing import Any
 
 import numpy as np
 import pytest
-from hypothesis import Phase, find, given, settings
-from hypothesis import strategies as st
+from hypothesis import Phase, find, given, settings, strategies as st
 from hypothesis.errors import NoSuchExample
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # tests/ → `reference`
 
-from reference import semantics as ref  # noqa: E402
-from reference.mutants import MUTANTS, ReferenceEvaluator  # noqa: E402
-from reference.strategies import (  # noqa: E402
-    REFERENCE, Case, cases, checked_spec, traces, windows,
+from reference import semantics as ref
+from reference.mutants import MUTANTS, ReferenceEvaluator
+from reference.strategies import (
+    REFERENCE,
+    Case,
+    cases,
+    checked_spec,
+    traces,
+    windows,
 )
 
 BETAS = (100.0, 1.0, 0.5, 300.0)
@@ -162,12 +167,12 @@ def test_flags_and_reward_match_reference(backend, data):
 def test_emitted_module_matches_reference(case, tmp_path_factory):
     compiled = compile_checked(checked_spec(case.formula, case.signals, case.fragment))
     module = emitted_module(compiled, tmp_path_factory.mktemp("emit"), "emitted_spec")
-    assert tuple(module.SIGNALS) == case.signals and module.HORIZON == case.horizon
+    assert tuple(module.SIGNALS) == case.signals and case.horizon == module.HORIZON
     check_traces(module, case, numpy_input)
     check_traces(module, case, torch_input)
     if case.fragment is not None:
         frag = case.fragment
-        assert module.TAU == ref.hrz(frag.inner) + 1 and module.KIND == frag.kind
+        assert ref.hrz(frag.inner) + 1 == module.TAU and frag.kind == module.KIND
         assert len(module.SUBFORMULAS) == len(frag.subformulas)
         check_windows(module, frag, window_batch(frag, case), numpy_input)
 
@@ -200,12 +205,12 @@ def test_flag_tracker_matches_reference(data):
 
     agree(tracker.reset(numpy_input([stream[0] for stream in data])))
     for k in range(1, len(data[0])):
-        current = [w[1:] + [stream[k]] for w, stream in zip(current, data)]
+        current = [[*w[1:], stream[k]] for w, stream in zip(current, data)]
         agree(tracker.update(numpy_input([stream[k] for stream in data])))
     current = [[stream[-1]] * tau for stream in data]        # reset mid-stream forgets the past
     agree(tracker.reset(numpy_input([stream[-1] for stream in data])))
     if len(data[0]) > 1:
-        current = [w[1:] + [stream[0]] for w, stream in zip(current, data)]
+        current = [[*w[1:], stream[0]] for w, stream in zip(current, data)]
         agree(tracker.update(numpy_input([stream[0] for stream in data])))
 
 
@@ -249,8 +254,8 @@ def robot_positions(rng: np.random.Generator, shape: tuple[int, int]) -> np.ndar
     centres = np.array([[4.4, 4.4], [4.4, 1.9], [3.75, 5.0], [5.0, 1.25], [2.0, 3.0]])
     pick = rng.choice(len(centres), size=shape, p=[0.03, 0.03, 0.01, 0.01, 0.92])
     on_edge = np.isin(pick, (2, 3))[..., None]                 # exact corners: ties, no jitter
-    xy = centres[pick] + rng.normal(0.0, 0.4, size=shape + (2,)) * ~on_edge
-    return np.concatenate([xy, rng.uniform(-3.0, 3.0, size=shape + (1,))], axis=-1)
+    xy = centres[pick] + rng.normal(0.0, 0.4, size=(*shape, 2)) * ~on_edge
+    return np.concatenate([xy, rng.uniform(-3.0, 3.0, size=(*shape, 1))], axis=-1)
 
 
 def test_paper_spec_windows_and_tracker_match_reference():
@@ -271,7 +276,7 @@ def test_paper_spec_windows_and_tracker_match_reference():
     tracker, current = spec.flag_tracker(2), [[s[0]] * 100 for s in stream.tolist()]
     np.testing.assert_array_equal(tracker.reset(stream[:, 0]), [ref.flags_hat(subs, w) for w in current])
     for k in range(1, stream.shape[1]):
-        current = [w[1:] + [s[k]] for w, s in zip(current, stream.tolist())]
+        current = [[*w[1:], s[k]] for w, s in zip(current, stream.tolist())]
         got = tracker.update(stream[:, k])
         if k % 7 == 0 or k > 230:
             np.testing.assert_array_equal(got, [ref.flags_hat(subs, w) for w in current])

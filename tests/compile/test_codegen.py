@@ -14,16 +14,26 @@ from hypothesis import HealthCheck, given, settings
 import stlc
 from stlc.check.checker import check
 from stlc.check.spec import CheckedSpec
-from stlc.compile.plan import horizon
-from stlc.syntax.ast import (
-    Always, And, BinOp, Comparison, Eventually, Interval, Module, Not, Number, Or, SignalRef,
-)
 from stlc.cli.main import main
 from stlc.compile.codegen import emit_module
+from stlc.compile.plan import horizon
+from stlc.syntax.ast import (
+    Always,
+    And,
+    BinOp,
+    Comparison,
+    Eventually,
+    Interval,
+    Module,
+    Not,
+    Number,
+    Or,
+    SignalRef,
+)
 from stlc.syntax.parser import parse
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # tests/ → `reference`
-from reference.strategies import cases, checked_spec  # noqa: E402
+from reference.strategies import cases, checked_spec
 
 ROOT = Path(__file__).parents[2]
 PAPER = ROOT / "specs" / "two_wheeled_robot.stl"
@@ -45,7 +55,7 @@ def test_paper_module_equals_in_process(tmp_path):
     compiled = stlc.load(PAPER)
     mod = load_module(emit_module(compiled.checked), tmp_path)
     assert (mod.SIGNALS, mod.HORIZON, mod.TAU, mod.KIND, mod.M) == (("x", "y", "theta"), 999, 100, "G", 2)
-    assert mod.SUBFORMULAS == compiled.subformulas
+    assert compiled.subformulas == mod.SUBFORMULAS
     x = np.random.default_rng(0).uniform(0, 6, (7, 1003, 3))
     for args in ((x,), (x[0],), (x.astype(np.float32),)):
         np.testing.assert_array_equal(mod.robustness(*args), compiled.robustness(*args))
@@ -80,7 +90,8 @@ def test_deep_formula_compiles_one_operation_per_line(tmp_path):
     body = Comparison("<=", x, Number(0.0))
     for i in range(1, 3000):
         right = Comparison(">=", BinOp("*", x, Number(float(i))), Number(0.5))
-        body = (And if i % 2 else Or)(body, right) if i % 3 else Not(Eventually(Interval(Number(0.0), Number(1.0)), body))
+        body = ((And if i % 2 else Or)(body, right) if i % 3
+                else Not(Eventually(Interval(Number(0.0), Number(1.0)), body)))
     phi = Always(Interval(Number(0.0), Number(3.0)), body)
     compiled = stlc.compile_spec(CheckedSpec(Module(()), ("x",), {}, phi, horizon(phi), None))
     source = emit_module(compiled)

@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import math
+import re
 from pathlib import Path
 
 import numpy as np
@@ -173,7 +174,7 @@ def test_a_path_given_as_text_and_text_given_as_a_path_are_named(tmp_path):
     from stlc.errors import SpecSyntaxError, UsageError
 
     for path in (str(ROOT / "specs" / "two_wheeled_robot.stl"), "specs/two_wheeled_robot", "runs\\spec.STL"):
-        with pytest.raises(SpecSyntaxError, match="looks like a file path: stlc.load"):
+        with pytest.raises(SpecSyntaxError, match=re.escape("looks like a file path: stlc.load")):
             stlc.loads(path)
     with pytest.raises(UsageError, match=r"looks like spec text, not a path: use stlc.loads\(text\)"):
         stlc.load("signal x\nspec G[0,2] x <= 1")

@@ -13,19 +13,34 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from hypothesis import given
-from hypothesis import strategies as st
+from hypothesis import given, strategies as st
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # tests/ → `reference`
 
-from reference import semantics as ref  # noqa: E402
-from reference.strategies import (  # noqa: E402
-    REFERENCE, SIGNALS, batches, cases, checked_spec, formulas, interval, number,
+from stlc.check.spec import Fragment
+from stlc.errors import TraceError
+from stlc.syntax.ast import (
+    Always,
+    And,
+    BoolConst,
+    Comparison,
+    Eventually,
+    Interval,
+    Not,
+    SignalRef,
+    Until,
 )
-from stlc.check.spec import Fragment  # noqa: E402
-from stlc.errors import TraceError  # noqa: E402
-from stlc.syntax.ast import (  # noqa: E402
-    Always, And, BoolConst, Comparison, Eventually, Interval, Not, SignalRef, Until,
+
+from reference import semantics as ref
+from reference.strategies import (
+    REFERENCE,
+    SIGNALS,
+    batches,
+    cases,
+    checked_spec,
+    formulas,
+    interval,
+    number,
 )
 
 

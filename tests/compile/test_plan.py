@@ -8,8 +8,20 @@ from stlc.compile.compiled import CompiledSpec
 from stlc.compile.plan import horizon, lower
 from stlc.compile.schedule import schedule
 from stlc.syntax.ast import (
-    Always, And, BinOp, BoolConst, Comparison, Eventually, Implies, Interval, Module, Not,
-    Number, Or, SignalRef, Until,
+    Always,
+    And,
+    BinOp,
+    BoolConst,
+    Comparison,
+    Eventually,
+    Implies,
+    Interval,
+    Module,
+    Not,
+    Number,
+    Or,
+    SignalRef,
+    Until,
 )
 
 x, y = SignalRef("x", 0), SignalRef("y", 1)

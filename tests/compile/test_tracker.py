@@ -5,12 +5,10 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
-from hypothesis import strategies as st
+from hypothesis import given, settings, strategies as st
 
 import stlc
-from stlc.compile import gates
-from stlc.compile import tracker as tracker_module
+from stlc.compile import gates, tracker as tracker_module
 from stlc.errors import TraceError
 
 ROOT = Path(__file__).parents[2]

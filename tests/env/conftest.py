@@ -8,9 +8,9 @@ import pytest
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))  # `plants`
 
-import stlc  # noqa: E402
-import stlc.env  # noqa: E402,F401  (registers stlc/TwoWheeledRobot-v0)
-from tests.short_spec import REACHABLE_ROBOT, ROBOT_SPEC, SMALL_ROBOT_SPEC  # noqa: E402
+import stlc
+import stlc.env
+from tests.short_spec import REACHABLE_ROBOT, ROBOT_SPEC, SMALL_ROBOT_SPEC
 
 INTEGRATOR = """\
 signal x

@@ -11,7 +11,7 @@ from gymnasium import spaces
 class Integrator(gymnasium.Env):
     """x' = x + u, x_0 fixed (or ``options["state"]``); remembers every input it was given."""
 
-    metadata = {"render_modes": []}
+    metadata: dict[str, Any] = {"render_modes": []}  # noqa: RUF012  (gymnasium.Env: an instance attribute)
 
     def __init__(self, n: int = 1, bound: float = 100.0, x0: float = 0.0, end_after: int | None = None,
                  poison_at: int | None = None) -> None:

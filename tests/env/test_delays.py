@@ -4,13 +4,13 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
-from hypothesis import strategies as st
-from plants import Integrator
-from tests.reference.delays import latest_index, latest_packet
+from hypothesis import given, settings, strategies as st
 
 from stlc.env.delays import DELAY_CHUNK, DelayLine, DelaySchedule, UniformStepDelays, validate_delays
 from stlc.env.taud_mdp import TauDMDP
+from tests.reference.delays import latest_index, latest_packet
+
+from plants import Integrator
 
 PAIRS = [(sc, ca) for sc in range(3) for ca in range(4)]   # d_sc_max = 2, d_ca_max = 3, d = 5
 
@@ -47,7 +47,7 @@ def test_every_input_is_the_action_of_d_steps_before(integrator_spec, d_sc, d_ca
 
 
 def test_idle_action_is_applied_until_the_first_decision_lands(integrator_spec):
-    inputs, observed = run_integrator(integrator_spec, np.full(6, 2.0), d_sc=1, d_ca=2, idle_action=[-1.0])
+    inputs, _ = run_integrator(integrator_spec, np.full(6, 2.0), d_sc=1, d_ca=2, idle_action=[-1.0])
     np.testing.assert_array_equal(inputs, [-1, -1, -1, 2, 2, 2])
 
 
@@ -126,7 +126,7 @@ def test_delay_draws_are_reproducible_and_in_range():
         b.reset()
         np.testing.assert_array_equal(a.d_sc, b.d_sc)
         np.testing.assert_array_equal(a.d_ca, b.d_ca)
-        assert np.all((0 <= a.d_sc) & (a.d_sc <= 2) & (1 <= a.d_ca) & (a.d_ca <= 3))
+        assert np.all((a.d_sc >= 0) & (a.d_sc <= 2) & (a.d_ca >= 1) & (a.d_ca <= 3))
         seen.update(zip(a.d_sc.tolist(), a.d_ca.tolist()))
     assert len(seen) == 9                               # every pair of the ranges occurs
 

@@ -3,13 +3,13 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
-from hypothesis import strategies as st
-from plants import Integrator
+from hypothesis import given, settings, strategies as st
 
 from stlc.env.extended import ExtendedState, parse_obs_scale
 from stlc.env.robot import TwoWheeledRobot
 from stlc.env.taud_mdp import TauDMDP
+
+from plants import Integrator
 
 
 def integrator_env(spec, **kw):

@@ -57,7 +57,7 @@ def test_the_vector_env_ends_and_counts_as_the_single_one():
     obs, info = vec.reset(seed=3)
     assert np.all(obs[:, -1] == 1.0) and np.all(info["privileged"][:, -3] == 1.0)
     for k in range(1, 10):             # T = 6 + 3
-        obs, r, term, trunc, info = vec.step(np.zeros((2, 2)))
+        obs, _, term, trunc, info = vec.step(np.zeros((2, 2)))
         assert np.all(term == (k == 9)) and not trunc.any()
         np.testing.assert_allclose(obs[:, -1], (9 - k) / 9, atol=1e-7)
         np.testing.assert_allclose(info["privileged"][:, -3], (9 - k) / 9, atol=1e-7)   # before d_sc, d_ca
@@ -74,11 +74,11 @@ def test_shaping_counts_the_end_as_absorbing():
 
     shaping = RobustnessShaping(1.0, 1.0, 1.0, "unmet", "sum")
     env = TauDMDP(Integrator(bound=1.0), SPEC, 1, 1, 1, 1, horizon_end="terminal", shaping=shaping)
-    obs, _ = env.reset(seed=0)
+    env.reset(seed=0)
     phi0 = env._potential.phi.copy()
     total = spec_total = 0.0
     while True:
-        obs, r, term, trunc, info = env.step(np.ones(1))
+        _, r, term, trunc, info = env.step(np.ones(1))
         total, spec_total = total + r, spec_total + info["spec_reward"]
         if term or trunc:
             break

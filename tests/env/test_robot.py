@@ -10,8 +10,7 @@ import pytest
 from gymnasium.utils.env_checker import check_env
 
 import stlc.env
-from stlc.env.robot import (DT, INIT_HIGH, INIT_LOW, NOISE_CHUNK, TwoWheeledRobot, TwoWheeledRobotBatch,
-                            robot_dynamics)
+from stlc.env.robot import DT, INIT_HIGH, INIT_LOW, NOISE_CHUNK, TwoWheeledRobot, TwoWheeledRobotBatch, robot_dynamics
 
 
 def test_dynamics_by_hand():

@@ -14,8 +14,9 @@ from stlc.env.robot import TwoWheeledRobotBatch
 from stlc.env.shaping import RobustnessShaping
 from stlc.env.taud_mdp import TauDMDP
 from stlc.env.vector import TauDMDPVectorEnv
-from plants import Integrator
 from tests.short_spec import SMALL_ROBOT_SPEC
+
+from plants import Integrator
 
 SMALL = SMALL_ROBOT_SPEC
 TAU, T = 5, 24

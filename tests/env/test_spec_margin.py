@@ -13,16 +13,17 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from tests.short_spec import REACHABLE_ROBOT
-from plants import Integrator, RecordStates, window
 
 import stlc
 from stlc.env.robot import TwoWheeledRobot, TwoWheeledRobotBatch
 from stlc.env.taud_mdp import TauDMDP
 from stlc.env.vector import TauDMDPVectorEnv
+from tests.short_spec import REACHABLE_ROBOT
+
+from plants import Integrator, RecordStates, window
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # tests/ → `reference`
-from reference import semantics as ref  # noqa: E402
+from reference import semantics as ref
 
 MARGIN = 0.3
 
@@ -34,11 +35,11 @@ def toward(k: int) -> np.ndarray:
 def reference_flag(sub, window_states, margin: float) -> float:
     """f̂ of Definition 2 with "x^τ[l] ⊨ ϕ" read as ρ(ϕ, x^τ[l]) > margin (no ties on these paths)."""
     ts, te = (int(b.value) for b in (sub.interval.lo, sub.interval.hi))
-    holds = [ref.rho(sub.operand, window_states, l) > margin for l in range(len(window_states))]
+    holds = [ref.rho(sub.operand, window_states, j) > margin for j in range(len(window_states))]
     if type(sub).__name__ == "Eventually":
-        values = [(l - ts + 1) / (te - ts + 1) for l in range(ts, te + 1) if holds[l]]
+        values = [(j - ts + 1) / (te - ts + 1) for j in range(ts, te + 1) if holds[j]]
     else:
-        values = [(te - l + 1) / (te - ts + 1) for l in range(ts, te + 1) if all(holds[l:te + 1])]
+        values = [(te - j + 1) / (te - ts + 1) for j in range(ts, te + 1) if all(holds[j:te + 1])]
     return max(values) - 0.5 if values else -0.5
 
 
@@ -120,12 +121,12 @@ def test_time_margin_reward_and_flags_against_a_hand_reading_of_the_spec():
         for k in range(spec.horizon):
             obs, r, *_ = env.step(rng.uniform(-0.6, 0.6, 2))
             w = window(rec.states, k + 1, spec.tau)
-            right = [w[l, 0] >= 1.3 for l in range(5)]
-            low = [w[l, 1] <= 0.2 for l in range(5)]
+            right = [w[j, 0] >= 1.3 for j in range(5)]
+            low = [w[j, 1] <= 0.2 for j in range(5)]
             sat = any(right[2:5]) and all(low[0:3])
             assert r == -math.exp(-2.0 * sat)
-            f_right = max(((l - 2 + 1) / 3 for l in range(2, 5) if right[l]), default=None)
-            f_low = max(((2 - l + 1) / 3 for l in range(0, 3) if all(low[l:3])), default=None)
+            f_right = max(((j - 2 + 1) / 3 for j in range(2, 5) if right[j]), default=None)
+            f_low = max(((2 - j + 1) / 3 for j in range(0, 3) if all(low[j:3])), default=None)
             want = [-0.5 if f is None else f - 0.5 for f in (f_right, f_low)]
             np.testing.assert_allclose(obs[2:4], want, atol=1e-7)
             late += (any(right[0:2]) and not any(right[2:5]))     # on time as written, late for k = 2

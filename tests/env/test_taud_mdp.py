@@ -7,14 +7,15 @@ import warnings
 import gymnasium
 import numpy as np
 import pytest
-from tests.short_spec import REACHABLE_ROBOT, ROBOT_SPEC, ROOT
 from gymnasium.utils.env_checker import check_env
-from plants import Integrator, RecordStates, window
 
 import stlc
 from stlc.env.robot import TwoWheeledRobot
 from stlc.env.taud_mdp import TauDMDP
 from stlc.errors import TraceError
+from tests.short_spec import REACHABLE_ROBOT, ROBOT_SPEC, ROOT
+
+from plants import Integrator, RecordStates, window
 
 
 def rollout(env, seed, steps=None, policy=None):

@@ -12,8 +12,7 @@ import sys
 from pathlib import Path
 
 import numpy as np
-from hypothesis import given, settings
-from hypothesis import strategies as st
+from hypothesis import given, settings, strategies as st
 
 import stlc
 from stlc.compile.states import LinearStates, StateRobustness
@@ -23,8 +22,8 @@ from tests.env.plants import Integrator
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # tests/ → `reference`
 
-from reference import semantics as ref  # noqa: E402
-from reference.strategies import POOL, REFERENCE, state_formulas  # noqa: E402
+from reference import semantics as ref
+from reference.strategies import POOL, REFERENCE, state_formulas
 
 
 @settings(REFERENCE, max_examples=min(REFERENCE.max_examples, 80))

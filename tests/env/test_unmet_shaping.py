@@ -11,15 +11,15 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
-from hypothesis import strategies as st
+from hypothesis import given, settings, strategies as st
 
 import stlc
 from stlc.env.shaping import RobustnessShaping
 from stlc.env.taud_mdp import TauDMDP
 from stlc.env.vector import TauDMDPVectorEnv
-from plants import Integrator, window
 from tests.short_spec import robot_spec
+
+from plants import Integrator, window
 
 REGIONS = robot_spec(30, 4)
 MIXED = """\

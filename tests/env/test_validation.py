@@ -1,17 +1,20 @@
 """BAD-INPUTS rows 17-18: precise ValueErrors at construction, never a confusing failure later."""
 from __future__ import annotations
 
+import re
+
 import gymnasium
 import numpy as np
 import pytest
 from gymnasium import spaces
-from plants import Integrator
 
 import stlc
 from stlc.env.robot import TwoWheeledRobot, TwoWheeledRobotBatch
 from stlc.env.taud_mdp import TauDMDP
 from stlc.env.vector import TauDMDPVectorEnv
 from stlc.errors import SpecError
+
+from plants import Integrator
 
 OUTSIDE_FRAGMENT = "signal x, y, theta\nspec G[0,10] (x >= 0 U[0,900] y >= 1)\n"   # too large to unroll
 
@@ -62,7 +65,7 @@ def test_signal_count_must_match_the_observation(small_robot_spec):
 
 
 def test_non_box_spaces_are_refused(small_robot_spec):
-    with pytest.raises(ValueError, match="action space must be a gymnasium.spaces.Box, got Discrete"):
+    with pytest.raises(ValueError, match=re.escape("action space must be a gymnasium.spaces.Box, got Discrete")):
         TauDMDP(gymnasium.make("CartPole-v1"), small_robot_spec, 0, 0, 0, 0)
     env = TwoWheeledRobot()
     env.observation_space = spaces.Box(-1, 1, shape=(3, 1))
@@ -90,7 +93,7 @@ def test_other_arguments(small_robot_spec, kw, message):
 def test_zero_input_outside_the_action_space_asks_for_idle_action(integrator_spec):
     plant = Integrator()
     plant.action_space = spaces.Box(1.0, 2.0, shape=(1,), dtype=np.float64)
-    with pytest.raises(ValueError, match="zero input .* is outside the action space .*; pass idle_action="):
+    with pytest.raises(ValueError, match=r"zero input .* is outside the action space .*; pass idle_action="):
         TauDMDP(plant, integrator_spec, 0, 0, 0, 0)
     TauDMDP(plant, integrator_spec, 0, 0, 0, 0, idle_action=[1.5])
 
@@ -106,7 +109,7 @@ def test_custom_delay_model_owns_the_delays(small_robot_spec):
 
 
 def test_spec_of_the_wrong_type():
-    with pytest.raises(TypeError, match="spec must be a CompiledSpec, a path to a .stl file or spec text"):
+    with pytest.raises(TypeError, match=re.escape("spec must be a CompiledSpec, a path to a .stl file or spec text")):
         make(42, 0, 0, 0, 0)
 
 

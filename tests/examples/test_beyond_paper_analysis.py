@@ -12,7 +12,6 @@ from stlc.sweep.report import Curves, write_results_block
 from tests.examples.example_scripts import load_example
 
 
-
 def curves(rows: list[list[float]], every: int = 50_000) -> Curves:
     succ = np.array(rows, dtype=np.float64)
     steps = np.arange(1, succ.shape[1] + 1) * every
@@ -66,7 +65,8 @@ def test_results_block_is_replaced_between_the_markers(tmp_path: Path) -> None:
     readme = tmp_path / "README.md"
     readme.write_text("head\n<!-- results:start -->\nold\n<!-- results:end -->\ntail\n", encoding="utf-8")
     write_results_block(readme, "new $1 \\1\n")          # replacement text taken literally
-    assert readme.read_text(encoding="utf-8") == "head\n<!-- results:start -->\nnew $1 \\1\n<!-- results:end -->\ntail\n"
+    assert readme.read_text(encoding="utf-8") == ("head\n<!-- results:start -->\nnew $1 \\1\n"
+                                                  "<!-- results:end -->\ntail\n")
     readme.write_text("no markers\n", encoding="utf-8")
     with pytest.raises(UsageError, match="no <!-- results:start -->"):
         write_results_block(readme, "x")
@@ -147,6 +147,6 @@ def test_a_sweep_reads_each_trial_s_cpu(tmp_path: Path) -> None:
     for seed, cpu in ((0, "Xeon"), (1, None)):
         trial = tmp_path / "arm" / f"seed{seed}"
         trial.mkdir(parents=True)
-        (trial / "run.json").write_text("{}" if cpu is None else '{"cpu": "%s"}' % cpu, encoding="utf-8")
+        (trial / "run.json").write_text("{}" if cpu is None else f'{{"cpu": "{cpu}"}}', encoding="utf-8")
     (c,) = read_sweep(tmp_path)
     assert c.cpus == ["Xeon", ""]

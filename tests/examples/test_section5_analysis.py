@@ -13,8 +13,6 @@ from hypothesis import given, settings, strategies as st
 from stlc.sweep.report import Curves
 from tests.examples.example_scripts import load_example
 
-
-
 analysis = load_example("examples/paper_section5/analyse.py")
 
 
@@ -78,7 +76,8 @@ def test_beyond_pairs_table_and_difference() -> None:
     text = analysis.beyond_report({("authors", "proposed"): fixed, ("random_delays", "proposed"): random})
     assert "| 200k | 1.00 [1.00, 1.00] (n=3) | 0.00 [0.00, 0.00] (n=3) |" in text
     assert "fixed delays 3 + 4 − per-step random delays, success at 600k: +0.50 [+0.50, +0.50]: holds" in text
-    assert "Pendulum-v1 balancing from near-upright starts, τd-MDP + preprocessing against the τ-MDP, preset authors, d_sc = 3, d_ca = 4.** No trials yet." in text
+    assert ("Pendulum-v1 balancing from near-upright starts, τd-MDP + preprocessing against the τ-MDP, "
+            "preset authors, d_sc = 3, d_ca = 4.** No trials yet.") in text
 
 
 def write_trial(folder: Path, seed: int, success: list[float], every: int) -> None:
