@@ -22,18 +22,7 @@ from stlc.check.spec import Fragment, SubFormula
 from stlc.check.state_formula import _BOOLEAN, is_predicate, is_state_formula
 from stlc.check.walk import preorder
 from stlc.errors import SpecFragmentError
-from stlc.syntax.ast import (
-    Always,
-    And,
-    BoolConst,
-    Eventually,
-    Implies,
-    Node,
-    Not,
-    Or,
-    Until,
-    interval_bounds,
-)
+from stlc.syntax.ast import Always, And, BoolConst, Eventually, Implies, Node, Not, Or, Until, interval_bounds
 
 RULE_SPEC = "Φ ::= G[0,Te] φ | F[0,Te] φ"
 RULE_INNER = "φ ::= G[ts,te] ϕ | F[ts,te] ϕ | φ ∧ φ | φ ∨ φ"

@@ -17,14 +17,7 @@ import operator
 from collections.abc import Callable
 from typing import NamedTuple
 
-from stlc.check.bounds import (
-    FINITE_HINT,
-    Show,
-    bound_error,
-    check_interval,
-    check_literal,
-    format_number,
-)
+from stlc.check.bounds import FINITE_HINT, Show, bound_error, check_interval, check_literal, format_number
 from stlc.check.names import Table, unknown_name
 from stlc.check.walk import children
 from stlc.errors import SpecError, SpecTypeError, SpecValueError

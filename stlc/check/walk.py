@@ -10,20 +10,7 @@ from __future__ import annotations
 
 from collections.abc import Callable, Iterator
 
-from stlc.syntax.ast import (
-    Abs,
-    Always,
-    And,
-    BinOp,
-    Comparison,
-    Eventually,
-    Implies,
-    Neg,
-    Node,
-    Not,
-    Or,
-    Until,
-)
+from stlc.syntax.ast import Abs, Always, And, BinOp, Comparison, Eventually, Implies, Neg, Node, Not, Or, Until
 
 
 def children(node: Node) -> tuple[Node, ...]:

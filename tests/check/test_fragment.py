@@ -18,32 +18,11 @@ from stlc.check.fragment import (
     is_subformula,
 )
 from stlc.check.spec import Fragment
-from stlc.syntax.ast import (
-    Always,
-    And,
-    BoolConst,
-    Comparison,
-    Eventually,
-    Implies,
-    Node,
-    Not,
-    Or,
-    SignalRef,
-    Until,
-)
+from stlc.syntax.ast import Always, And, BoolConst, Comparison, Eventually, Implies, Node, Not, Or, SignalRef, Until
 from stlc.syntax.parser import parse
 from stlc.syntax.printer import to_text
 
-from .strategies import (
-    CHECK,
-    SIGNALS,
-    FragmentCase,
-    fragment_specs,
-    iv,
-    module_of,
-    mutated_specs,
-    num,
-)
+from .strategies import CHECK, SIGNALS, FragmentCase, fragment_specs, iv, module_of, mutated_specs, num
 
 
 def p(i: int = 0) -> Comparison:

@@ -4,18 +4,7 @@ from __future__ import annotations
 from hypothesis import given, strategies as st
 
 from stlc.check.horizon import MAX_HORIZON, hrz
-from stlc.syntax.ast import (
-    Always,
-    And,
-    Comparison,
-    Eventually,
-    Implies,
-    Node,
-    Not,
-    Or,
-    SignalRef,
-    Until,
-)
+from stlc.syntax.ast import Always, And, Comparison, Eventually, Implies, Node, Not, Or, SignalRef, Until
 
 from .strategies import CHECK, intervals, iv, num, predicates
 

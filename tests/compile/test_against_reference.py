@@ -26,14 +26,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # tests/ → `refe
 
 from reference import semantics as ref
 from reference.mutants import MUTANTS, ReferenceEvaluator
-from reference.strategies import (
-    REFERENCE,
-    Case,
-    cases,
-    checked_spec,
-    traces,
-    windows,
-)
+from reference.strategies import REFERENCE, Case, cases, checked_spec, traces, windows
 
 BETAS = (100.0, 1.0, 0.5, 300.0)
 TOL = dict(rtol=1e-12, atol=1e-12)

@@ -17,19 +17,7 @@ from stlc.check.spec import CheckedSpec
 from stlc.cli.main import main
 from stlc.compile.codegen import emit_module
 from stlc.compile.plan import horizon
-from stlc.syntax.ast import (
-    Always,
-    And,
-    BinOp,
-    Comparison,
-    Eventually,
-    Interval,
-    Module,
-    Not,
-    Number,
-    Or,
-    SignalRef,
-)
+from stlc.syntax.ast import Always, And, BinOp, Comparison, Eventually, Interval, Module, Not, Number, Or, SignalRef
 from stlc.syntax.parser import parse
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # tests/ → `reference`

@@ -19,29 +19,10 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # tests/ → `refe
 
 from stlc.check.spec import Fragment
 from stlc.errors import TraceError
-from stlc.syntax.ast import (
-    Always,
-    And,
-    BoolConst,
-    Comparison,
-    Eventually,
-    Interval,
-    Not,
-    SignalRef,
-    Until,
-)
+from stlc.syntax.ast import Always, And, BoolConst, Comparison, Eventually, Interval, Not, SignalRef, Until
 
 from reference import semantics as ref
-from reference.strategies import (
-    REFERENCE,
-    SIGNALS,
-    batches,
-    cases,
-    checked_spec,
-    formulas,
-    interval,
-    number,
-)
+from reference.strategies import REFERENCE, SIGNALS, batches, cases, checked_spec, formulas, interval, number
 
 
 def compile_formula(formula, signals):

@@ -12,18 +12,7 @@ from collections.abc import Callable
 
 import numpy as np
 
-from stlc.syntax.ast import (
-    Always,
-    And,
-    Comparison,
-    Eventually,
-    Implies,
-    Node,
-    Not,
-    Or,
-    Until,
-    interval_bounds,
-)
+from stlc.syntax.ast import Always, And, Comparison, Eventually, Implies, Node, Not, Or, Until, interval_bounds
 
 from . import semantics as ref
 from .strategies import Case, interval

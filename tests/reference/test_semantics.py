@@ -8,18 +8,7 @@ import math
 
 from hypothesis import given, strategies as st
 
-from stlc.syntax.ast import (
-    Always,
-    And,
-    BoolConst,
-    Comparison,
-    Eventually,
-    Implies,
-    Not,
-    Or,
-    SignalRef,
-    Until,
-)
+from stlc.syntax.ast import Always, And, BoolConst, Comparison, Eventually, Implies, Not, Or, SignalRef, Until
 
 from . import semantics as ref
 from .strategies import REFERENCE, cases, formulas, interval, number, traces
