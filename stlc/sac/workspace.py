@@ -1,9 +1,20 @@
 """Every intermediate of one SAC update, allocated once per batch size, with its views.
 
-The update (``sac.py``) then dispatches only arithmetic into these buffers (``out=``):
+The update (:mod:`stlc.sac.agent`) then dispatches only arithmetic into these buffers (``out=``):
 no allocation, no slicing or transposing per step. That keeps the per-op overhead of an
 eager update small next to its matrix work, and makes the update a static sequence of
 kernels on fixed buffers.
+
+Names, as here and in the agent: a buffer's first axis is the seed (S), the critics' second the
+critic (2); suffixes say which part or view of it a name is —
+
+* ``_s`` the rows of the sampled states s, ``_n`` those of the next states s' (one buffer holds
+  both, [s ; s'], so a network pass serves the two at once);
+* ``_t`` transposed (features before the batch: the layout ``bmm`` wants without a copy);
+* ``_b`` a broadcast view (a ``None`` axis, e.g. over the two critics, or a 0-d constant such
+  as ``neg_inv_b`` = −1/B broadcast over the batch).
+
+They combine in order: ``a_n_t_b`` is the next states' actions, transposed, broadcast over the critics.
 """
 from __future__ import annotations
 
