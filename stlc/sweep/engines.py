@@ -116,17 +116,20 @@ def _ray_task(trial: Any, out: str, command: str) -> TrialResult:
     return run_trial(trial, out, command=command, threads=trial.config.threads or 1)
 
 
-def worker_env(driver_env: Mapping[str, str]) -> dict[str, str]:
+def worker_env(driver_env: Mapping[str, str], folder: str | None = None) -> dict[str, str]:
     """The environment variables every trial's Ray worker gets.
 
     Workers of a cluster started by ``ray start`` inherit that command's environment, not the
     driver's: the driver's ``PYTHONPATH`` is passed on so that its trials run the code the driver
     runs (a frozen snapshot of the repository, say) and not whatever stlc the cluster started with.
-    On a multi-node cluster the path must exist on every node (or stlc be installed there).
+    ``folder``, the driver's current folder, goes after it: ``stlc train`` finds a user's
+    ``--env plants:Rover-v0`` there, and a worker runs in a folder of Ray's.  On a multi-node
+    cluster these paths must exist on every node (or the packages be installed there).
     """
     env = {"OMP_WAIT_POLICY": "PASSIVE", "OMP_NUM_THREADS": "1"}
-    if driver_env.get("PYTHONPATH"):
-        env["PYTHONPATH"] = driver_env["PYTHONPATH"]
+    path = [p for p in (driver_env.get("PYTHONPATH"), folder) if p]
+    if path:
+        env["PYTHONPATH"] = os.pathsep.join(path)
     return env
 
 
@@ -138,7 +141,7 @@ def init_ray(address: str | None, say: Say) -> Any:
 
     from stlc.training.threads import available_cores
 
-    env = {"env_vars": worker_env(os.environ)}
+    env = {"env_vars": worker_env(os.environ, os.getcwd())}
     try:
         if address is None:
             ray.init(address="local", num_cpus=available_cores(), include_dashboard=False,

@@ -199,6 +199,10 @@ def test_a_cluster_worker_gets_the_drivers_python_path() -> None:
         "OMP_WAIT_POLICY": "PASSIVE", "OMP_NUM_THREADS": "1", "PYTHONPATH": "/frozen/code"}
     assert "PYTHONPATH" not in worker_env({"PYTHONPATH": ""})
     assert "PYTHONPATH" not in worker_env({})
+    # the driver's folder after it: a user's plants.py where `stlc sweep` runs (--env plants:Rover-v0)
+    assert worker_env({"PYTHONPATH": "/frozen/code"}, "/home/me/rover")["PYTHONPATH"] == \
+        os.pathsep.join(["/frozen/code", "/home/me/rover"])
+    assert worker_env({}, "/home/me/rover")["PYTHONPATH"] == "/home/me/rover"
 
 
 def test_a_trial_queued_behind_a_stop_does_not_start(two_by_two: Path, tmp_path: Path,
