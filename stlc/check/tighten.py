@@ -42,13 +42,13 @@ from stlc.syntax.ast import (
     Comparison,
     Eventually,
     Implies,
-    Interval,
     Node,
     Not,
     Number,
     Or,
     Until,
     interval_bounds,
+    step_interval,
 )
 
 _SIDES = {Not: ("operand",), Always: ("operand",), Eventually: ("operand",),
@@ -139,7 +139,7 @@ def _retime(sub: SubFormula, steps: int) -> Node:
         ts += steps
     else:
         ts = max(ts - steps, 0)
-    return replace(sub, interval=Interval(_integer(ts), _integer(te)))
+    return replace(sub, interval=step_interval(ts, te))
 
 
 def _replace_leaves(inner: Node, new: dict[int, Node]) -> Node:
@@ -229,5 +229,3 @@ def _number(value: float) -> Number:
     return Number(value, repr(float(value)))
 
 
-def _integer(value: int) -> Number:
-    return Number(float(value), str(value))

@@ -42,13 +42,12 @@ from stlc.syntax.ast import (
     BoolConst,
     Eventually,
     Implies,
-    Interval,
     Node,
     Not,
-    Number,
     Or,
     Until,
     interval_bounds,
+    step_interval,
 )
 
 #: Most sub-formulae an unrolling may have: each is one input of the agent's networks.
@@ -232,15 +231,13 @@ def _temporal_ids(formula: Node) -> set[int]:
 
 
 # --------------------------------------------------------------------------- back to the AST
-def _integer(value: int) -> Number:
-    return Number(float(value), str(value))
 
 
 def _materialize(x: _Result, off: int = 0) -> Node:
     """The formula of ``x`` shifted by ``off``: balanced and/or trees, leaves left to right."""
     if isinstance(x, _Leaf):
         cls = Always if x.conj else Eventually
-        return cls(Interval(_integer(x.lo + off), _integer(x.hi + off)), x.body)
+        return cls(step_interval(x.lo + off, x.hi + off), x.body)
     assert isinstance(x, _Junction), "an unrolling beyond the limit is never built"
     items: list[tuple[_Result, int]] = []
     stack: list[tuple[_Result, int]] = [(x, off)]
@@ -345,9 +342,9 @@ def _fragment(c: Candidate, horizon: int) -> Fragment:
     pad = horizon - c.outer_end - c.inner.reach
     assert pad >= 0, "an unrolling never reaches beyond hrz"
     if pad:                                          # hrz over-counts an until: keep T = hrz(Φ)
-        inner = And(inner, Always(Interval(_integer(pad + c.inner.reach), _integer(pad + c.inner.reach)),
+        inner = And(inner, Always(step_interval(pad + c.inner.reach, pad + c.inner.reach),
                                   BoolConst(True)))
-    outer = (Always if c.kind == "G" else Eventually)(Interval(_integer(0), _integer(c.outer_end)), inner)
+    outer = (Always if c.kind == "G" else Eventually)(step_interval(0, c.outer_end), inner)
     view = fragment_of(outer)
     assert isinstance(view, Fragment), "an unrolling is in the fragment"
     return view

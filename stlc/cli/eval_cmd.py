@@ -140,9 +140,9 @@ def _gif(ev: Any, args: argparse.Namespace) -> Path:
 def _arena(ev: Any) -> Any:
     """The plot arena the run's plant declares (``stlc_arena``), or None."""
     from stlc.env.plant_interface import declared_arena
-    from stlc.training.plant_source import PYTHON, plant_class
+    from stlc.training.plant_source import plant_class
 
-    return None if ev.env_id.startswith(PYTHON) else declared_arena(plant_class(ev.env_id))
+    return declared_arena(plant_class(ev.env_id))   # None for a plant given from Python
 
 
 def _figures(ev: Any, args: argparse.Namespace, out: Path) -> None:

@@ -14,6 +14,8 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from stlc.compile.gates import _reachable
+
 
 class LevelCombiner:
     """``__call__(leaves)``: (N, n_inputs) → the output node's value (N,), or with a list of
@@ -30,7 +32,7 @@ class LevelCombiner:
         level = [0] * (n_inputs + len(nodes))
         for k, children in enumerate(kids):
             level[n_inputs + k] = 1 + max((level[c] for c in children), default=0)
-        live = _reachable(n_inputs, outputs, kids)       # merged-away chain nodes are no longer read
+        live = _reachable(n_inputs, list(zip(kinds, kids)), outputs)   # merged-away chain nodes are no longer read
         ops = {"and": np.minimum if conjunction == "min" else np.add, "or": np.maximum}
         # columns: the inputs, then each step's nodes side by side (a step writes one slice)
         col = list(range(n_inputs)) + [-1] * len(nodes)
@@ -39,7 +41,7 @@ class LevelCombiner:
         for lv in range(1, max(level, default=0) + 1):
             for kind in ("and", "or"):
                 group = [k for k in range(len(nodes))
-                         if k in live and level[n_inputs + k] == lv and kinds[k] == kind]
+                         if live[k] and level[n_inputs + k] == lv and kinds[k] == kind]
                 if not group:
                     continue
                 cols = np.array([col[c] for k in group for c in kids[k]], dtype=np.intp)
@@ -74,14 +76,3 @@ def _merged(kinds: list[str], kids: list[list[int]], n_inputs: int) -> list[list
         out.append(flat)
     return out
 
-
-def _reachable(n_inputs: int, outputs: list[int], kids: list[list[int]]) -> set[int]:
-    """The nodes the outputs read, directly or through other nodes."""
-    seen: set[int] = set()
-    stack = [o - n_inputs for o in outputs if o >= n_inputs]
-    while stack:
-        k = stack.pop()
-        if k not in seen:
-            seen.add(k)
-            stack.extend(c - n_inputs for c in kids[k] if c >= n_inputs)
-    return seen

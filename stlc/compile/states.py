@@ -24,12 +24,7 @@ class StateRobustness:
     """``__call__(x)``: (N, n) states → (N, len(formulas)) float64 robustness."""
 
     def __init__(self, formulas: Sequence[Any]) -> None:
-        # an unrolled spec repeats a few state formulas (the same objects) over many sub-formulae
-        first: dict[int, int] = {}
-        for f in formulas:
-            first.setdefault(id(f), len(first))
-        unique = list({id(f): f for f in formulas}.values())
-        self.columns = np.array([first[id(f)] for f in formulas], dtype=np.intp)
+        unique, self.columns = _distinct(formulas)
         plan = lower(unique)
         w = Writer()
         shape = emit_numpy_program(w, "_np_states", plan, ((0, 1),) * len(unique), False, ROB)
@@ -82,11 +77,7 @@ class LinearStates:
     def __init__(self, formulas: Sequence[Any]) -> None:
         from stlc.compile.levels import LevelCombiner
 
-        first: dict[int, int] = {}
-        for f in formulas:
-            first.setdefault(id(f), len(first))
-        unique = list({id(f): f for f in formulas}.values())
-        self.columns = np.array([first[id(f)] for f in formulas], dtype=np.intp)
+        unique, self.columns = _distinct(formulas)
         self._leaves: list[tuple[str, Any]] = []          # ("lin", (i, s, c)) | ("gen", node) | ("const", v)
         self._memo: dict[tuple[int, bool], int] = {}
         self._nodes: list[tuple[str, list[int]]] = []     # kids: -1 - leaf index, or node index
@@ -151,6 +142,18 @@ class LinearStates:
             V[:, n_lin:n_lin + n_gen] = self._general(x)   # type: ignore[misc]
         values = self._combine(V)
         return values.take(self.columns, axis=1)
+
+
+def _distinct(formulas: Sequence[Any]) -> tuple[list[Any], np.ndarray]:
+    """The distinct formulas (by identity, first seen first) and each formula's column among them:
+    an unrolled spec repeats a few state formulas (the same objects) over many sub-formulae."""
+    first: dict[int, int] = {}
+    unique: list[Any] = []
+    for f in formulas:
+        if id(f) not in first:
+            first[id(f)] = len(unique)
+            unique.append(f)
+    return unique, np.array([first[id(f)] for f in formulas], dtype=np.intp)
 
 
 def _linear(p: Any) -> tuple[int, float, float] | None:

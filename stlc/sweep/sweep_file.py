@@ -223,7 +223,7 @@ def _variant_where(name: str) -> str:
 def _check_specs(path: Path, trials: list[Trial]) -> dict[Path, Any]:
     """Compile each distinct spec once and require the τd-MDP fragment (errors name the spec)."""
     from stlc.errors import SpecError
-    from stlc.training.run_setup import load_spec
+    from stlc.training.run_setup import load_spec, note_unrolled
 
     specs = {}
     for spec_path in dict.fromkeys(t.spec_path for t in trials):
@@ -231,11 +231,5 @@ def _check_specs(path: Path, trials: list[Trial]) -> dict[Path, Any]:
             specs[spec_path] = load_spec(spec_path)[0]  # compiled once, for the env checks too
         except SpecError as exc:  # its message already points at line:col of the spec
             raise UsageError(f"{path}: spec {spec_path}:\n{exc}") from None
-        if specs[spec_path].checked.unrolled is not None:   # say what the trials train on
-            import sys
-
-            from stlc.check.unroll import summary_line
-
-            print(f"stlc: {spec_path}: {summary_line(specs[spec_path].checked)}; trials train on Φ'",
-                  file=sys.stderr, flush=True)
+        note_unrolled(spec_path, specs[spec_path], "trials train on Φ'")
     return specs

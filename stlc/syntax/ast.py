@@ -197,3 +197,9 @@ def interval_bounds(interval: Interval) -> tuple[int, int]:
     lo, hi = interval.lo, interval.hi
     assert isinstance(lo, Number) and isinstance(hi, Number), "interval not checked"
     return int(lo.value), int(hi.value)
+
+
+def step_interval(lo: int, hi: int) -> Interval:
+    """A checked interval [lo, hi] of whole steps (the inverse of :func:`interval_bounds`), for
+    rewrites that compute new bounds."""
+    return Interval(Number(float(lo), str(lo)), Number(float(hi), str(hi)))

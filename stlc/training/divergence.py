@@ -175,8 +175,8 @@ class DivergenceWatch:
             if isinstance(loss, float) and math.isfinite(loss) and seed in self.seeds:
                 self.monitor.first_loss.setdefault(self.seeds.index(seed), loss)
         self.sound_step = step
-        entry = info.get("diverging")
-        if isinstance(entry, dict) and int(entry.get("step", step + 1)) <= step:
+        entry = recorded(info, step)
+        if entry is not None:
             self.monitor.fired, self.kept = True, entry.get("sound_checkpoint")
             return {"diverging": entry}
         return {}
@@ -214,10 +214,16 @@ class DivergenceWatch:
         write_atomic(self.out / "run.json", (json.dumps(info, indent=2) + "\n").encode("utf-8"))
 
 
+def recorded(info: Mapping[str, Any], step: int) -> dict[str, Any] | None:
+    """run.json's ``diverging`` entry where it was recorded at or before ``step``, else None."""
+    d = info.get("diverging")
+    return d if isinstance(d, dict) and int(d.get("step", step + 1)) <= step else None
+
+
 def eval_note(info: Mapping[str, Any], step: int) -> str | None:
     """For ``stlc eval``/reports: a line when the run was recorded diverging at or before ``step``."""
-    d = info.get("diverging")
-    if not isinstance(d, dict) or int(d.get("step", step + 1)) > step:
+    d = recorded(info, step)
+    if d is None:
         return None
     keep = d.get("sound_checkpoint")
     return (f"note: this run was diverging from step {d['step']} ({', '.join(d.get('reasons', []))})"

@@ -111,13 +111,16 @@ def _registered(env: str, name: str, module: str | None) -> Any:
 def built_options(env: str, options: Mapping[str, Any]) -> dict[str, Any]:
     """``options`` less the :data:`LEGACY_OPTIONS` at their old default that the plant's
     constructor does not take (an old run of another plant saved them; it never got them)."""
+    legacy = [k for k, v in LEGACY_OPTIONS.items() if k in options and options[k] == v]
+    return _without_legacy(plant_class(env) if legacy else None, options)
+
+
+def _without_legacy(cls: type | None, options: Mapping[str, Any]) -> dict[str, Any]:
+    """``options`` less the legacy ones at their old default that ``cls`` does not take."""
     out = dict(options)
-    legacy = [k for k, v in LEGACY_OPTIONS.items() if k in out and out[k] == v]
-    if legacy:
-        cls = plant_class(env)
-        for key in legacy:
-            if cls is not None and not _accepts(cls, key):
-                del out[key]
+    for key, value in LEGACY_OPTIONS.items():
+        if cls is not None and key in out and out[key] == value and not _accepts(cls, key):
+            del out[key]
     return out
 
 
@@ -136,9 +139,9 @@ def make_plant(env: str, options: Mapping[str, Any]) -> Any:
     if env.startswith(PYTHON):
         raise UsageError(f"this run's plant was given from Python ({env[len(PYTHON):]}), so stlc cannot "
                          "build it again: pass it yourself, e.g. stlc.load_policy(DIR).make_env(plant)")
-    kwargs = built_options(env, options)
     module, name = split_env(env)
     cls = plant_class(env)     # imports the module, finds the id or the class (or says why not)
+    kwargs = _without_legacy(cls, options)
     try:
         if module and name.isidentifier() and cls is not None and name not in _registry():
             return cls(**kwargs)

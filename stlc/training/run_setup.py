@@ -56,6 +56,14 @@ def load_spec(path: str | Path) -> tuple[Any, str]:
     return spec, text
 
 
+def note_unrolled(spec_path: Any, spec: Any, what: str) -> None:
+    """Say on stderr what the agent's flags and reward are of, where the spec was unrolled."""
+    if spec.checked.unrolled is not None:
+        from stlc.check.unroll import summary_line
+
+        print(f"stlc: {spec_path}: {summary_line(spec.checked)}; {what}", file=sys.stderr, flush=True)
+
+
 def check_env(factory: EnvFactory, spec: Any, config: TrainConfig) -> tuple[Any, str]:
     """Build one wrapped env now, so a mismatch is a message, not a crash mid-run; return the
     observation scaling the run uses and where it came from."""
@@ -150,10 +158,7 @@ def plan_run(*, spec_path: str | Path | None, env_id: Any, seeds: Sequence[int] 
     config = from_mapping(overrides, config)
     check_device(config)
     spec, text = load_spec(str(spec_path))
-    if spec.checked.unrolled is not None:     # say what the agent's flags and reward are of
-        from stlc.check.unroll import summary_line
-
-        print(f"stlc: {spec_path}: {summary_line(spec.checked)}; training on Φ'", file=sys.stderr, flush=True)
+    note_unrolled(spec_path, spec, "training on Φ'")
     if resume and given_spec and saved.get("spec_sha256") not in (None, sha256_text(text)):
         # (the run's own copy changed: check_compatible names the sha256s at the resume)
         raise UsageError(f"{spec_path} is not the spec {out} was trained on (sha256 differs; the run's "
