@@ -16,30 +16,33 @@ import numpy as np
 
 from stlc.compile.gates import _reachable
 
+OPS = {"min": np.minimum, "max": np.maximum, "sum": np.add}
+
 
 class LevelCombiner:
     """``__call__(leaves)``: (N, n_inputs) → the output node's value (N,), or with a list of
-    ``output`` s their values (N, outputs)."""
+    ``output`` s their values (N, outputs).  A node's kind is ``min``, ``max`` or ``sum``, or
+    ``and`` (→ ``conjunction``) and ``or`` (→ max), as a formula's junctions are written."""
 
     def __init__(self, nodes: Sequence[tuple[str, list[int]]], n_inputs: int, output: int | Sequence[int],
                  conjunction: str = "min") -> None:
-        kinds = [kind for kind, _ in nodes]
-        kids = [list(k) for _, k in nodes]
-        if conjunction == "min":
-            kids = _merged(kinds, kids, n_inputs)
+        kinds = [{"and": conjunction, "or": "max"}.get(kind, kind) for kind, _ in nodes]
+        unknown = sorted(set(kinds) - set(OPS))
+        if unknown:
+            raise ValueError(f"node kinds must be and, or, {', '.join(OPS)}; got {', '.join(unknown)}")
+        kids = _merged(kinds, [list(k) for _, k in nodes], n_inputs)
         self.n_inputs, self.output = n_inputs, output
         outputs = [output] if isinstance(output, int) else list(output)
         level = [0] * (n_inputs + len(nodes))
         for k, children in enumerate(kids):
             level[n_inputs + k] = 1 + max((level[c] for c in children), default=0)
         live = _reachable(n_inputs, list(zip(kinds, kids)), outputs)   # merged-away chain nodes are no longer read
-        ops = {"and": np.minimum if conjunction == "min" else np.add, "or": np.maximum}
         # columns: the inputs, then each step's nodes side by side (a step writes one slice)
         col = list(range(n_inputs)) + [-1] * len(nodes)
         self.steps: list[tuple[np.ufunc, np.ndarray, np.ndarray, int, int]] = []
         width = n_inputs
         for lv in range(1, max(level, default=0) + 1):
-            for kind in ("and", "or"):
+            for kind in OPS:
                 group = [k for k in range(len(nodes))
                          if live[k] and level[n_inputs + k] == lv and kinds[k] == kind]
                 if not group:
@@ -48,17 +51,26 @@ class LevelCombiner:
                 starts = np.cumsum([0] + [len(kids[k]) for k in group[:-1]]).astype(np.intp)
                 for g, k in enumerate(group):
                     col[n_inputs + k] = width + g
-                self.steps.append((ops[kind], cols, starts, width, width + len(group)))
+                self.steps.append((OPS[kind], cols, starts, width, width + len(group)))
                 width += len(group)
         self.width = width
         self.out_cols = np.array([col[o] for o in outputs], dtype=np.intp)
         self._values = np.zeros((0, self.width))
 
     def __call__(self, leaves: np.ndarray) -> np.ndarray:
-        if self._values.shape[0] != leaves.shape[0]:
-            self._values = np.zeros((leaves.shape[0], self.width))
-        V = self._values
+        V = self.buffer(leaves.shape[0])
         V[:, :self.n_inputs] = leaves
+        return self.evaluate(V)
+
+    def buffer(self, rows: int) -> np.ndarray:
+        """The (rows, width) values, kept while ``rows`` stays: a caller that writes the inputs
+        into its first ``n_inputs`` columns itself saves a copy per call (then :meth:`evaluate`)."""
+        if self._values.shape[0] != rows:
+            self._values = np.zeros((rows, self.width))
+        return self._values
+
+    def evaluate(self, V: np.ndarray) -> np.ndarray:
+        """The outputs of :meth:`buffer`'s values ``V``, inputs written."""
         for op, cols, starts, a, b in self.steps:
             op.reduceat(V.take(cols, axis=1), starts, axis=1, out=V[:, a:b])
         out = V.take(self.out_cols, axis=1)
@@ -66,13 +78,18 @@ class LevelCombiner:
 
 
 def _merged(kinds: list[str], kids: list[list[int]], n_inputs: int) -> list[list[int]]:
-    """Each node's children with same-kind child nodes replaced by their children (children first)."""
+    """Each min or max node's children with same-kind child nodes replaced by their children
+    (children first), each child once; sums keep their children as written, as float addition
+    is not associative."""
     out: list[list[int]] = []
     for k, children in enumerate(kids):
         flat: list[int] = []
         for c in children:
             j = c - n_inputs
-            flat.extend(out[j] if j >= 0 and kinds[j] == kinds[k] else [c])
+            merge = j >= 0 and kinds[j] == kinds[k] != "sum"
+            flat.extend(out[j] if merge else [c])
+        if kinds[k] != "sum":                          # min and max are idempotent: each child once
+            flat = list(dict.fromkeys(flat))
         out.append(flat)
     return out
 

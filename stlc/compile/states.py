@@ -9,6 +9,7 @@ value, to ``compiled_part(spec, ϕ_i).robustness(x[:, None])`` (tests/env/test_u
 from __future__ import annotations
 
 from collections.abc import Sequence
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -74,22 +75,49 @@ class LinearStates:
     predicates go through the generated program.  Equal to :class:`StateRobustness`, tested.
     """
 
-    def __init__(self, formulas: Sequence[Any]) -> None:
+    def __init__(self, formulas: Sequence[Any], positive: Sequence[bool] | None = None) -> None:
         from stlc.compile.levels import LevelCombiner
 
-        unique, self.columns = _distinct(formulas)
+        self.dag = StateDag(formulas, positive)
+        self.columns = self.dag.columns
+        self._combine = LevelCombiner(self.dag.nodes, self.dag.n_leaves, self.dag.roots)
+        self._buffer = np.zeros((0, 0))
+
+    def __call__(self, x: np.ndarray) -> np.ndarray:
+        x = np.asarray(x, dtype=np.float64)
+        V = self._combine.buffer(x.shape[0])
+        if V is not self._buffer:
+            self._buffer = V
+            self.dag.write_constants(V)
+        self.dag.write_leaves(x, V)
+        values = self._combine.evaluate(V)
+        return values.take(self.columns, axis=1)
+
+
+class StateDag:
+    """State formulas as a min/max DAG over leaf columns (what :class:`LinearStates` evaluates),
+    for programs that extend it: leaves ``s·x_i + c`` (linear predicates), then the generated
+    program's predicates, then constants; ``nodes`` refer to leaves by column and to node k as
+    ``n_leaves + k`` (:class:`~stlc.compile.levels.LevelCombiner`'s convention); ``roots[j]`` is
+    the distinct formula j's column, ``columns`` each given formula's distinct index.
+    ``positive[i]`` False asks for ρ(¬ϕ_i) = −ρ(ϕ_i), with ¬ pushed onto the predicates."""
+
+    def __init__(self, formulas: Sequence[Any], positive: Sequence[bool] | None = None) -> None:
+        signs = [True] * len(formulas) if positive is None else [bool(p) for p in positive]
+        unique, self.columns = _distinct([_Signed(f, p) for f, p in zip(formulas, signs)])
         self._leaves: list[tuple[str, Any]] = []          # ("lin", (i, s, c)) | ("gen", node) | ("const", v)
         self._memo: dict[tuple[int, bool], int] = {}
         self._nodes: list[tuple[str, list[int]]] = []     # kids: -1 - leaf index, or node index
-        roots = [self._walk(f, True) for f in unique]
+        found = [self._walk(u.formula, u.positive) for u in unique]
         order = sorted(range(len(self._leaves)), key=lambda j: ("lin", "gen", "const").index(self._leaves[j][0]))
         col = {j: k for k, j in enumerate(order)}
-        n_in = len(order)
+        n_in = self.n_leaves = len(order)
 
         def ref(r: int) -> int:
             return col[-1 - r] if r < 0 else n_in + r
 
-        nodes = [(kind, [ref(c) for c in kids]) for kind, kids in self._nodes]
+        self.nodes = [(kind, [ref(c) for c in kids]) for kind, kids in self._nodes]
+        self.roots = [ref(r) for r in found]
         leaves = [self._leaves[j] for j in order]
         lin = [v for kind, v in leaves if kind == "lin"]
         self._idx = np.array([i for i, _, _ in lin], dtype=np.intp)
@@ -99,8 +127,22 @@ class LinearStates:
         self._general = StateRobustness(general) if general else None
         self._fixed = np.array([v for kind, v in leaves if kind == "const"])
         self._n = (len(lin), len(general))
-        self._combine = LevelCombiner(nodes, n_in, [ref(r) for r in roots])
-        self._buffer = np.zeros((0, n_in))
+
+    def write_constants(self, V: np.ndarray) -> None:
+        """The constant leaves (±inf, from true/false) into their columns of ``V``, once per buffer."""
+        V[:, sum(self._n):self.n_leaves] = self._fixed
+
+    def write_leaves(self, x: np.ndarray, V: np.ndarray, scale: float = 1.0) -> None:
+        """The non-constant leaves at the states ``x`` (N, n), divided by ``scale``, into
+        ``V[:, :n_leaves]`` (constants are ±inf: dividing leaves them as they are)."""
+        n_lin, n_gen = self._n
+        if n_lin:
+            np.multiply(x.take(self._idx, axis=1), self._sign, out=V[:, :n_lin])
+            np.add(V[:, :n_lin], self._const, out=V[:, :n_lin])
+        if n_gen:
+            V[:, n_lin:n_lin + n_gen] = self._general(x)   # type: ignore[misc]
+        if scale != 1.0 and n_lin + n_gen:
+            np.divide(V[:, :n_lin + n_gen], scale, out=V[:, :n_lin + n_gen])
 
     def _walk(self, node: Any, pos: bool) -> int:
         from stlc.syntax.ast import And, BoolConst, Comparison, Implies, Not, Or
@@ -129,31 +171,27 @@ class LinearStates:
         self._memo[key] = out
         return out
 
-    def __call__(self, x: np.ndarray) -> np.ndarray:
-        x = np.asarray(x, dtype=np.float64)
-        if self._buffer.shape[0] != x.shape[0]:
-            self._buffer = np.zeros((x.shape[0], self._buffer.shape[1]))
-            self._buffer[:, sum(self._n):] = self._fixed
-        V, (n_lin, n_gen) = self._buffer, self._n
-        if n_lin:
-            np.multiply(x.take(self._idx, axis=1), self._sign, out=V[:, :n_lin])
-            np.add(V[:, :n_lin], self._const, out=V[:, :n_lin])
-        if n_gen:
-            V[:, n_lin:n_lin + n_gen] = self._general(x)   # type: ignore[misc]
-        values = self._combine(V)
-        return values.take(self.columns, axis=1)
+
+@dataclass(frozen=True, eq=False)
+class _Signed:
+    """A formula at a polarity; distinct by both (a repeated object keeps its identity)."""
+
+    formula: Any
+    positive: bool
 
 
 def _distinct(formulas: Sequence[Any]) -> tuple[list[Any], np.ndarray]:
     """The distinct formulas (by identity, first seen first) and each formula's column among them:
     an unrolled spec repeats a few state formulas (the same objects) over many sub-formulae."""
-    first: dict[int, int] = {}
+    first: dict[Any, int] = {}
     unique: list[Any] = []
     for f in formulas:
-        if id(f) not in first:
-            first[id(f)] = len(unique)
+        key = (id(f.formula), f.positive) if isinstance(f, _Signed) else id(f)
+        if key not in first:
+            first[key] = len(unique)
             unique.append(f)
-    return unique, np.array([first[id(f)] for f in formulas], dtype=np.intp)
+    keys = [(id(f.formula), f.positive) if isinstance(f, _Signed) else id(f) for f in formulas]
+    return unique, np.array([first[k] for k in keys], dtype=np.intp)
 
 
 def _linear(p: Any) -> tuple[int, float, float] | None:

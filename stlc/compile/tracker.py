@@ -91,6 +91,8 @@ def _col(ref: tuple[str, int]) -> int:
 
 #: largest (state × predicate pattern) transition table, in entries (8 bytes each).
 MAX_TRANSITION_ENTRIES = 1 << 20
+#: largest table of per-slot gathers of the states at each te (depth × N × M); beyond, computed per step.
+GATHER_TABLE_ENTRIES = 1 << 20
 
 
 class FlagTracker:
@@ -125,6 +127,10 @@ class FlagTracker:
         self._slot = 0
         self._base = np.arange(N * M, dtype=np.int64).reshape(N, M)
         self._idx = np.zeros((N, M), dtype=np.int64)
+        # each slot's gather of the states at te, precomputed where the table stays small
+        self._gathers = (np.stack([self._base + ((slot - ages) % self._depth) * (N * M)
+                                   for slot in range(self._depth)])
+                         if self._depth > 1 and self._depth * N * M <= GATHER_TABLE_ENTRIES else None)
         self._s_te = self._ring[0]
         frag = compiled.checked.require_fragment()
         inputs, gates = combination(frag.inner, frag.subformulas, 1)
@@ -139,6 +145,9 @@ class FlagTracker:
         # bits are the holds themselves (no gather, no where)
         self._inputs_are_holds = (not self._input_const.any() and bool(self._input_pos.all())
                                   and np.array_equal(self._input_sub, np.arange(len(inputs))))
+        # next: no constants, the holds of φ_i in another order (and some negated): one gather
+        self._inputs_gathered = not self._input_const.any() and not self._inputs_are_holds
+        self._input_all_pos = bool(self._input_pos.all())
         self._rewards: dict[float, np.ndarray] = {}
         self._steps = 0                                   # updates so far, and per row the
         self._origin = np.zeros(N, dtype=np.int64)        # count at its last reset: its time step
@@ -172,10 +181,12 @@ class FlagTracker:
         hat = np.where(flat == -np.inf, -0.5, flat - 0.5)
         self._table_raw = _sparse(flat, where, total * unit, self.dtype)
         self._table_hat = _sparse(hat, where, total * unit, self.dtype)
-        # φ_i holds: G iff d = n (f = 1), F iff d < n (f ≠ −inf); stored as the bit 2**i
+        # φ_i holds: G iff d = n (f = 1), F iff d < n (f ≠ −inf); as a bool per state, and for the
+        # satisfaction table (M ≤ 16) also as the bit 2**i, whose sum over i is the table's row
         holds = np.concatenate([(np.arange(n + 1) == n) if k == "G" else (np.arange(n + 1) < n)
                                 for k, n in zip(view.kinds, view.spans)])
-        self._holds = _sparse(np.where(holds, 2 ** column, 0), where, total * unit, np.int64)
+        self._held = _sparse(holds, where, total * unit, np.bool_)
+        self._holds = _sparse(np.where(holds, 2 ** column, 0), where, total * unit, np.int64) if M <= 16 else None
         self._ones = np.ones(self.batch_size * len(self.signals))
 
     # ----------------------------------------------------------------- internals
@@ -220,6 +231,9 @@ class FlagTracker:
         """The state at each sub-formula's te (a fixed number of steps back)."""
         if self._depth == 1:
             self._s_te = self._ring[0]
+            return
+        if self._gathers is not None:
+            self._s_te = self._ring.reshape(-1).take(self._gathers[self._slot])
             return
         slots = (self._slot - self._ages) % self._depth
         np.add(self._base, slots * (self.batch_size * self.M), out=self._idx)
@@ -280,40 +294,52 @@ class FlagTracker:
 
     def held(self) -> np.ndarray:
         """φ_i holds on the current window, per stream and sub-formula (N, M) bool."""
-        holds: np.ndarray = self._holds.take(self._s_te) != 0
+        holds: np.ndarray = self._held.take(self._s_te)
         return holds
 
     def _sat_code(self) -> np.ndarray:
-        code: np.ndarray = self._holds.take(self._s_te).sum(axis=1)
+        code: np.ndarray = self._holds.take(self._s_te).sum(axis=1)   # type: ignore[union-attr]
         return code
 
     def satisfied(self) -> np.ndarray:
         """x^τ ⊨ φ per stream: G sub-formulas hold iff f = 1, F ones iff f ≠ −inf."""
         if self._sat_table is not None:
             return self._sat_table.take(self._sat_code())
+        sat: np.ndarray = self._gated()[:, 0].copy()
+        return sat
+
+    def _gated(self) -> np.ndarray:
+        """φ's gates on the holds (beyond 16 sub-formulas), (N, 1) bool, overwritten per call."""
         if self._gates is None:
             inputs, gates = self._combine
             self._gates = Gates(len(inputs), _flattened(gates, len(inputs)), gates.outputs, self.batch_size)
             self._sat_out = np.zeros((self.batch_size, 1), bool)
+        bits = self._gates.V[:, :len(self._input_sub)]
         if self._inputs_are_holds:
-            np.not_equal(self._holds.take(self._s_te), 0, out=self._gates.V[:, :len(self._input_sub)])
+            bits[:] = self._held.take(self._s_te)
+        elif self._inputs_gathered:
+            held = self._held.take(self._s_te.take(self._input_sub, axis=1))
+            if self._input_all_pos:
+                bits[:] = held
+            else:                                         # held == pos, i.e. held ≠ ¬pos
+                np.not_equal(held, ~self._input_pos, out=bits)
         else:
-            bits = np.where(self._input_const, self._input_value, self.held()[:, self._input_sub] == self._input_pos)
-            self._gates.V[:, :bits.shape[1]] = bits
+            bits[:] = np.where(self._input_const, self._input_value,
+                                 self.held()[:, self._input_sub] == self._input_pos)
         self._gates.run(self._sat_out)
-        sat: np.ndarray = self._sat_out[:, 0].copy()
-        return sat
+        return self._sat_out
 
     def reward(self, beta: float = 100.0) -> np.ndarray:
         """R_z of the current windows (same formula as ``CompiledSpec.reward``)."""
-        if self._sat_table is None:
-            yes, no = reward_values(self._kind, beta)
-            return np.where(self.satisfied(), yes, no).astype(self.dtype)
         table = self._rewards.get(beta)
-        if table is None:
+        if table is None:                                 # R_z per satisfaction pattern, or [no, yes]
             yes, no = reward_values(self._kind, beta)
-            table = self._rewards[beta] = np.where(self._sat_table, yes, no).astype(self.dtype)
+            verdicts = self._sat_table if self._sat_table is not None else np.array([False, True])
+            table = self._rewards[beta] = np.where(verdicts, yes, no).astype(self.dtype)
+        if self._sat_table is None:
+            return table.take(self._gated()[:, 0])
         return table.take(self._sat_code())
+
 
 
 def _flattened(gates: Gates, n_in: int) -> list[tuple[str, list[int]]]:

@@ -98,6 +98,14 @@ class Potential(ABC):
         self.phi = new
         return out
 
+    def shape_one(self, reward: float, terminated: bool) -> float:
+        """:meth:`shape` of a single env in Python floats: the same IEEE operations in the same
+        order, without the arrays a one-element step pays for (the τd-MDP's ``step``)."""
+        new = 0.0 if terminated else float(self.potential()[0])
+        out = reward + self.shaping.gamma * new - float(self.phi[0])
+        self.phi = np.array([new])
+        return out
+
 
 class WindowPotential(Potential):
     """Φ = scale · clip(ρ(x^τ, φ)/rho_scale, −1, 1) on the τ-window."""
@@ -127,8 +135,7 @@ class UnmetPotential(Potential):
     """Φ of the ``unmet`` potential (module docstring) from the newest state and the flags."""
 
     def __init__(self, shaping: RobustnessShaping, engine: Any) -> None:
-        from stlc.compile.levels import LevelCombiner
-        from stlc.compile.states import LinearStates
+        from stlc.compile.pull import UnmetProgram
         from stlc.compile.tracker import combination
 
         super().__init__(shaping, engine)
@@ -137,7 +144,6 @@ class UnmetPotential(Potential):
         subs = fragment.subformulas
         inputs, gates = combination(fragment.inner, fragment.subformulas, 1)
         self.nodes, self.output = gates.nodes, gates.outputs[0]
-        self.combine = LevelCombiner(self.nodes, len(inputs), self.output, shaping.conjunction)
         # per input of φ's combination, fixed: its sub-formula (constants read column 0), the sign
         # of ρ it needs, the polarity that counts as met, and the constants' values (true 0, false −1)
         self._sub = np.array([max(j, 0) for j, _ in inputs], dtype=np.intp)
@@ -145,15 +151,15 @@ class UnmetPotential(Potential):
         self._pos = np.array([pos for _, pos in inputs])
         self._const = np.array([j < 0 for j, _ in inputs])
         self._const_value = np.array([0.0 if j == -2 else -1.0 for j, _ in inputs])
-        # the fast path: ρ of each input's ϕ in one evaluator
-        self.states = LinearStates([subs[j].operand for j in self._sub])
-        self._const_cols = np.flatnonzero(self._const)
-        # the usual case, φ's inputs are φ_1..φ_M in order, all positive: no sign, no gather
-        self._plain_inputs = (not self._const.any() and bool(self._pos.all())
-                              and np.array_equal(self._sub, np.arange(len(subs))))
+        # the fast path: ρ, clipping, the flags' mask and φ's combination as one program
+        self.program = UnmetProgram(inputs, self.nodes, self.output, [sub.operand for sub in subs],
+                                    shaping.conjunction, shaping.rho_scale)
+        # the usual case, φ's live inputs are φ_1..φ_M in order, all positive: the flags as they are
+        self._plain_inputs = (bool(self.program.live_positive.all())
+                              and np.array_equal(self.program.live_subs, np.arange(len(subs))))
 
     def rho_plain(self) -> np.ndarray:
-        """ρ(x_k, ϕ_i), (N, M), one compiled part each: what :meth:`leaves` computes in one program."""
+        """ρ(x_k, ϕ_i), (N, M), one compiled part each (the reference side of the fast path)."""
         from stlc.compile.parts import compiled_part
 
         engine = self.engine
@@ -164,31 +170,21 @@ class UnmetPotential(Potential):
         return np.stack([np.asarray(c.robustness(x), dtype=np.float64).reshape(engine.n)
                          for c in self.parts], axis=1)
 
-    def leaves(self) -> np.ndarray:
-        """v_i per input of φ's combination, (N, inputs): :meth:`leaves_plain` in fewer calls."""
-        engine = self.engine
-        pull = self.states(engine.trajectory[:, engine.k])                   # (N, inputs) at x_k
-        if not self._plain_inputs:
-            np.multiply(pull, self._sign, out=pull)
-        if self.shaping.rho_scale != 1.0:                                    # as leaves_plain: (±ρ)/scale
-            np.divide(pull, self.shaping.rho_scale, out=pull)
-        np.minimum(pull, 0.0, out=pull)
-        np.maximum(pull, -1.0, out=pull)
-        held = engine.tracker.held()
-        np.putmask(pull, held if self._plain_inputs else held[:, self._sub] == self._pos, 0.0)   # met: no pull
-        if len(self._const_cols):
-            pull[:, self._const_cols] = self._const_value[self._const_cols]
-        return pull
-
     def leaves_plain(self) -> np.ndarray:
-        """v_i per input, straight from the definition (module docstring), one compiled part per ϕ_i."""
+        """v_i per input of φ's combination, (N, inputs), straight from the definition (module
+        docstring), one compiled part per ϕ_i: the reference :meth:`potential`'s program is tested against."""
         rho = self.rho_plain()
         met = self.engine.tracker.held()[:, self._sub] == self._pos
         pull = np.clip(self._sign * rho[:, self._sub] / self.shaping.rho_scale, -1.0, 0.0)
         return np.where(self._const, self._const_value, np.where(met, 0.0, pull))
 
     def potential(self) -> np.ndarray:
-        phi: np.ndarray = self.shaping.scale * self.combine(self.leaves())
+        engine, program = self.engine, self.program
+        held = engine.tracker.held()
+        met = held if self._plain_inputs else held[:, program.live_subs] == program.live_positive
+        phi = program(engine.trajectory[:, engine.k], met)
+        if self.shaping.scale != 1.0:
+            phi = self.shaping.scale * phi
         return phi
 
     def potential_plain(self) -> np.ndarray:

@@ -155,7 +155,7 @@ class TauDMDP(gymnasium.Wrapper, gymnasium.utils.RecordConstructorArgs):
         reward = float(spec_reward[0])
         if self._potential is not None:
             info["spec_reward"] = reward
-            reward = float(self._potential.shape(spec_reward, np.array([bool(terminated)]))[0])
+            reward = self._potential.shape_one(reward, terminated)
         if self._per_step_delays:
             info.update(self._delays())
         if self.privileged_dim:

@@ -125,3 +125,33 @@ def test_many_subformulas_and_predicates_use_counting_gates():
         w = windows(stream, spec.tau, k)
         np.testing.assert_array_equal(got, spec.flags(w))
         np.testing.assert_array_equal(tracker.reward(), spec.reward(w))
+
+
+@pytest.mark.parametrize("gather_table", [True, False])
+def test_more_than_63_subformulas_keep_every_flag(gather_table):
+    """M = 80 (an unrolled F over G): the sub-formulae past the 63rd once lost their "holds" bit
+    (2**i overflowed int64), so a window met only late in F[0,39] was judged unmet."""
+    spec = stlc.loads("signal x, y\nspec G[0,50] F[0,39] (G[0,1] x >= 0.5 or G[0,1] not y >= 0.5)")
+    assert spec.M == 80
+    with pytest.MonkeyPatch.context() as mp:
+        if not gather_table:
+            mp.setattr(tracker_module, "GATHER_TABLE_ENTRIES", 0)
+        tracker = spec.flag_tracker(2)
+    assert (tracker._gathers is not None) == gather_table
+    k_steps = 130
+    stream = np.ones((2, k_steps, 2))                       # y = 1: the ¬ part never holds
+    stream[:, :, 0] = 0.0
+    for start in (3, 50, 97):
+        stream[0, start:start + 2, 0] = 1.0                  # row 0: a visit of two steps, now and then
+    stream[1, ::5, 1] = 0.0                                  # row 1: ¬y for one step at a time only
+    got = tracker.reset(stream[:, 0])
+    verdicts = set()
+    for k in range(k_steps):
+        if k:
+            got = tracker.update(stream[:, k])
+        w = windows(stream, spec.tau, k)
+        np.testing.assert_array_equal(got, spec.flags(w))
+        np.testing.assert_array_equal(tracker.reward(), spec.reward(w))
+        np.testing.assert_array_equal(tracker.satisfied(), spec.reward(w, beta=1.0) == -np.exp(-1.0))
+        verdicts.update(tracker.satisfied().tolist())
+    assert verdicts == {True, False}

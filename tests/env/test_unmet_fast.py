@@ -15,7 +15,9 @@ import numpy as np
 from hypothesis import given, settings, strategies as st
 
 import stlc
+from stlc.compile.pull import UnmetProgram
 from stlc.compile.states import LinearStates, StateRobustness
+from stlc.compile.tracker import combination
 from stlc.env.shaping import RobustnessShaping, UnmetPotential
 from stlc.env.taud_mdp import TauDMDP
 from tests.env.plants import Integrator
@@ -23,7 +25,7 @@ from tests.env.plants import Integrator
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # tests/ → `reference`
 
 from reference import semantics as ref
-from reference.strategies import POOL, REFERENCE, state_formulas
+from reference.strategies import POOL, REFERENCE, fragment_formulas, state_formulas
 
 
 @settings(REFERENCE, max_examples=min(REFERENCE.max_examples, 80))
@@ -36,6 +38,43 @@ def test_state_robustness_in_one_evaluator_equals_the_reference(data, n):
     want = np.array([[ref.rho(f, [row.tolist()], 0) for f in formulas] for row in x])
     np.testing.assert_array_equal(LinearStates(formulas)(x), want)
     np.testing.assert_array_equal(StateRobustness(formulas)(x), want)
+
+
+def _unmet_by_definition(inputs, nodes, output, operands, x, met, conjunction, rho_scale):
+    """The potential's combination straight from shaping's docstring, with the reference ρ."""
+    live = [q for q, (j, _) in enumerate(inputs) if j >= 0]
+    values = []
+    for q, (j, positive) in enumerate(inputs):
+        if j < 0:
+            values.append(np.full(len(x), 0.0 if j == -2 else -1.0))
+            continue
+        rho = np.array([ref.rho(operands[j], [row.tolist()], 0) for row in x]) * (1 if positive else -1)
+        pull = np.clip(rho / rho_scale, -1.0, 0.0)
+        values.append(np.where(met[:, live.index(q)], 0.0, pull))
+    conj = np.minimum if conjunction == "min" else np.add
+    for kind, kids in nodes:
+        values.append((conj if kind == "and" else np.maximum).reduce([values[c] for c in kids]))
+    return values[output]
+
+
+@settings(REFERENCE, max_examples=min(REFERENCE.max_examples, 80))
+@given(data=st.data(), n=st.integers(1, 3), conjunction=st.sampled_from(["min", "sum"]),
+       rho_scale=st.sampled_from([1.0, 0.3, 2.5]))
+def test_the_unmet_program_equals_its_definition(data, n, conjunction, rho_scale):
+    _, fragment = data.draw(fragment_formulas(n))
+    inputs, gates = combination(fragment.inner, fragment.subformulas, 1)
+    operands = [sub.operand for sub in fragment.subformulas]
+    program = UnmetProgram(inputs, gates.nodes, gates.outputs[0], operands, conjunction, rho_scale)
+    rows = data.draw(st.integers(1, 3))
+    x = np.array(data.draw(st.lists(st.lists(st.sampled_from(POOL), min_size=n, max_size=n),
+                                    min_size=rows, max_size=rows)))
+    live = sum(j >= 0 for j, _ in inputs)
+    met = np.array(data.draw(st.lists(st.lists(st.booleans(), min_size=live, max_size=live),
+                                      min_size=rows, max_size=rows)), dtype=bool).reshape(rows, live)
+    want = _unmet_by_definition(inputs, gates.nodes, gates.outputs[0], operands, x, met,
+                                conjunction, rho_scale)
+    np.testing.assert_array_equal(program(x, met), want)
+    np.testing.assert_array_equal(program(x, met), want)           # its buffers are reused
 
 
 SPECS = [
@@ -61,9 +100,25 @@ def test_the_fast_potential_equals_the_plain_one_on_rollouts():
                 while not done:
                     _, _, term, trunc, _ = env.step(rng.uniform(-0.5, 0.5, 2))
                     done = term or trunc
-                    np.testing.assert_array_equal(potential.leaves(), potential.leaves_plain())
                     np.testing.assert_array_equal(potential.potential(), potential.potential_plain())
-                    seen.update(np.unique(potential.leaves()).round(3).tolist())
+                    seen.update(np.unique(potential.leaves_plain()).round(3).tolist())
             assert 0.0 in seen and min(seen) < 0, text          # met and unmet inputs both occur
             partial = partial or any(-1 < v < 0 for v in seen)
     assert partial                                              # and pulls short of saturation
+
+
+def test_the_single_env_shapes_in_floats_exactly_as_the_arrays_do():
+    """TauDMDP.step's scalar ``shape_one`` gives :meth:`Potential.shape`'s reward bit for bit."""
+    shaping = RobustnessShaping(gamma=0.99, potential="unmet", conjunction="sum", rho_scale=0.3, scale=1.5)
+    env = TauDMDP(Integrator(2, bound=0.5), stlc.loads(SPECS[0]), 0, 1, 0, 1, shaping=shaping)
+    potential, rng = env._potential, np.random.default_rng(1)
+    for episode in range(2):
+        env.reset(seed=episode)
+        done = False
+        while not done:
+            before = potential.phi.copy()
+            _, reward, term, trunc, info = env.step(rng.uniform(-0.5, 0.5, 2))
+            after, potential.phi = potential.phi.copy(), before
+            want = potential.shape(np.array([info["spec_reward"]]), np.array([term]))
+            assert reward == want[0] and np.array_equal(after, potential.phi)
+            done = term or trunc
