@@ -11,6 +11,7 @@ associative), so it gives the node-by-node loop's values exactly.
 from __future__ import annotations
 
 from collections.abc import Sequence
+from typing import Any
 
 import numpy as np
 
@@ -56,6 +57,7 @@ class LevelCombiner:
         self.width = width
         self.out_cols = np.array([col[o] for o in outputs], dtype=np.intp)
         self._values = np.zeros((0, self.width))
+        self._run: list[tuple[Any, np.ndarray, np.ndarray, np.ndarray]] = []
 
     def __call__(self, leaves: np.ndarray) -> np.ndarray:
         V = self.buffer(leaves.shape[0])
@@ -66,15 +68,20 @@ class LevelCombiner:
         """The (rows, width) values, kept while ``rows`` stays: a caller that writes the inputs
         into its first ``n_inputs`` columns itself saves a copy per call (then :meth:`evaluate`)."""
         if self._values.shape[0] != rows:
-            self._values = np.zeros((rows, self.width))
+            V = self._values = np.zeros((rows, self.width))
+            # each step's reduceat and its output slice, bound once per buffer (a step is ~2 µs,
+            # of which looking these up was a fair part)
+            self._run = [(op.reduceat, cols, starts, V[:, a:b]) for op, cols, starts, a, b in self.steps]
         return self._values
 
     def evaluate(self, V: np.ndarray) -> np.ndarray:
         """The outputs of :meth:`buffer`'s values ``V``, inputs written."""
-        for op, cols, starts, a, b in self.steps:
-            op.reduceat(V.take(cols, axis=1), starts, axis=1, out=V[:, a:b])
-        out = V.take(self.out_cols, axis=1)
-        return out[:, 0] if isinstance(self.output, int) else out
+        if V is not self._values:
+            raise ValueError("evaluate takes the array buffer() gave")
+        for reduceat, cols, starts, out in self._run:
+            reduceat(V.take(cols, axis=1), starts, axis=1, out=out)
+        values = V.take(self.out_cols, axis=1)
+        return values[:, 0] if isinstance(self.output, int) else values
 
 
 def _merged(kinds: list[str], kids: list[list[int]], n_inputs: int) -> list[list[int]]:

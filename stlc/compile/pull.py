@@ -74,17 +74,16 @@ class UnmetProgram:
         out = at_input[output] if output < len(inputs) else at_node[output - len(inputs)]
         self.combine = LevelCombiner(program, self.width, out, conjunction)
         self._zero, self._minus_one = zero, minus_one
-        self._buffer = np.zeros((0, 0))
+        self._buffer = self._held_view = np.zeros((0, 0))
+        self._mask_values = np.array([-np.inf, 0.0])
 
     def __call__(self, x: np.ndarray, met: np.ndarray) -> np.ndarray:
         V = self.combine.buffer(x.shape[0])
         if V is not self._buffer:                                     # a new row count: constants
-            self._buffer = V
+            self._buffer, self._held_view = V, V[:, self._held]
             self.dag.write_constants(V)
             V[:, self._zero], V[:, self._minus_one] = 0.0, -1.0
         self.dag.write_leaves(x, V, self.rho_scale)
-        held = V[:, self._held]
-        held.fill(-np.inf)
-        np.copyto(held, 0.0, where=met)
+        self._mask_values.take(met, out=self._held_view)              # H: 0 where met, −inf where not
         values: np.ndarray = self.combine.evaluate(V)
         return values

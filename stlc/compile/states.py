@@ -127,6 +127,8 @@ class StateDag:
         self._general = StateRobustness(general) if general else None
         self._fixed = np.array([v for kind, v in leaves if kind == "const"])
         self._n = (len(lin), len(general))
+        self._views_of: np.ndarray | None = None
+        self._views: tuple[np.ndarray, np.ndarray, np.ndarray] = ()  # type: ignore[assignment]
 
     def write_constants(self, V: np.ndarray) -> None:
         """The constant leaves (±inf, from true/false) into their columns of ``V``, once per buffer."""
@@ -135,14 +137,17 @@ class StateDag:
     def write_leaves(self, x: np.ndarray, V: np.ndarray, scale: float = 1.0) -> None:
         """The non-constant leaves at the states ``x`` (N, n), divided by ``scale``, into
         ``V[:, :n_leaves]`` (constants are ±inf: dividing leaves them as they are)."""
-        n_lin, n_gen = self._n
-        if n_lin:
-            np.multiply(x.take(self._idx, axis=1), self._sign, out=V[:, :n_lin])
-            np.add(V[:, :n_lin], self._const, out=V[:, :n_lin])
-        if n_gen:
-            V[:, n_lin:n_lin + n_gen] = self._general(x)   # type: ignore[misc]
-        if scale != 1.0 and n_lin + n_gen:
-            np.divide(V[:, :n_lin + n_gen], scale, out=V[:, :n_lin + n_gen])
+        if V is not self._views_of:                       # the slices of this buffer, bound once
+            n_lin, n_gen = self._n
+            self._views_of, self._views = V, (V[:, :n_lin], V[:, n_lin:n_lin + n_gen], V[:, :n_lin + n_gen])
+        lin, gen, both = self._views
+        if self._n[0]:
+            np.multiply(x.take(self._idx, axis=1), self._sign, out=lin)
+            np.add(lin, self._const, out=lin)
+        if self._n[1]:
+            gen[...] = self._general(x)   # type: ignore[misc]
+        if scale != 1.0 and self._n[0] + self._n[1]:
+            np.divide(both, scale, out=both)
 
     def _walk(self, node: Any, pos: bool) -> int:
         from stlc.syntax.ast import And, BoolConst, Comparison, Implies, Not, Or

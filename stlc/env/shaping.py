@@ -103,7 +103,7 @@ class Potential(ABC):
         order, without the arrays a one-element step pays for (the τd-MDP's ``step``)."""
         new = 0.0 if terminated else float(self.potential()[0])
         out = reward + self.shaping.gamma * new - float(self.phi[0])
-        self.phi = np.array([new])
+        self.phi[0] = new                      # Φ arrays are the potential's own copies: safe to reuse
         return out
 
 

@@ -3,8 +3,12 @@
 Run: ``pytest tests/benchmarks/test_bench_unrolled.py --benchmark-enable``.  Issue 29's targets, in
 one run on one machine: with the default ``unmet`` shaping a step of the M = 33 spec costs at most
 1.5× the unshaped step, and the unshaped wrapper's overhead (wrapped − bare plant) at most 2× that
-of the robot's M = 2 spec.  Before, the potential evaluated each ϕ_i as a spec of its own (34
-evaluator calls per step, 4×) and the tracker rebuilt its and/or gates per reward (M > 16).
+of the robot's M = 2 spec.  First the potential evaluated each ϕ_i as a spec of its own (34
+evaluator calls per step, 4×) and the tracker rebuilt its and/or gates per reward (M > 16); then
+ρ, clipping, the flags' mask and φ's combination were separate passes (1.52–1.62×, 1.77–2.11×).
+Now the potential is one min/max/sum program (:mod:`stlc.compile.pull`), and the tracker gathers
+te's states from a per-slot table and its flags from a bool table: 1.43–1.44× and 1.46× (AMD EPYC,
+2 cores, 2026-12-22, one training trial on the other core).
 ``extra_info["us_per_step"]`` is the median per agent step; the last test checks the ratios.
 """
 from __future__ import annotations
