@@ -201,6 +201,13 @@ class TrainConfig:
     ``truncate`` beyond (the paper's discounted view, confirmed on its T = 999 task, where a
     termination without the time in the state raised the critic loss 70× and delayed learning;
     docs/DESIGN.md, "The spec's horizon")."""
+    plant_termination: str = "failure"
+    """What a plant's own ``terminated`` is (gymnasium's InvertedPendulum, Hopper, …: the pole
+    fell).  ``failure`` (stlc): the spec failed for good — the last reward adds what an unmet
+    window earns forever, γ/(1 − γ)·R_z(unmet) (−99 for a G-type spec at γ = 0.99, ≈ 0 for an
+    F-type one), so falling is no escape from G's negative rewards (``stlc.env.taud_mdp.
+    failure_value``; measured: MuJoCo InvertedPendulum).  ``end`` (the paper, whose plant never
+    terminates): the episode just ends."""
     time_left: bool = False
     """Append the fraction of the episode left, (T − k)/T, to the agent's state (and the plant
     critic's), which makes a terminal horizon Markov (Pardo et al. 2018).  Off by default: on a
@@ -266,6 +273,10 @@ class TrainConfig:
         ``unmet`` (also what ``auto`` is there), or None for the bare R_z."""
         return {"none": None, "robustness": "window"}.get(self.reward_shaping, "unmet")
 
+    def failure_discount(self) -> float | None:
+        """γ where a plant's termination is a lasting failure (``plant_termination``), else None."""
+        return self.gamma if self.plant_termination == "failure" else None
+
     def horizon_end_for(self, horizon: int) -> str:
         """``horizon_end`` made definite for a spec of horizon T (``auto``: see the field)."""
         if self.horizon_end != "auto":
@@ -312,7 +323,7 @@ PRESETS: dict[str, dict[str, Any]] = {
               "alpha_loss": "alpha", "env_options": {}, "obs_scale": "plant", "delay_model": "fixed",
               "n_step": 1, "alpha_min": 0.0, "reward_shaping": "none", "critic_privileged": False,
               "critic_layernorm": False, "critic_input": "observation", "actor_average": 0.0,
-              "noise_beta": 0.0, "horizon_end": "truncate", "time_left": False,
+              "noise_beta": 0.0, "horizon_end": "truncate", "time_left": False, "plant_termination": "end",
               "preprocess": True, "past_actions": True},
     "authors": {"learning_starts": 10_000, "update_order": "sequential",
                 "alpha_loss": "log_alpha", "env_options": {}},
@@ -338,7 +349,8 @@ _CHOICES = {"update_order": ("joint", "sequential"), "alpha_loss": ("alpha", "lo
             "delay_model": ("fixed", "episode", "step"), "reward_shaping": ("none", "robustness", "unmet", "auto"),
             "shaping_and": ("min", "sum"),
             "learner": ("fast", "plain"), "critic_input": ("observation", "plant", "auto"),
-            "spec_margin_mode": ("replace", "bonus"), "horizon_end": ("truncate", "terminal", "auto")}
+            "spec_margin_mode": ("replace", "bonus"), "horizon_end": ("truncate", "terminal", "auto"),
+            "plant_termination": ("failure", "end")}
 
 
 _POSITIVE_INT = ("steps", "hidden", "buffer_size", "batch_size", "updates_per_step", "policy_delay", "n_step",

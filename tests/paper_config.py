@@ -26,7 +26,7 @@ OTHER_DEFAULTS = dict(
     delay_model="step", env_options={"wrap_angle": True, "other": 1}, obs_scale="none",
     critic_privileged=True,
     preprocess=False, past_actions=False, spec_margin=0.2, spec_time_margin=3,
-    spec_margin_mode="bonus", noise_beta=1.0, horizon_end="terminal", time_left=True,
+    spec_margin_mode="bonus", noise_beta=1.0, horizon_end="terminal", time_left=True, plant_termination="failure",
     spec_units=[[0.0, 2.0]])
 """A different value of every algorithm field: what a future default might be."""
 

@@ -45,6 +45,25 @@ def episode_limit(env: Any) -> int | None:
     return min(limits) if limits else None
 
 
+def failure_value(kind: str, beta: float, discount: float | None) -> float:
+    """The reward a plant's own termination adds: Σ_{j≥1} γ^j R_z(unmet) = γ/(1 − γ)·R_z(unmet).
+
+    A G-type spec pays R_z = −1 per unmet window and ≈ 0 per met one, so an episode that simply
+    ends when the plant terminates (a pendulum past its angle limit, a robot that fell) earns
+    more than one that stays up without yet meeting the spec: falling at once was the optimum,
+    and the default learned exactly that on MuJoCo's InvertedPendulum (success 0.00, α → 1e−7).
+    Counting the termination as the failures it stands for removes the escape; F-type specs pay
+    ≈ 0 unmet, so nothing changes for them.  None (the paper): the episode just ends.
+    """
+    if discount is None:
+        return 0.0
+    if not 0 <= discount < 1:
+        raise ValueError(f"failure_discount must be in [0, 1), got {discount}")
+    from stlc.compile.runtime import reward_values
+
+    return discount / (1.0 - discount) * reward_values(kind, beta)[1]
+
+
 class TauDMDP(gymnasium.Wrapper, gymnasium.utils.RecordConstructorArgs):
     """Turn a plant (Box state = the spec's signals in order, Box input) into the τd-MDP for ``spec``.
 
@@ -61,7 +80,9 @@ class TauDMDP(gymnasium.Wrapper, gymnasium.utils.RecordConstructorArgs):
     the decision just sent) when they are redrawn per decision — none before the first decision.
     ``obs_scale=(shift, scale)`` normalises the
     observed state as (x − shift)/scale.  The plant's own reward is ignored; its own
-    terminated/truncated end the episode early (then ``info["robustness"]`` is nan).
+    terminated/truncated end the episode early (then ``info["robustness"]`` is nan); with
+    ``failure_discount`` γ the plant's own termination is a failure that lasts: its reward adds
+    γ/(1 − γ)·R_z(unmet), what an unmet window earns forever (:func:`failure_value`).
     ``shaping`` (a :class:`~stlc.env.shaping.RobustnessShaping`, for training only) adds
     γΦ(z') − Φ(z) to the reward; ``info["spec_reward"]`` then holds R_z itself.  ``privileged``
     adds ``info["privileged"]`` (reset and step), the critic-only vector of :mod:`stlc.env.privileged`, and
@@ -79,7 +100,8 @@ class TauDMDP(gymnasium.Wrapper, gymnasium.utils.RecordConstructorArgs):
                  delay_model: Any = None, shaping: Any = None, privileged: bool = False,
                  spec_margin: float = 0.0, spec_time_margin: int = 0,
                  spec_margin_mode: str = "replace", horizon_end: str = "truncate",
-                 time_left: bool = False, signal_ranges: Any = None) -> None:
+                 time_left: bool = False, signal_ranges: Any = None,
+                 failure_discount: float | None = None) -> None:
         gymnasium.utils.RecordConstructorArgs.__init__(
             self, spec=spec, d_sc=d_sc, d_ca=d_ca, d_sc_max=d_sc_max, d_ca_max=d_ca_max,
             preprocess=preprocess, past_actions=past_actions, beta=beta, obs_scale=obs_scale,
@@ -87,7 +109,8 @@ class TauDMDP(gymnasium.Wrapper, gymnasium.utils.RecordConstructorArgs):
             shaping=shaping, privileged=privileged,
             spec_margin=spec_margin, spec_time_margin=spec_time_margin,
             spec_margin_mode=spec_margin_mode, horizon_end=horizon_end,
-            time_left=time_left, signal_ranges=signal_ranges)  # gymnasium re-makes it from these
+            time_left=time_left, signal_ranges=signal_ranges,
+            failure_discount=failure_discount)  # gymnasium re-makes it from these
         gymnasium.Wrapper.__init__(self, env)
         obs_space, act_space = require_boxes(env.observation_space, env.action_space)
         self.engine = TauDEngine(spec, 1, obs_space.shape[0], act_space, d_sc, d_ca, d_sc_max, d_ca_max,
@@ -104,6 +127,7 @@ class TauDMDP(gymnasium.Wrapper, gymnasium.utils.RecordConstructorArgs):
                 f"with max_episode_steps ≥ {self.engine.T} (stlc train: --env-option "
                 f"max_episode_steps={self.engine.T}) or shorten the spec's intervals")
         self.compiled_spec = self.engine.spec
+        self.failure_value = failure_value(self.compiled_spec.kind, beta, failure_discount)
         self.observation_space = self.engine.observation_space
         self._per_step_delays = self.engine.delays.model is not None
         self.shaping = shaping
@@ -147,6 +171,7 @@ class TauDMDP(gymnasium.Wrapper, gymnasium.utils.RecordConstructorArgs):
             raise error.ResetNeeded("the τd-MDP episode is over (or never started); call reset()")
         u = self.engine.act(action)[0].astype(self.env.action_space.dtype)
         x, _, terminated, truncated, inner_info = self.env.step(u)
+        plant_ended = bool(terminated)
         spec_reward = self.engine.observe(np.asarray(x)[None])
         decided = self.engine.done
         terminated = bool(terminated) or (decided and self.engine.ends_terminal)
@@ -156,6 +181,8 @@ class TauDMDP(gymnasium.Wrapper, gymnasium.utils.RecordConstructorArgs):
         if self._potential is not None:
             info["spec_reward"] = reward
             reward = self._potential.shape_one(reward, terminated)
+        if plant_ended and self.failure_value:
+            reward += self.failure_value
         if self._per_step_delays:
             info.update(self._delays())
         if self.privileged_dim:

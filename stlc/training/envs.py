@@ -143,7 +143,7 @@ def wrap(plant: Any, spec: Any, config: TrainConfig, obs_scale: Any) -> Any:
                    privileged=config.wants_privileged(), spec_margin=config.spec_margin,
                    spec_time_margin=config.spec_time_margin, spec_margin_mode=config.spec_margin_mode,
                    horizon_end=config.horizon_end_for(_horizon(spec)), time_left=config.time_left,
-                   signal_ranges=config.signal_ranges())
+                   signal_ranges=config.signal_ranges(), failure_discount=config.failure_discount())
 
 
 def batch_factory(env_factory: Any, spec: Any, config: TrainConfig) -> BatchFactory:

@@ -100,61 +100,17 @@ def derive_obs_scale(box: Any, spec: Any) -> tuple[list[float], list[float], lis
 
 def spec_constants(spec: Any) -> dict[int, set[float]]:
     """Signal index → the values at which a predicate on that signal alone changes truth
-    (``2*x + 1 <= 9`` gives x: 4); predicates on several signals, or not affine, give none."""
+    (``2*x + 1 <= 9`` gives x: 4, ``abs(x - 3) <= 1`` x: 2 and 4; :mod:`stlc.check.crossings`)."""
+    from stlc.check.crossings import crossings
     from stlc.syntax.ast import Comparison
-    from stlc.syntax.walk import children
-
-    out: dict[int, set[float]] = {}
-    seen: set[int] = set()
-    stack = [spec.checked.formula]
-    while stack:
-        node = stack.pop()
-        if id(node) in seen:
-            continue
-        seen.add(id(node))
-        if isinstance(node, Comparison):
-            found = _threshold(node)
-            if found is not None:
-                out.setdefault(found[0], set()).add(found[1])
-            continue
-        stack.extend(children(node))
-    return out
-
-
-def _threshold(node: Any) -> tuple[int, float] | None:
-    from stlc.syntax.ast import SignalRef
     from stlc.syntax.walk import iter_nodes
 
-    used = {n.index for n in iter_nodes(node) if isinstance(n, SignalRef)}
-    if len(used) != 1:
-        return None
-    (index,) = used
-    try:
-        f0, f1, f2 = (_value(node.left, index, x) - _value(node.right, index, x) for x in (0.0, 1.0, 2.0))
-    except (ValueError, ZeroDivisionError):
-        return None
-    slope = f1 - f0
-    if slope == 0 or not np.isclose(f2 - f1, slope) or not np.isfinite([f0, slope]).all():
-        return None
-    return index, float(-f0 / slope)
-
-
-def _value(node: Any, index: int, x: float) -> float:
-    """An arithmetic node at signal ``index`` = x (a tiny evaluator: Number, SignalRef, −, + − * /, abs)."""
-    from stlc.syntax.ast import Abs, BinOp, Neg, Number, SignalRef
-
-    if isinstance(node, Number):
-        return float(node.value)
-    if isinstance(node, SignalRef):
-        return x
-    if isinstance(node, Neg):
-        return -_value(node.operand, index, x)
-    if isinstance(node, Abs):
-        return abs(_value(node.operand, index, x))
-    if isinstance(node, BinOp):
-        a, b = _value(node.left, index, x), _value(node.right, index, x)
-        return {"+": a + b, "-": a - b, "*": a * b}[node.op] if node.op != "/" else a / b
-    raise ValueError(f"not arithmetic: {type(node).__name__}")
+    out: dict[int, set[float]] = {}
+    for node in iter_nodes(spec.checked.formula):
+        found = crossings(node) if isinstance(node, Comparison) else None
+        if found is not None:
+            out.setdefault(found[0], set()).update(found[1])
+    return out
 
 
 def describe_obs_scale(obs_scale: tuple[Any, Any] | None, origin: str, signals: Sequence[str]) -> str:

@@ -49,21 +49,11 @@ def signal_ranges(plant: Any, spec: Any, reset_options: Mapping[str, Any] | None
 
 
 def thresholds(spec: Any) -> list[tuple[int, float]]:
-    """(signal index, constant) for each predicate that compares one signal (or its abs) with a
-    number: the places where the spec's verdict turns, which a box for it must contain."""
-    from stlc.syntax.ast import Abs, Comparison, Number, SignalRef
-    from stlc.syntax.walk import iter_nodes
+    """(signal index, value) where a predicate on one signal changes truth (``abs(px - 14) <= 0.25``:
+    13.75 and 14.25): the places where the spec's verdict turns, which a box for it must contain."""
+    from stlc.training.obs_scaling import spec_constants
 
-    out = []
-    for node in iter_nodes(spec.checked.formula):
-        if not isinstance(node, Comparison):
-            continue
-        for term, other in ((node.left, node.right), (node.right, node.left)):
-            if isinstance(other, Number) and isinstance(term, SignalRef):
-                out.append((term.index, other.value))
-            elif isinstance(other, Number) and isinstance(term, Abs) and isinstance(term.operand, SignalRef):
-                out.extend([(term.operand.index, other.value), (term.operand.index, -other.value)])
-    return out
+    return [(index, value) for index, values in sorted(spec_constants(spec).items()) for value in sorted(values)]
 
 
 def resolve(config: Any, plant: Any, spec: Any) -> Any:

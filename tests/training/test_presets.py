@@ -32,7 +32,7 @@ def test_the_paper_preset_is_the_paper_s_text() -> None:
         critic_input="observation", n_step=1, delay_model="fixed", env_options={}, obs_scale="plant",
         preprocess=True, past_actions=True, spec_margin=0.0, spec_time_margin=0,
         spec_margin_mode="replace", noise_beta=0.0, horizon_end="truncate", time_left=False,
-        spec_units="none")
+        spec_units="none", plant_termination="end")
     assert all(getattr(paper, k) != v for k, v in OTHER_DEFAULTS.items())
 
 
@@ -121,7 +121,10 @@ def test_the_defaults_are_the_confirmed_combination() -> None:
     assert (defaults.spec_units, confirmed.spec_units) == ("auto", "none")
     assert (defaults.spec_margin * 5, defaults.shaping_rho_scale * 5) == (confirmed.spec_margin, 2.0)
     differ = {k for k in ALGORITHM if getattr(defaults, k) != getattr(confirmed, k)}
-    assert differ == {"critic_input", "reward_shaping", "obs_scale", "horizon_end", "spec_units", "spec_margin"}
+    # a plant's termination is a lasting failure: inert on the robot, which never terminates
+    assert (defaults.plant_termination, confirmed.plant_termination) == ("failure", "end")
+    assert differ == {"critic_input", "reward_shaping", "obs_scale", "horizon_end", "spec_units", "spec_margin",
+                      "plant_termination"}
     sizes = ("shaping_scale", "shaping_and")   # run settings: a preset leaves them
     assert [getattr(defaults, k) for k in sizes] == [getattr(confirmed, k) for k in sizes]
     assert defaults.steps == confirmed.steps
