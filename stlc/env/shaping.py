@@ -37,6 +37,8 @@ from typing import Any
 
 import numpy as np
 
+from stlc.env import first_window
+
 
 def inner_spec(spec: Any) -> Any:
     """The inner formula φ of a fragment spec Φ = G/F[0,T_e] φ, compiled once per spec."""
@@ -151,9 +153,15 @@ class UnmetPotential(Potential):
         self._pos = np.array([pos for _, pos in inputs])
         self._const = np.array([j < 0 for j, _ in inputs])
         self._const_value = np.array([0.0 if j == -2 else -1.0 for j, _ in inputs])
+        # where the first window decides most of the episode, its latches instead of the flags there
+        self.first = None
+        if first_window.applies(spec.fragment, inputs, self.nodes, spec.horizon):
+            view = spec.fragment
+            self.first = first_window.FirstWindow(view.kinds, view.bounds, [sub.operand for sub in subs],
+                                                  view.tau)
         # the fast path: ρ, clipping, the flags' mask and φ's combination as one program
         self.program = UnmetProgram(inputs, self.nodes, self.output, [sub.operand for sub in subs],
-                                    shaping.conjunction, shaping.rho_scale)
+                                    shaping.conjunction, shaping.rho_scale, dead_mask=self.first is not None)
         # the usual case, φ's live inputs are φ_1..φ_M in order, all positive: the flags as they are
         self._plain_inputs = (bool(self.program.live_positive.all())
                               and np.array_equal(self.program.live_subs, np.arange(len(subs))))
@@ -174,15 +182,29 @@ class UnmetPotential(Potential):
         """v_i per input of φ's combination, (N, inputs), straight from the definition (module
         docstring), one compiled part per ϕ_i: the reference :meth:`potential`'s program is tested against."""
         rho = self.rho_plain()
-        met = self.engine.tracker.held()[:, self._sub] == self._pos
+        met, dead = self._first_masks()
+        if met is None:
+            met = self.engine.tracker.held()[:, self._sub] == self._pos
         pull = np.clip(self._sign * rho[:, self._sub] / self.shaping.rho_scale, -1.0, 0.0)
-        return np.where(self._const, self._const_value, np.where(met, 0.0, pull))
+        leaves = np.where(self._const, self._const_value, np.where(met, 0.0, pull))
+        return leaves if dead is None else np.where(dead, -1.0, leaves)
+
+    def _first_masks(self) -> tuple[np.ndarray | None, np.ndarray | None]:
+        """(met, dead) of the first window (:mod:`stlc.env.first_window`) while it applies, per
+        input (which are then φ_1..φ_M in order); else (None, None): the flags decide."""
+        engine = self.engine
+        if self.first is None or not self.first.active(engine.k):
+            return None, None
+        met, dead = self.first.masks(engine.k, engine.trajectory[:, engine.k])
+        return met[:, self._sub], dead[:, self._sub]
 
     def potential(self) -> np.ndarray:
         engine, program = self.engine, self.program
-        held = engine.tracker.held()
-        met = held if self._plain_inputs else held[:, program.live_subs] == program.live_positive
-        phi = program(engine.trajectory[:, engine.k], met)
+        met, dead = self._first_masks()
+        if met is None:
+            held = engine.tracker.held()
+            met = held if self._plain_inputs else held[:, program.live_subs] == program.live_positive
+        phi = program(engine.trajectory[:, engine.k], met, dead)
         if self.shaping.scale != 1.0:
             phi = self.shaping.scale * phi
         return phi

@@ -16,64 +16,19 @@ import torch
 from stlc.config import TrainConfig
 from stlc.errors import UsageError
 from stlc.training import checkpoint
-from stlc.training.colored_noise import EpisodeNoise
 from stlc.training.control import CHECK_EVERY, NonFiniteError, StopFlag, TrainResult, now
 from stlc.training.denormals import flushing
 from stlc.training.divergence import DivergenceWatch
 from stlc.training.env_batch import TRAIN_STREAM, EnvBatch, episode_seed
 from stlc.training.envs import batch_factory, describe_space, for_evaluation
 from stlc.training.evaluate import evaluate
+from stlc.training.exploration import ExplorationNoise, WhiteNoise, exploration_noise
 from stlc.training.loop_state import LoopState, UpdateStats
-from stlc.training.margin_room import room_warning
-from stlc.training.obs_scaling import describe_obs_scale
 from stlc.training.reporting import Reporter
 from stlc.training.run_dir import ProgressLog, read_run_json, sha256_text, write_run_files
 from stlc.training.session_io import identity_of, note, restore, resume_command, save_checkpoint
-from stlc.training.spec_units import describe as describe_units
+from stlc.training.start_report import start_of_run_lines
 from stlc.training.threads import cpu_model
-
-
-def agent_spec_line(spec: Any, cfg: Any) -> str:
-    """What the agent learns when the margins tighten the spec (printed at the start of a run)."""
-    from stlc.syntax.printer import printed
-    from stlc.training.spec_units import tightened_as_written
-
-    how = ("beside the spec (half the reward for each; flags of both)" if cfg.spec_margin_mode == "bonus"
-           else "instead of the spec")
-    units = " of each predicate's span" if cfg.signal_ranges() is not None else ""
-    return (f"the agent learns the spec tightened by spec_margin = {cfg.spec_margin}{units}, spec_time_margin = "
-            f"{cfg.spec_time_margin} {how}: {_rounded(printed(tightened_as_written(spec, cfg)))}; success is judged "
-            "on the spec as written")
-
-
-def _rounded(text: str) -> str:
-    """Computed constants to 12 significant digits in a message (3.72, not 3.7199999999999998)."""
-    import re
-
-    return re.sub(r"\d+\.\d{13,}", lambda m: format(float(m.group()), ".12g"), text)
-
-
-def horizon_line(horizon: int, cfg: Any) -> str:
-    """How ``horizon_end = "auto"`` ends this spec's episodes (printed at the start of a run)."""
-    end = cfg.horizon_end_for(horizon)
-    limit = 1.0 / (1.0 - cfg.gamma)
-    how = ("≤ 1/(1 − γ) = {:g}: an episode ends there as a termination (nothing after T is rewarded)"
-           if end == "terminal" else "> 1/(1 − γ) = {:g}: an episode ends there as a time limit, "
-           "bootstrapped (the paper's)").format(limit)
-    return f"the spec's horizon T = {horizon} {how}; horizon_end = auto, set it to terminal or truncate"
-
-
-def shaping_line(cfg: Any) -> str:
-    """How the training reward is shaped (printed at the start of a run; evaluation is unshaped)."""
-    named = "auto → unmet" if cfg.reward_shaping == "auto" else cfg.reward_shaping
-    what = (f"the window's robustness, size {cfg.shaping_scale}" if cfg.shaping_potential() == "window" else
-            f"the newest state's distance to each sub-formula the window lacks (∧ as {cfg.shaping_and}), "
-            f"{cfg.shaping_scale} per sub-formula")
-    return (f"training reward shaped (reward_shaping = {named}): r + γΦ(z') − Φ(z), Φ from {what}, "
-            f"saturating at a robustness of {cfg.shaping_rho_scale}"
-            + (" (of a predicate's span)" if cfg.signal_ranges() is not None else "")
-            + "; evaluation and success use the "
-            "spec's own reward")
 
 
 class Session:
@@ -112,7 +67,7 @@ class Session:
         self.priv_dim = 0                    # the critic's extra width
         self.priv: np.ndarray | None = None  # the lanes' privileged vectors
         self.applied: Any = None             # critic_input = "plant": the relabelled rows (applied_state)
-        self.noise: EpisodeNoise | None = None  # noise_beta > 0: the lanes' coloured exploration draws
+        self.noise: ExplorationNoise = WhiteNoise()   # the training actions' exploration (open: the config's)
 
     # ------------------------------------------------------------------ setup
     def open(self, resume: bool) -> None:
@@ -137,8 +92,7 @@ class Session:
                 self.applied = AppliedInputRows(self.S, self.cfg.d_sc_max + self.cfg.d_ca_max, self.obs_dim,
                                                 self.act_dim, self.priv_dim)
         self.low, self.high = act_space.low.astype(np.float32), act_space.high.astype(np.float32)
-        if self.cfg.noise_beta > 0:
-            self.noise = EpisodeNoise(self.cfg.noise_beta, self.act_dim, self.S)
+        self.noise = exploration_noise(self.cfg, self.act_dim, self.S)
         spec_text = getattr(getattr(getattr(self.spec, "checked", None), "module", None), "source", "")
         self.run_info.setdefault("spec_sha256", sha256_text(spec_text or ""))
         self.run_info.setdefault("env_id", "<callable>")
@@ -254,26 +208,9 @@ class Session:
         rep = Reporter(progress, cfg.steps, st.step, self.S,
                        tensorboard_dir=self.out / "tensorboard" if cfg.tensorboard else None)
         flag.note = rep.message
-        if rep.mode != "none" and self.spec is not None and (cfg.spec_margin or cfg.spec_time_margin):
-            rep.message(agent_spec_line(self.spec, cfg))
-            units = describe_units(self.spec, cfg)
-            if units:
-                rep.message(units)
-            box = getattr(self.envs, "plant_observation_space", None)
-            crowded = room_warning(self.spec, cfg, box) if box is not None else None
-            if crowded:
-                rep.message(crowded)
-        if rep.mode != "none" and self.spec is not None and cfg.horizon_end == "auto":
-            rep.message(horizon_line(int(self.spec.horizon), cfg))
-        if rep.mode != "none" and st.step < cfg.learning_starts:
-            rep.message(f"the first {cfg.learning_starts:,} steps are random warm-up (learning_starts): "
-                        + ("nothing is learned in this run's " if cfg.steps <= cfg.learning_starts
-                           else "learning starts after them; this run has ") + f"{cfg.steps:,} steps")
-        if rep.mode != "none" and getattr(self.envs, "shaped", False):
-            rep.message(shaping_line(cfg))
-        if rep.mode != "none" and "obs_scale_from" in self.run_info and self.spec is not None:
-            rep.message(describe_obs_scale(self.run_info["obs_scale"], self.run_info["obs_scale_from"],
-                                           self.spec.signals))
+        if rep.mode != "none":
+            for line in start_of_run_lines(self.spec, cfg, self.envs, self.run_info, st.step):
+                rep.message(line)
         try:
             obs = self._reset_lanes(np.ones(self.S, dtype=bool))
             while st.step < cfg.steps and not ((flag.requested or self.stop_requested)
@@ -294,9 +231,8 @@ class Session:
         seeds = [episode_seed(self.seeds[i], TRAIN_STREAM, self.state.episode[i])
                  for i in np.flatnonzero(mask)]
         obs = self.envs.reset(seeds, mask=None if mask.all() else mask)
-        if self.noise is not None:
-            lanes = np.flatnonzero(mask)
-            self.noise.reset(mask, [self.seeds[i] for i in lanes], [self.state.episode[i] for i in lanes])
+        lanes = np.flatnonzero(mask)
+        self.noise.reset(mask, [self.seeds[i] for i in lanes], [self.state.episode[i] for i in lanes])
         if self.priv_dim:  # the privileged vectors of the lanes' current observations
             self.priv = self.envs.privileged()
         if self.applied is not None and mask.all():   # a fresh start (or a resume) of every lane
@@ -307,7 +243,7 @@ class Session:
         if self.state.step < self.cfg.learning_starts:
             return np.stack([r.uniform(self.low, self.high).astype(np.float32)
                              for r in self.state.action_rngs])
-        noise = None if self.noise is None else self.noise.at(self.ep_len)
+        noise = self.noise.sample(self.ep_len)
         return np.asarray(self.agent.act(obs, noise=noise) if noise is not None else self.agent.act(obs),
                           dtype=np.float32)
 

@@ -1,0 +1,78 @@
+"""The ``unmet`` potential before the first window is complete: what that window will need.
+
+The flags of the τd-MDP are of the sliding window x^τ, which before step τ − 1 is padded with
+x_0.  Where the spec's outer interval is short (``Φ = F[0,0] φ``, a timed sequence whose one
+window is the whole episode), nearly every step is in that padded phase, and there the flags
+say nothing of the verdict: ``F[20,40] w1`` "holds" at step k only if w1 was seen 225 − k steps
+before step 20, so until step 225 no sub-formula is ever met and the potential pulled toward all
+ten waypoints at once, whatever the time (measured: the agent drove off at full input).
+
+Here the potential reads, per sub-formula of a conjunction φ, the first window itself, whose
+positions are the episode's time steps (latched as the episode runs):
+
+- ``F[ts,te] ϕ``: met once ϕ held at some step in [ts, te]; pulled toward while it is *due* —
+  unmet, still open (k ≤ te) and of the earliest deadline te among those, so a sequence pulls
+  toward its next waypoint, a conjunction of equal deadlines toward all; −1 once closed, and
+  while waiting behind an earlier one;
+- ``G[ts,te] ϕ``: 0 before ts and once it held throughout; −1 for good once broken inside.
+
+Truth at x_k is read as ρ(x_k, ϕ) ≥ 0 (ties differ for strict predicates; shaping only).  From
+step τ − 1 on, the flags are the windows' own and the potential is :mod:`stlc.env.shaping`'s.
+"""
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+
+
+def applies(fragment_view: Any, inputs: Sequence[tuple[int, bool]], nodes: Sequence[tuple[str, list[int]]],
+            horizon: int) -> bool:
+    """Whether the first window decides most of the episode (Te < τ − 1) and φ is a plain
+    conjunction of its sub-formulae (the one shape the rules above are sound for)."""
+    tau = int(fragment_view.tau)
+    outer_end = int(horizon) - tau + 1
+    plain = (all(j >= 0 and positive for j, positive in inputs)
+             and sorted(j for j, _ in inputs) == list(range(len(fragment_view.kinds)))
+             and all(kind == "and" for kind, _ in nodes))
+    return plain and outer_end < tau - 1
+
+
+class FirstWindow:
+    """Latches of the first window for N envs and the masks of the potential (module doc)."""
+
+    def __init__(self, kinds: Sequence[str], bounds: Sequence[tuple[int, int]], operands: Sequence[Any],
+                 tau: int) -> None:
+        from stlc.compile.states import LinearStates
+
+        self.is_f = np.array([k == "F" for k in kinds])
+        self.ts = np.array([ts for ts, _ in bounds])
+        self.te = np.array([te for _, te in bounds])
+        self.last = int(tau) - 1                  # the step at which the first window is complete
+        self.truth = LinearStates(list(operands))
+        self.met = np.zeros((0, len(kinds)), dtype=bool)
+        self.broken = self.met.copy()
+        self._k = -1
+
+    def active(self, k: int) -> bool:
+        return k < self.last
+
+    def masks(self, k: int, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(met, dead) per env and sub-formula at step k with newest states ``x`` (N, n)."""
+        if k != self._k:
+            if k == 0 or self.met.shape[0] != x.shape[0]:
+                self.met = np.zeros((x.shape[0], len(self.is_f)), dtype=bool)
+                self.broken = self.met.copy()
+            holds = self.truth(x) >= 0
+            inside = (self.ts <= k) & (k <= self.te)
+            self.met |= holds & (inside & self.is_f)
+            self.broken |= ~holds & (inside & ~self.is_f)
+            self._k = k
+        pending = self.is_f & ~self.met & (k <= self.te)
+        deadline = np.where(pending, self.te, np.iinfo(np.int64).max).min(axis=1, keepdims=True)
+        due = pending & (self.te == deadline)
+        is_g = ~self.is_f
+        met = (self.is_f & self.met) | (is_g & ((k < self.ts) | ((k >= self.te) & ~self.broken)))
+        dead = (self.is_f & ~self.met & ~due) | (is_g & self.broken)
+        return met, dead
