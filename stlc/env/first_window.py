@@ -16,8 +16,17 @@ positions are the episode's time steps (latched as the episode runs):
   while waiting behind an earlier one;
 - ``G[ts,te] ϕ``: 0 before ts and once it held throughout; −1 for good once broken inside.
 
-Truth at x_k is read as ρ(x_k, ϕ) ≥ 0 (ties differ for strict predicates; shaping only).  From
-step τ − 1 on, the flags are the windows' own and the potential is :mod:`stlc.env.shaping`'s.
+Truth at x_k is read as ρ(x_k, ϕ) ≥ 0 (ties differ for strict predicates; shaping only).  After
+step τ − 1, the flags are the windows' own and the potential is :mod:`stlc.env.shaping`'s.
+
+A potential alone cannot carry such a task: its shaping telescopes, so once the critic has
+learned V − Φ every action is worth the same until R_z is first seen, and R_z of a timed
+ten-waypoint sequence is seen only when all eleven sub-formulae hold at the last step (never, in
+80k steps; the actor then followed the critic's extrapolation off to the corner).  So the first
+window also pays for progress, ``shaping_scale`` per sub-formula as it is met (F seen, G held
+through its interval) and as much taken back when a G breaks: a reward machine's credit for each
+step along the conjunction (Icarte et al. 2018, Camacho et al. 2019), which counts every part of
+φ once and is largest where all of φ holds.
 """
 from __future__ import annotations
 
@@ -53,10 +62,17 @@ class FirstWindow:
         self.truth = LinearStates(list(operands))
         self.met = np.zeros((0, len(kinds)), dtype=bool)
         self.broken = self.met.copy()
+        self.progress = np.zeros(0)               # the latest step's change of :meth:`count`, per env
         self._k = -1
 
     def active(self, k: int) -> bool:
-        return k < self.last
+        return k <= self.last
+
+    def count(self, k: int) -> np.ndarray:
+        """Per env: sub-formulae met (F seen in its interval, G held through it) minus G broken."""
+        done_g = ~self.is_f & (k >= self.te) & ~self.broken
+        counted: np.ndarray = (self.met & self.is_f).sum(axis=1) + done_g.sum(axis=1) - self.broken.sum(axis=1)
+        return counted
 
     def masks(self, k: int, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(met, dead) per env and sub-formula at step k with newest states ``x`` (N, n)."""
@@ -64,10 +80,14 @@ class FirstWindow:
             if k == 0 or self.met.shape[0] != x.shape[0]:
                 self.met = np.zeros((x.shape[0], len(self.is_f)), dtype=bool)
                 self.broken = self.met.copy()
+                before = np.zeros(x.shape[0], dtype=np.int64)
+            else:
+                before = self.count(k - 1)
             holds = self.truth(x) >= 0
             inside = (self.ts <= k) & (k <= self.te)
             self.met |= holds & (inside & self.is_f)
             self.broken |= ~holds & (inside & ~self.is_f)
+            self.progress = (self.count(k) - before).astype(np.float64)
             self._k = k
         pending = self.is_f & ~self.met & (k <= self.te)
         deadline = np.where(pending, self.te, np.iinfo(np.int64).max).min(axis=1, keepdims=True)

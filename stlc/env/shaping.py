@@ -91,22 +91,31 @@ class Potential(ABC):
         """Φ(z_0), after the engine's ``begin``."""
         self.phi = self.potential()
 
+    def progress(self) -> np.ndarray | None:
+        """A reward for the step just observed beyond γΦ(z') − Φ(z) (None: none; the first window's
+        credit, :mod:`stlc.env.first_window`), read after :meth:`potential` of that step."""
+        return None
+
     def shape(self, reward: np.ndarray, terminated: np.ndarray | None = None) -> np.ndarray:
-        """r + γΦ(z') − Φ(z), after the engine's ``observe``; Φ(z') = 0 where ``terminated``."""
+        """r + γΦ(z') − Φ(z) (+ :meth:`progress`), after the engine's ``observe``; Φ(z') = 0
+        where ``terminated``."""
         new = self.potential()
         if terminated is not None:
             new = np.where(terminated, 0.0, new)
         out: np.ndarray = reward + self.shaping.gamma * new - self.phi
         self.phi = new
-        return out
+        credit = self.progress()
+        return out if credit is None else out + credit
 
     def shape_one(self, reward: float, terminated: bool) -> float:
         """:meth:`shape` of a single env in Python floats: the same IEEE operations in the same
         order, without the arrays a one-element step pays for (the τd-MDP's ``step``)."""
-        new = 0.0 if terminated else float(self.potential()[0])
+        value = float(self.potential()[0])     # also at a termination: the latches see the last state
+        new = 0.0 if terminated else value
         out = reward + self.shaping.gamma * new - float(self.phi[0])
         self.phi[0] = new                      # Φ arrays are the potential's own copies: safe to reuse
-        return out
+        credit = self.progress()
+        return out if credit is None else out + float(credit[0])
 
 
 class WindowPotential(Potential):
@@ -188,6 +197,12 @@ class UnmetPotential(Potential):
         pull = np.clip(self._sign * rho[:, self._sub] / self.shaping.rho_scale, -1.0, 0.0)
         leaves = np.where(self._const, self._const_value, np.where(met, 0.0, pull))
         return leaves if dead is None else np.where(dead, -1.0, leaves)
+
+    def progress(self) -> np.ndarray | None:
+        first, k = self.first, self.engine.k
+        if first is None or not first.active(k):
+            return None
+        return self.shaping.scale * first.progress
 
     def _first_masks(self) -> tuple[np.ndarray | None, np.ndarray | None]:
         """(met, dead) of the first window (:mod:`stlc.env.first_window`) while it applies, per

@@ -17,6 +17,7 @@ from stlc.config import TrainConfig
 from stlc.errors import UsageError
 from stlc.training import checkpoint
 from stlc.training.control import CHECK_EVERY, NonFiniteError, StopFlag, TrainResult, now
+from stlc.training.critic_rows import CriticRows
 from stlc.training.denormals import flushing
 from stlc.training.divergence import DivergenceWatch
 from stlc.training.env_batch import TRAIN_STREAM, EnvBatch, episode_seed
@@ -65,8 +66,7 @@ class Session:
         self.stop_requested = False
         self.finished = False   # a resume found the run at its steps already: nothing to train
         self.priv_dim = 0                    # the critic's extra width
-        self.priv: np.ndarray | None = None  # the lanes' privileged vectors
-        self.applied: Any = None             # critic_input = "plant": the relabelled rows (applied_state)
+        self.critic: CriticRows | None = None   # the rows the critic learns from (open: the config's)
         self.noise: ExplorationNoise = WhiteNoise()   # the training actions' exploration (open: the config's)
 
     # ------------------------------------------------------------------ setup
@@ -79,18 +79,9 @@ class Session:
         if not (np.all(np.isfinite(act_space.low)) and np.all(np.isfinite(act_space.high))):
             raise UsageError("the action space must be bounded (finite low/high) for SAC")
         self.obs_dim, self.act_dim = int(np.prod(obs_space.shape)), int(np.prod(act_space.shape))
-        self.priv_dim = self._privileged_dim(envs)
-        if self.cfg.critic_input == "plant":
-            from stlc.env.privileged import DELAY_ENTRIES
-            from stlc.training.applied_state import AppliedInputRows, AppliedStateRows
-
-            self.priv_dim -= DELAY_ENTRIES   # the critic reads the plant's state and flags, not the delays
-            if self.cfg.delay_model == "fixed":
-                self.applied = AppliedStateRows(self.S, self.cfg.d_sc + self.cfg.d_ca, self.obs_dim,
-                                                self.act_dim, self.priv_dim)
-            else:   # delays that change: credit the decision the τd-MDP reports as applied
-                self.applied = AppliedInputRows(self.S, self.cfg.d_sc_max + self.cfg.d_ca_max, self.obs_dim,
-                                                self.act_dim, self.priv_dim)
+        self.critic = CriticRows(self.cfg, envs, self.S, self.obs_dim, self.act_dim,
+                                 custom_agent=self.make_agent is not None)
+        self.priv_dim = self.critic.dim
         self.low, self.high = act_space.low.astype(np.float32), act_space.high.astype(np.float32)
         self.noise = exploration_noise(self.cfg, self.act_dim, self.S)
         spec_text = getattr(getattr(getattr(self.spec, "checked", None), "module", None), "source", "")
@@ -125,24 +116,6 @@ class Session:
             if before and not before.endswith(info["cpu"]):   # moved machines: both CPUs, in order
                 info["cpu"] = f"{before}, then {info['cpu']}"
         write_run_files(self.out, self.cfg, info, self.spec_text)
-
-    def _privileged_dim(self, envs: EnvBatch) -> int:
-        """The privileged vectors' width (``critic_privileged``, ``critic_input = "plant"``); 0 when
-        the critic needs none; the plain-only switches checked."""
-        for switch in ("critic_privileged", "critic_layernorm"):
-            if getattr(self.cfg, switch) and self.cfg.learner != "plain" and self.make_agent is None:
-                raise UsageError(f"{switch} is built on the plain learner only: set learner = \"plain\" "
-                                 "(the fast SACAgent has no such critic)")
-        if not self.cfg.wants_privileged():
-            return 0
-        dim = int(getattr(envs, "privileged_dim", 0))
-        if dim == 0:
-            switch, off = (("critic_privileged", "critic_privileged = false") if self.cfg.critic_privileged
-                           else ("critic_input = \"plant\"", "critic_input = \"observation\""))
-            raise UsageError(f"{switch} needs the τd-MDP built by stlc (a plant and a spec); "
-                             f"these envs report no privileged vector\nhint: give train() the plant "
-                             f"and the spec, or set {off} (the critic on the agent's observation)")
-        return dim
 
     def _choose_threads(self, resume: bool = False) -> dict[str, Any]:
         """``threads = 0``: time a throwaway agent at 1 thread and at all cores (threads.py); a
@@ -233,10 +206,8 @@ class Session:
         obs = self.envs.reset(seeds, mask=None if mask.all() else mask)
         lanes = np.flatnonzero(mask)
         self.noise.reset(mask, [self.seeds[i] for i in lanes], [self.state.episode[i] for i in lanes])
-        if self.priv_dim:  # the privileged vectors of the lanes' current observations
-            self.priv = self.envs.privileged()
-        if self.applied is not None and mask.all():   # a fresh start (or a resume) of every lane
-            self.applied.clear()
+        assert self.critic is not None
+        self.critic.reset(self.envs, every_lane=bool(mask.all()))
         return obs
 
     def _act(self, obs: np.ndarray) -> np.ndarray:
@@ -277,20 +248,13 @@ class Session:
         delays the row of the decision applied in the last step)."""
         reward = res.reward.astype(np.float32)
         self.divergence.see_rewards(reward)
-        if self.applied is not None:
-            rows = self.applied.push(obs, action, reward, res.obs, res.terminated, res.truncated,
-                                     self.priv, res.privileged, res.applied)
-            self.priv = res.privileged
-            for row in rows:
-                extra: dict[str, Any] = {"truncated": row.truncated} if self.cfg.n_step > 1 else {}
-                self.buffer.add(row.obs, row.act, row.rew, row.next_obs, row.terminated,
-                                priv=row.priv, next_priv=row.next_priv, **extra)
-            return
-        extra = {"truncated": res.truncated} if self.cfg.n_step > 1 else {}
-        if self.priv_dim:
-            extra.update(priv=self.priv, next_priv=res.privileged)
-            self.priv = res.privileged          # rows of finished lanes are replaced at their reset
-        self.buffer.add(obs, action, reward, res.obs, res.terminated, **extra)
+        assert self.critic is not None
+        for row_obs, act, rew, next_obs, terminated, truncated, priv, next_priv in self.critic.rows(
+                obs, action, reward, res):
+            extra: dict[str, Any] = {"truncated": truncated} if self.cfg.n_step > 1 else {}
+            if priv is not None:
+                extra.update(priv=priv, next_priv=next_priv)
+            self.buffer.add(row_obs, act, rew, next_obs, terminated, **extra)
 
     def _after_step(self, rep: Reporter) -> None:
         step, cfg = self.state.step, self.cfg

@@ -82,3 +82,19 @@ def test_the_fast_potential_equals_the_plain_one_through_the_first_window(conjun
             values.update(np.unique(potential.leaves_plain()).round(3).tolist())
             done = term or trunc
     assert -1.0 in values and 0.0 in values and any(-1 < v < 0 for v in values)
+
+
+def test_the_first_window_pays_each_sub_formula_once_as_it_is_met_or_broken():
+    shaping = RobustnessShaping(gamma=0.99, potential="unmet", conjunction="sum", rho_scale=0.5, scale=2.0)
+    env = TauDMDP(Integrator(1, bound=3.0), stlc.loads(SEQUENCE), 0, 0, 0, 0, shaping=shaping)
+    potential = env._potential
+    env.reset(seed=0)
+    # x_k: 1 at k = 2 (F[2,4] x >= 1 met), 3 at k = 6 (F[6,8] x >= 3 met), 4 at k = 8 (G[0,9] x <= 3.5 broken)
+    inputs = [0, 1, 0, 0, 0, 2, 0, 1, 0]
+    credits = []
+    for u in inputs:
+        phi_before = potential.phi.copy()
+        _, reward, term, trunc, info = env.step(np.array([float(u)]))
+        shaped = reward - info["spec_reward"]
+        credits.append(shaped - (0.99 * (0.0 if term else potential.phi[0]) - phi_before[0]))
+    assert np.allclose(credits, [0, 2, 0, 0, 0, 2, 0, -2, 0]), credits
