@@ -94,6 +94,9 @@ class TrainConfig:
     window still lacks, combined as φ combines them — a function of the state and flags only, the
     plant critic's input.  ``auto`` (stlc's default): ``unmet`` where stlc builds the τd-MDP (an env
     id or a plant, and a spec), ``none`` for a ready-made env, which has no spec to shape with.
+    Where the first window decides most of the episode (Te < τ − 1, φ a conjunction: a timed
+    sequence under ``F[0,0]``), ``unmet`` reads that window's latches and pays for each
+    sub-formula met (``stlc.env.first_window``).
     Training envs only: evaluation, success rates and the reported returns stay the spec's own."""
     shaping_scale: float = 1.0
     """Size of the shaping potential Φ (``reward_shaping = "robustness"``, ``"unmet"``, ``"auto"``)

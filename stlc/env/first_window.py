@@ -14,7 +14,9 @@ positions are the episode's time steps (latched as the episode runs):
   unmet, still open (k ≤ te) and of the earliest deadline te among those, so a sequence pulls
   toward its next waypoint, a conjunction of equal deadlines toward all; −1 once closed, and
   while waiting behind an earlier one;
-- ``G[ts,te] ϕ``: 0 before ts and once it held throughout; −1 for good once broken inside.
+- ``G[ts,te] ϕ``: 0 before ts and once it held throughout; pulled (by ρ at x_k, as the flags'
+  potential does) while it runs, a broken one too (−1 for good once broken, with the charge
+  below: the rover solved 0 of 3 seeds at 40k).
 
 Truth at x_k is read as ρ(x_k, ϕ) ≥ 0 (ties differ for strict predicates; shaping only).  After
 step τ − 1, the flags are the windows' own and the potential is :mod:`stlc.env.shaping`'s.
@@ -23,10 +25,16 @@ A potential alone cannot carry such a task: its shaping telescopes, so once the 
 learned V − Φ every action is worth the same until R_z is first seen, and R_z of a timed
 ten-waypoint sequence is seen only when all eleven sub-formulae hold at the last step (never, in
 80k steps; the actor then followed the critic's extrapolation off to the corner).  So the first
-window also pays for progress, ``shaping_scale`` per sub-formula as it is met (F seen, G held
-through its interval) and as much taken back when a G breaks: a reward machine's credit for each
-step along the conjunction (Icarte et al. 2018, Camacho et al. 2019), which counts every part of
-φ once and is largest where all of φ holds.
+window also pays for progress, ``shaping_scale`` per F sub-formula as it is met: a reward
+machine's credit for each step along the conjunction (Icarte et al. 2018, Camacho et al. 2019),
+counted once per sub-formula and largest where all of φ holds.  Only the F are paid, and only
+until a G breaks —
+then φ cannot hold, as in a reward machine's sink state, and the rest of the episode pays
+nothing.  Chosen on the rover (3 seeds × 40k) and the double integrator (1 seed), against
+paying a G at the end of its interval (rover 0 of 3 seeds solved: staying clear of the
+obstacles at the start was worth more than a first trip to the goal) and charging −1 for a
+break (rover 0 of 3): this rule solves 2 of 3, as the flags' potential did, and sooner
+(examples/benchmark/probes/first_window/).  The double integrator is not solved by any of them.
 """
 from __future__ import annotations
 
@@ -69,9 +77,8 @@ class FirstWindow:
         return k <= self.last
 
     def count(self, k: int) -> np.ndarray:
-        """Per env: sub-formulae met (F seen in its interval, G held through it) minus G broken."""
-        done_g = ~self.is_f & (k >= self.te) & ~self.broken
-        counted: np.ndarray = (self.met & self.is_f).sum(axis=1) + done_g.sum(axis=1) - self.broken.sum(axis=1)
+        """Per env: the F sub-formulae met (seen in their interval) by step k."""
+        counted: np.ndarray = (self.met & self.is_f).sum(axis=1)
         return counted
 
     def masks(self, k: int, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -87,12 +94,13 @@ class FirstWindow:
             inside = (self.ts <= k) & (k <= self.te)
             self.met |= holds & (inside & self.is_f)
             self.broken |= ~holds & (inside & ~self.is_f)
-            self.progress = (self.count(k) - before).astype(np.float64)
+            failed = self.broken.any(axis=1)           # a G broke: φ cannot hold, nothing more is paid
+            self.progress = np.where(failed, 0.0, (self.count(k) - before).astype(np.float64))
             self._k = k
         pending = self.is_f & ~self.met & (k <= self.te)
         deadline = np.where(pending, self.te, np.iinfo(np.int64).max).min(axis=1, keepdims=True)
         due = pending & (self.te == deadline)
         is_g = ~self.is_f
         met = (self.is_f & self.met) | (is_g & ((k < self.ts) | ((k >= self.te) & ~self.broken)))
-        dead = (self.is_f & ~self.met & ~due) | (is_g & self.broken)
+        dead = self.is_f & ~self.met & ~due
         return met, dead

@@ -33,7 +33,7 @@ def _masks_by_definition(kinds, bounds, trace, k):
         else:
             broken = not all(seen)
             met.append(k < ts or (k >= te and not broken))
-            dead.append(broken)
+            dead.append(False)
     return met, dead
 
 
@@ -84,17 +84,24 @@ def test_the_fast_potential_equals_the_plain_one_through_the_first_window(conjun
     assert -1.0 in values and 0.0 in values and any(-1 < v < 0 for v in values)
 
 
-def test_the_first_window_pays_each_sub_formula_once_as_it_is_met_or_broken():
+def test_the_first_window_pays_each_f_once_as_it_is_met():
     shaping = RobustnessShaping(gamma=0.99, potential="unmet", conjunction="sum", rho_scale=0.5, scale=2.0)
     env = TauDMDP(Integrator(1, bound=3.0), stlc.loads(SEQUENCE), 0, 0, 0, 0, shaping=shaping)
     potential = env._potential
     env.reset(seed=0)
-    # x_k: 1 at k = 2 (F[2,4] x >= 1 met), 3 at k = 6 (F[6,8] x >= 3 met), 4 at k = 8 (G[0,9] x <= 3.5 broken)
-    inputs = [0, 1, 0, 0, 0, 2, 0, 1, 0]
+    # x_k: 1 at k = 2 (F[2,4] x >= 1 met), 3 at k = 6 (F[6,8] x >= 3 met); G[0,9] x <= 3.5 held
+    inputs = [0, 1, 0, 0, 0, 2, 0, 0, 0]
     credits = []
     for u in inputs:
         phi_before = potential.phi.copy()
-        _, reward, term, trunc, info = env.step(np.array([float(u)]))
+        _, reward, term, _, info = env.step(np.array([float(u)]))
         shaped = reward - info["spec_reward"]
         credits.append(shaped - (0.99 * (0.0 if term else potential.phi[0]) - phi_before[0]))
-    assert np.allclose(credits, [0, 2, 0, 0, 0, 2, 0, -2, 0]), credits
+    assert np.allclose(credits, [0, 2, 0, 0, 0, 2, 0, 0, 0]), credits
+    env.reset(seed=1)                       # a G broken at k = 5 (x = 4): the F met after it are not paid
+    paid = []
+    for u in [0, 1, 0, 0, 3, -1, 0, 0, 0]:     # x_6 = 3: F[6,8] x >= 3 met, after the break
+        phi_before = potential.phi.copy()
+        _, reward, term, _, info = env.step(np.array([float(u)]))
+        paid.append(reward - info["spec_reward"] - (0.99 * (0.0 if term else potential.phi[0]) - phi_before[0]))
+    assert np.allclose(paid, [0, 2, 0, 0, 0, 0, 0, 0, 0]), paid

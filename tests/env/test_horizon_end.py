@@ -69,7 +69,8 @@ def test_a_bad_horizon_end_is_named():
 
 
 def test_shaping_counts_the_end_as_absorbing():
-    """Φ(z_T) = 0 at a terminal horizon: the shaped returns telescope to −Φ(z_0) (policy invariance)."""
+    """Φ(z_T) = 0 at a terminal horizon: the shaped returns telescope to −Φ(z_0) (policy invariance),
+    plus the first window's credit of 1 for its F met (x reaches 3 at k = 3; stlc.env.first_window)."""
     from stlc.env.shaping import RobustnessShaping
 
     shaping = RobustnessShaping(1.0, 1.0, 1.0, "unmet", "sum")
@@ -82,7 +83,8 @@ def test_shaping_counts_the_end_as_absorbing():
         total, spec_total = total + r, spec_total + info["spec_reward"]
         if term or trunc:
             break
-    assert total == pytest.approx(spec_total - phi0[0])
+    assert env._potential.first is not None
+    assert total == pytest.approx(spec_total - phi0[0] + 1.0)
 
 
 def test_auto_ends_within_the_discount_horizon_as_a_termination():
