@@ -1,17 +1,16 @@
 """The unmet potential before the first window is complete (stlc.env.first_window)."""
 from __future__ import annotations
 
-import gc
-
 import numpy as np
 import pytest
 
 import stlc
 from stlc.compile.tracker import combination
 from stlc.env import first_window
-from stlc.env.shaping import RobustnessShaping, UnmetPotential
+from stlc.env.shaping import RobustnessShaping
 from stlc.env.taud_mdp import TauDMDP
 from tests.env.plants import Integrator
+from tests.env.test_unmet_fast import rollouts_equal_the_plain_potential
 
 SEQUENCE = "signal x\nspec F[0,0] (F[2,4] x >= 1 and F[6,8] x >= 3 and G[0,9] x <= 3.5)"
 
@@ -70,17 +69,8 @@ def test_it_applies_to_short_outer_conjunctions_only():
 def test_the_fast_potential_equals_the_plain_one_through_the_first_window(conjunction):
     shaping = RobustnessShaping(gamma=0.99, potential="unmet", conjunction=conjunction, rho_scale=0.5)
     env = TauDMDP(Integrator(1, bound=1.0), stlc.loads(SEQUENCE), 0, 1, 0, 1, shaping=shaping)
-    potential = next(o for o in gc.get_objects() if isinstance(o, UnmetPotential) and o.engine is env.engine)
-    assert potential.first is not None
-    rng, values = np.random.default_rng(3), set()
-    for episode in range(4):
-        env.reset(seed=episode)
-        done = False
-        while not done:
-            _, _, term, trunc, _ = env.step(rng.uniform(-0.2, 0.9, 1))
-            np.testing.assert_array_equal(potential.potential(), potential.potential_plain())
-            values.update(np.unique(potential.leaves_plain()).round(3).tolist())
-            done = term or trunc
+    assert env._potential.first is not None
+    values = rollouts_equal_the_plain_potential(env, 4, -0.2, 0.9, seed=3)
     assert -1.0 in values and 0.0 in values and any(-1 < v < 0 for v in values)
 
 

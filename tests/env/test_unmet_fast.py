@@ -7,7 +7,6 @@ of unrolled specs whose sub-formulae get met and unmet.
 """
 from __future__ import annotations
 
-import gc
 import sys
 from pathlib import Path
 
@@ -18,7 +17,7 @@ import stlc
 from stlc.compile.pull import UnmetProgram
 from stlc.compile.states import LinearStates, StateRobustness
 from stlc.compile.tracker import combination
-from stlc.env.shaping import RobustnessShaping, UnmetPotential
+from stlc.env.shaping import RobustnessShaping
 from stlc.env.taud_mdp import TauDMDP
 from tests.env.plants import Integrator
 
@@ -84,6 +83,21 @@ SPECS = [
 ]
 
 
+def rollouts_equal_the_plain_potential(env, episodes: int, low: float, high: float, seed: int = 0) -> set[float]:
+    """Roll ``env`` out with uniform actions, checking at every step that the fast potential
+    equals the node-by-node one; return the leaf values seen (rounded), to show what was covered."""
+    potential, rng, seen = env._potential, np.random.default_rng(seed), set()
+    for episode in range(episodes):
+        env.reset(seed=episode)
+        done = False
+        while not done:
+            _, _, term, trunc, _ = env.step(rng.uniform(low, high, env.action_space.shape))
+            done = term or trunc
+            np.testing.assert_array_equal(potential.potential(), potential.potential_plain())
+            seen.update(np.unique(potential.leaves_plain()).round(3).tolist())
+    return seen
+
+
 def test_the_fast_potential_equals_the_plain_one_on_rollouts():
     partial = False
     for text in SPECS:
@@ -91,17 +105,7 @@ def test_the_fast_potential_equals_the_plain_one_on_rollouts():
             shaping = RobustnessShaping(gamma=0.99, potential="unmet", conjunction=conjunction,
                                         rho_scale=rho_scale)
             env = TauDMDP(Integrator(2, bound=0.5), stlc.loads(text), 0, 1, 0, 1, shaping=shaping)
-            potential = next(o for o in gc.get_objects() if isinstance(o, UnmetPotential)
-                             and o.engine is env.engine)
-            rng, seen = np.random.default_rng(0), set()
-            for episode in range(3):
-                env.reset(seed=episode)
-                done = False
-                while not done:
-                    _, _, term, trunc, _ = env.step(rng.uniform(-0.5, 0.5, 2))
-                    done = term or trunc
-                    np.testing.assert_array_equal(potential.potential(), potential.potential_plain())
-                    seen.update(np.unique(potential.leaves_plain()).round(3).tolist())
+            seen = rollouts_equal_the_plain_potential(env, 3, -0.5, 0.5)
             assert 0.0 in seen and min(seen) < 0, text          # met and unmet inputs both occur
             partial = partial or any(-1 < v < 0 for v in seen)
     assert partial                                              # and pulls short of saturation
