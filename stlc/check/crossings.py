@@ -36,6 +36,17 @@ def crossings(predicate: Comparison) -> tuple[int, list[float]] | None:
     return (index, roots) if roots else None
 
 
+def spec_constants(spec: Any) -> dict[int, set[float]]:
+    """Signal index → the values at which a predicate on that signal alone changes truth
+    (``2*x + 1 <= 9`` gives x: 4, ``abs(x - 3) <= 1`` x: 2 and 4; :mod:`stlc.check.crossings`)."""
+    out: dict[int, set[float]] = {}
+    for node in iter_nodes(spec.checked.formula):
+        found = crossings(node) if isinstance(node, Comparison) else None
+        if found is not None:
+            out.setdefault(found[0], set()).update(found[1])
+    return out
+
+
 def _kinks(node: Any) -> list[float]:
     """The signal values where an abs inside ``node`` bends (inner ones first)."""
     if isinstance(node, Abs):

@@ -128,7 +128,7 @@ class StateDag:
         self._fixed = np.array([v for kind, v in leaves if kind == "const"])
         self._n = (len(lin), len(general))
         self._views_of: np.ndarray | None = None
-        self._views: tuple[np.ndarray, np.ndarray, np.ndarray] = ()  # type: ignore[assignment]
+        self._views: tuple[np.ndarray, ...] = ()
 
     def write_constants(self, V: np.ndarray) -> None:
         """The constant leaves (±inf, from true/false) into their columns of ``V``, once per buffer."""

@@ -27,6 +27,7 @@ from typing import Any
 
 import numpy as np
 
+from stlc.check.crossings import spec_constants
 from stlc.errors import UsageError
 
 CHOICES = ("auto", "plant", "none")
@@ -96,21 +97,6 @@ def derive_obs_scale(box: Any, spec: Any) -> tuple[list[float], list[float], lis
             scale.append(1.0)
             origin.append("nothing (unbounded, in no predicate)")
     return shift, scale, origin
-
-
-def spec_constants(spec: Any) -> dict[int, set[float]]:
-    """Signal index → the values at which a predicate on that signal alone changes truth
-    (``2*x + 1 <= 9`` gives x: 4, ``abs(x - 3) <= 1`` x: 2 and 4; :mod:`stlc.check.crossings`)."""
-    from stlc.check.crossings import crossings
-    from stlc.syntax.ast import Comparison
-    from stlc.syntax.walk import iter_nodes
-
-    out: dict[int, set[float]] = {}
-    for node in iter_nodes(spec.checked.formula):
-        found = crossings(node) if isinstance(node, Comparison) else None
-        if found is not None:
-            out.setdefault(found[0], set()).update(found[1])
-    return out
 
 
 def describe_obs_scale(obs_scale: tuple[Any, Any] | None, origin: str, signals: Sequence[str]) -> str:

@@ -51,7 +51,7 @@ def signal_ranges(plant: Any, spec: Any, reset_options: Mapping[str, Any] | None
 def thresholds(spec: Any) -> list[tuple[int, float]]:
     """(signal index, value) where a predicate on one signal changes truth (``abs(px - 14) <= 0.25``:
     13.75 and 14.25): the places where the spec's verdict turns, which a box for it must contain."""
-    from stlc.training.obs_scaling import spec_constants
+    from stlc.check.crossings import spec_constants
 
     return [(index, value) for index, values in sorted(spec_constants(spec).items()) for value in sorted(values)]
 
