@@ -8,7 +8,8 @@ buffer that keeps every step, the reward shaped toward what the window lacks wit
 algorithm.
 
 Loadable from TOML (``[train]`` table or top level) and overridable from the
-command line; the resolved config is saved with every run as ``config.toml``.
+command line; the resolved config is saved with every run as ``config.toml``.  Each field's
+paper value and the measurement behind its default: docs/config.md.
 """
 from __future__ import annotations
 
@@ -30,227 +31,150 @@ else:  # Python 3.10: the same parser as the tomli backport (a declared dependen
 
 @dataclass(frozen=True)
 class TrainConfig:
-    """SAC on the τd-MDP (paper, Algorithm 2 and Sec. V)."""
+    """SAC on the τd-MDP (paper, Algorithm 2 and Sec. V), in six groups: the paper's SAC, the task,
+    stlc's method, the run, its execution, and experimental switches (off).  One or two lines per
+    field here; the paper's values and the evidence for each default: docs/config.md#<field>."""
 
-    steps: int = 300_000
-    """Environment steps to train for (paper: 6e5; 3e5 is the length of the defaults' confirmation
-    runs, by whose end every seed was ≥ 0.95 on the paper's task)."""
+    # ── The paper's SAC (Algorithm 2, Sec. V) ──────────────────────────────────────────────────
     hidden: int = 256
-    """Units in each of the two hidden layers of actor and critics."""
+    """Units in each of the two hidden layers of actor and critics (paper: 256)."""
     buffer_size: int = 300_000
     """Replay buffer capacity (paper: 1e5; stlc: 3e5, so a 300k-step run forgets nothing)."""
     batch_size: int = 64
     """Mini-batch size I (paper: 64)."""
     lr: float = 3e-4
-    """Adam learning rate for actor, critics and temperature."""
+    """Adam learning rate of actor, critics and temperature (paper: 3e-4)."""
     tau_soft: float = 0.01
-    """Soft target update rate ξ."""
+    """Soft target update rate ξ (paper: 0.01)."""
     gamma: float = 0.99
-    """Discount factor γ."""
+    """Discount factor γ (paper: 0.99)."""
     target_entropy: float | None = None
-    """Entropy target H_0; None means −dim(U) (paper: −2 for the robot)."""
+    """Entropy target H_0; None: −dim(U) (paper: −2 for the robot)."""
     alpha_init: float = 1.0
-    """Initial entropy temperature α_0."""
-    alpha_min: float = 0.0
-    """Floor on the entropy temperature: log α is clamped to ≥ log alpha_min after each step, so
-    exploration cannot collapse before the first success (a fixed lower bound, as the α floors of
-    Haarnoja et al.'s tuned-α follow-ups and DrQ-v2-style schedules); 0: no floor (the paper)."""
+    """Initial entropy temperature α_0 (paper: 1)."""
     beta: float = 100.0
-    """STL reward parameter β."""
-    spec_margin: float = 0.02
-    """Robustness margin m the agent learns to keep: its flags and reward R_z come from the spec
-    tightened by m (every predicate must hold with room m, ``stlc.check.tighten``), in training,
-    evaluation and the exported controller alike, while success and ρ are judged on the spec as
-    written (the indicator reward pays nothing for room to spare, so policies trained on the bare
-    spec sit at ρ ≈ 0, where a small drift breaks a window).  In units of each predicate's span
-    (``spec_units``): 0.02 is 2 % of it, 0.1 m on the paper's 5 m arena; in the spec's own units
-    where ``spec_units = "none"``.  0: the spec itself (the paper)."""
-    spec_units: Any = "auto"
-    """The units of ``spec_margin`` and ``shaping_rho_scale``.  ``auto`` (stlc): the span of each
-    predicate's robustness over the signals' ranges (a finite observation box, else the initial
-    states and the spec's thresholds: ``stlc.training.spec_units``), so one default means the same
-    in metres, radians or volts; resolved at the start of a run into ``[[low, high], …]`` per
-    signal, which config.toml keeps.  ``none``: the spec's own units (the paper).  A list: those
-    ranges."""
-    spec_time_margin: int = 0
-    """Slack in time, in steps, the agent learns to keep (fragment specs): each sub-formula
-    F[ts,te] ϕ of its spec becomes F[ts+k,te] ϕ, G[ts,te] ϕ becomes G[max(ts−k, 0),te] ϕ
-    (``stlc.check.tighten``), so an event may come up to k steps late and the spec as written still
-    holds — a robot that loops between regions just inside the window's period fails once its loop
-    slows.  Like ``spec_margin``: agent's flags and reward only; 0: the spec itself (the paper)."""
-    spec_margin_mode: str = "bonus"
-    """How the agent learns the margins.  ``replace``: the tightened spec instead of the spec (a
-    window that holds the spec without the room earns nothing).  ``bonus``: both — the flags of the
-    spec and of its tightening in ẑ (the fragment spec outer(φ ∧ φ')), and the reward the mean of
-    their two R_z: a window that holds the spec earns half, one that also keeps the room all of it.
-    Learned policies skim the spec's edge (measured near misses of 0.00006–0.05 m); ``replace`` with
-    m = 0.2 slowed the first success badly, ``bonus`` (stlc's default) pays for room without
-    withholding the reward of the spec itself.  Inert while both margins are 0."""
-    reward_shaping: str = "auto"
-    """``none``: the STL reward R_z alone (the paper).  ``robustness``: potential-based shaping
-    (Ng, Harada & Russell 1999) r + γΦ(z') − Φ(z), Φ = shaping_scale·clip(ρ(x^τ, φ)/shaping_rho_scale,
-    −1, 1) on the τ-window (``stlc.env.shaping``).  ``unmet``: the same shaping with Φ = shaping_scale
-    × the distance (clip(ρ/shaping_rho_scale, −1, 0)) of the newest state to each sub-formula the
-    window still lacks, combined as φ combines them — a function of the state and flags only, the
-    plant critic's input.  ``auto`` (stlc's default): ``unmet`` where stlc builds the τd-MDP (an env
-    id or a plant, and a spec), ``none`` for a ready-made env, which has no spec to shape with.
-    Where the first window decides most of the episode (Te < τ − 1, φ a conjunction: a timed
-    sequence under ``F[0,0]``), ``unmet`` reads that window's latches and pays for each
-    sub-formula met (``stlc.env.first_window``).
-    Training envs only: evaluation, success rates and the reported returns stay the spec's own."""
-    shaping_scale: float = 1.0
-    """Size of the shaping potential Φ (``reward_shaping = "robustness"``, ``"unmet"``, ``"auto"``)
-    per sub-formula: with the default bonus the paper's spec has four, so Φ ∈ [−4, 0]."""
-    shaping_rho_scale: float = 0.4
-    """Robustness that saturates Φ, in the units of ``spec_margin`` (``spec_units``): 0.4 of a
-    predicate's span, 2 m on the paper's 5 m arena, where the robot starts up to ~3.75 m from
-    region 1 (a sub-formula's pull is at its floor until the state is within 2 m; measured)."""
-    shaping_and: str = "sum"
-    """How the ``unmet`` potential combines the sub-formulae under ∧: ``min`` (as robustness does)
-    or ``sum`` (the default).  With ``min`` and two regions both missing, Φ = −(the larger
-    distance): its maximum is the point between them, where a measured seed stopped (a saddle the
-    shaping builds); with ``sum`` each missing sub-formula pulls on its own.  ∨ is always max."""
-    learning_starts: int = 10_000
-    """Random-action steps before updates begin (paper text: 0; authors' code and stlc: 10,000)."""
-    update_order: str = "sequential"
-    """``joint``: critic, actor and α losses at the same parameters, one Adam step (Algorithm 2's
-    single update line; stlc's fast path).  ``sequential``: critic step, then the actor against
-    the just-updated critic, then α from a fresh action sample (the authors' ``sac.py``, SB3; stlc's
-    default, which ``policy_delay`` needs)."""
-    alpha_loss: str = "log_alpha"
-    """``alpha``: J_α = α·(−log π − H_0) (the paper, CleanRL); ``log_alpha``: J = log α·(−log π − H_0)
-    (the authors' code, SB3, stlc): the same fixed point, a gradient smaller by the factor α."""
-    learner: str = "fast"
-    """``fast``: the batched SAC with hand-written gradients (``stlc.sac.agent.SACAgent``);
-    ``plain``: the autograd reference (``stlc.sac.plain.PlainSAC``), slower, easiest to change.
-    Both run the same update (tested equal) and write interchangeable checkpoints."""
-    updates_per_step: int = 2
-    """Gradient updates per environment step (paper: 1; stlc: 2, with ``policy_delay = 2``)."""
-    policy_delay: int = 2
-    """The actor, α and the averaged actor step on every ``policy_delay``-th update only; the
-    critics and their targets on every update (TD3's delayed policy update, Fujimoto et al. 2018;
-    REDQ and DroQ update the critics G times per actor update).  With ``updates_per_step = 2``,
-    2 gives two critic steps and one actor step per env step: most of the early learning of two
-    updates at about 1.5 updates' cost.  Every group's Adam counts the updates (one step count,
-    as one Adam over all parameters).  Needs ``update_order = "sequential"``; 1: every update (the
-    paper); stlc: 2."""
-    critic_privileged: bool = False
-    """Asymmetric actor-critic (Pinto et al. 2018): the critics also read the simulator's privileged
-    vector (plant state, its window's flags, the true delays; ``stlc.env.privileged``) of s and s',
-    the actor keeps ẑ.  Built on ``learner = "plain"`` only (the fast path refuses it)."""
-    critic_layernorm: bool = False
-    """LayerNorm after each hidden layer of the critics (Ball et al. 2023; DroQ, Hiraoka et al.
-    2022): bounded critic features that tolerate ``updates_per_step`` > 1.  Plain learner only."""
-    actor_average: float = 0.0001
-    """Polyak averaging of the actor for the *deterministic* policy (evaluation, ``best``, the
-    exported controller): θ̄_π ← (1 − r)·θ̄_π + r·θ_π after every update, r = this rate; exploration
-    keeps the live actor.  Evaluated success of the live actor dips for single evaluations (1.00 →
-    0.03 → 0.99) while the policy before and after is good; the average rides over such dips
-    (Polyak & Juditsky 1992; SWA, Izmailov et al. 2018).  0: the live actor (the paper); stlc: 1e-4,
-    an average over ≈ 10k updates (5e-4 followed a bad spell of a few thousand updates almost whole)."""
-    noise_beta: float = 1.0
-    """Colour of the exploration noise: the training envs get tanh(μ + σ·ε_t) with ε_t a Gaussian
-    sequence per episode whose power spectrum is ∝ 1/f^β (``stlc.training.colored_noise``; each step
-    still N(0, 1)).  0: white, a fresh draw every step (SAC, the paper); 1: pink, which moves a broad
-    policy in long excursions instead of jitter (Eberhard et al., ICLR 2023; stlc's default: with it
-    the screen's seeds first reach 0.8 success at 40k–70k, examples/beyond_paper, pink.toml); 2: red.
-    The SAC update and the evaluations are unchanged."""
-    critic_input: str = "auto"
-    """What the critics read beside the action.  ``observation``: the agent's state ẑ (the paper).
-    ``plant``: BPQL's β-critic (Kim et al., NeurIPS 2023) — the plant's own state and its window's
-    flags at the step the actuator *applies* the action (x_{k+D}, f̂_{k+D}, D = d_sc + d_ca), so the
-    critic learns on the small, Markov τ-MDP state instead of the augmented one; the actor keeps ẑ and
-    is trained against Q(x_{k+D}, f̂_{k+D}, ·), known in simulation only.  Under delays that change
-    (``delay_model`` episode/step) the critic credits, at each plant step, the decision whose action
-    the actuator applied (newest-packet rule).  Needs fixed-length episodes (the τd-MDP's: all lanes
-    end together); rows are relabelled by :mod:`stlc.training.applied_state`.  ``auto``: ``plant``
-    where stlc builds the τd-MDP (a plant and a spec: the envs report the plant's state), else
-    ``observation`` (a ready-made env); the run's config.toml keeps the resolved choice (stlc's default)."""
-    n_step: int = 4
-    """n-step returns (Sutton 1988; Rainbow, Hessel et al. 2018): each replayed target is
-    R = Σ_{i<k} γ^i r_{t+i} + γ^k(1 − d)(min Q⁻ − α log π')(s_{t+k}), k = n or fewer where the
-    episode ends (a truncation still bootstraps); 1 is the paper's one-step target; stlc: 4 (with
-    the plant critic, the reward and the shaping's pull reach the critic 4 steps sooner:
-    examples/beyond_paper, rescue.toml)."""
-    eval_every: int = 10_000
-    """Evaluate the deterministic policy every this many steps (paper: 10,000)."""
-    eval_episodes: int = 100
-    """Fixed initial states per evaluation (paper: 100)."""
-    eval_seed: int = 12345
-    """Seed of the fixed evaluation initial states (same at every evaluation)."""
-    checkpoint_every: int = 50_000
-    """Checkpoint at the first episode boundary past each multiple of this (also at the end, on Ctrl-C)."""
-    keep_checkpoints: int = 3
-    """Newest checkpoints kept (``best`` is kept besides them)."""
+    """β of the STL reward R_z, the sharpness of its soft min/max (paper: 100)."""
+    preprocess: bool = True
+    """The preprocessed state ẑ (flags of Definition 2) instead of the raw window z."""
+    past_actions: bool = True
+    """Past actions a^d in the state (the τd-MDP); False: the τ-MDP ablation."""
+
+    # ── The task and its delays ────────────────────────────────────────────────────────────────
     d_sc: int = 3
-    """True sensor-to-controller delay (unknown to the agent)."""
+    """True sensor-to-controller delay, in steps (unknown to the agent)."""
     d_ca: int = 4
-    """True controller-to-actuator delay (unknown to the agent)."""
+    """True controller-to-actuator delay, in steps (unknown to the agent)."""
     d_sc_max: int = 5
     """Known bound on d_sc."""
     d_ca_max: int = 5
     """Known bound on d_ca."""
     delay_model: str = "fixed"
-    """``fixed``: the delays are d_sc and d_ca (the paper).  ``episode``: drawn uniformly from
-    [0, d_sc_max] and [0, d_ca_max] at each reset.  ``step``: redrawn at every decision from those
-    ranges, packets that arrive out of order handled by the newest-packet rule (stlc.env.delays)."""
+    """``fixed``: d_sc and d_ca (the paper); ``episode``: drawn from [0, bound] at each reset;
+    ``step``: redrawn every decision, the newest packet wins (``stlc.env.delays``)."""
+    env_options: Mapping[str, Any] = dataclasses.field(default_factory=dict)
+    """Keyword arguments of the plant (``gym.make(env, **env_options)``), over the plant's own
+    ``stlc_env_options`` for the preset; config.toml keeps what the plant got."""
+    reset_options: Mapping[str, Any] = dataclasses.field(default_factory=dict)
+    """Options of every reset (``env.reset(options=…)``), i.e. the task's initial states, e.g.
+    ``{x_init = 0.3, y_init = 0.5}`` for Pendulum-v1, ``{state = [x, y, θ]}`` for the robot."""
+    obs_scale: str = "auto"
+    """What the agent sees, (x − shift)/scale: ``auto`` (the plant's declared scaling, else its finite
+    bounds onto [−1, 1], else the spec's constants), ``plant``, ``none``, or ``"SHIFT;SCALE"``."""
+
+    # ── stlc's method: the defaults' additions, each adopted on a measurement ──────────────────
+    learning_starts: int = 10_000
+    """Random-action steps before updates begin (paper text: 0; the authors' code and stlc: 10,000)."""
+    update_order: str = "sequential"
+    """``joint``: one Adam step on all losses (Algorithm 2's line); ``sequential``: critic, then actor,
+    then α (the authors' code, SB3; stlc, which ``policy_delay`` needs)."""
+    alpha_loss: str = "log_alpha"
+    """``alpha``: J = α·(−log π − H_0) (the paper); ``log_alpha``: J = log α·(…) (the authors' code, SB3,
+    stlc): the same fixed point."""
+    updates_per_step: int = 2
+    """Gradient updates per environment step (paper: 1; stlc: 2, with ``policy_delay = 2``)."""
+    policy_delay: int = 2
+    """Actor and α step on every ``policy_delay``-th update only, the critics on every one (TD3's
+    delayed update; paper: 1; stlc: 2)."""
+    critic_input: str = "auto"
+    """``observation``: the critics read ẑ (the paper); ``plant``: the plant's state and flags where the
+    action applies (BPQL's β-critic); ``auto`` (stlc): ``plant`` where stlc builds the τd-MDP."""
+    n_step: int = 4
+    """n-step returns, truncated at episode ends (paper: 1; stlc: 4)."""
+    actor_average: float = 0.0001
+    """Polyak rate of the averaged actor that evaluation and export use, exploration keeps the live one
+    (paper: 0, the live actor; stlc: 1e-4, ≈ 10k updates)."""
+    noise_beta: float = 1.0
+    """Colour of the exploration noise, power ∝ 1/f^β per episode: 0 white (the paper), 1 pink (stlc),
+    2 red (``stlc.training.exploration``)."""
+    spec_margin: float = 0.02
+    """Robustness margin the agent's flags and reward are tightened by, in ``spec_units`` (0: the spec
+    itself, the paper); success and ρ are always judged on the spec as written."""
+    spec_units: Any = "auto"
+    """Units of the margins and the shaping: ``auto`` (each predicate's span over the signals' ranges,
+    resolved into ``[[low, high], …]`` at the start), ``none`` (the spec's own, the paper), or a list."""
+    spec_margin_mode: str = "bonus"
+    """``replace``: learn the tightened spec only; ``bonus`` (stlc): the reward is the mean of the spec's
+    R_z and its tightening's, a window that keeps the spec earns half."""
+    reward_shaping: str = "auto"
+    """Potential-based shaping of the training reward: ``none`` (the paper), ``robustness``
+    (experimental: lost), ``unmet`` (the pull toward what the window lacks), ``auto`` (stlc: unmet)."""
+    shaping_scale: float = 1.0
+    """Size of the shaping potential per sub-formula."""
+    shaping_rho_scale: float = 0.4
+    """Robustness at which a sub-formula's pull saturates, in ``spec_units`` (0.4 of its span)."""
+    shaping_and: str = "sum"
+    """How the ``unmet`` potential combines sub-formulae under ∧: ``sum`` (stlc) or ``min``
+    (experimental: lost); ∨ is always max."""
     horizon_end: str = "auto"
-    """What the step that reaches the spec's horizon T is.  ``terminal``: the spec is decided there
-    and nothing after it is rewarded, so the last transition is not bootstrapped.  ``truncate``
-    (the paper, the authors' code): a time limit, bootstrapped as if the task went on.  ``auto``
-    (stlc): ``terminal`` where T ≤ 1/(1 − γ) (100 steps at γ = 0.99: the end lies within the
-    discount horizon, so it shapes every state's value, and a truncation bootstraps a tenth of the
-    buffer from states no row starts from: on a double integrator, T = 15, the critic diverged),
-    ``truncate`` beyond (the paper's discounted view, confirmed on its T = 999 task, where a
-    termination without the time in the state raised the critic loss 70× and delayed learning;
-    docs/DESIGN.md, "The spec's horizon")."""
+    """The step at the spec's horizon T: ``terminal`` (not bootstrapped), ``truncate`` (the paper), or
+    ``auto`` (stlc: ``terminal`` where T ≤ 1/(1 − γ), else ``truncate``)."""
     plant_termination: str = "failure"
-    """What a plant's own ``terminated`` is (gymnasium's InvertedPendulum, Hopper, …: the pole
-    fell).  ``failure`` (stlc): the spec failed for good — the last reward adds what an unmet
-    window earns forever, γ/(1 − γ)·R_z(unmet) (−99 for a G-type spec at γ = 0.99, ≈ 0 for an
-    F-type one), so falling is no escape from G's negative rewards (``stlc.env.taud_mdp.
-    failure_value``; measured: MuJoCo InvertedPendulum).  ``end`` (the paper, whose plant never
-    terminates): the episode just ends."""
+    """A plant's own ``terminated``: ``failure`` (stlc: the last reward adds γ/(1 − γ)·R_z(unmet)), or
+    ``end`` (the paper, whose plant never terminates)."""
     time_left: bool = False
-    """Append the fraction of the episode left, (T − k)/T, to the agent's state (and the plant
-    critic's), which makes a terminal horizon Markov (Pardo et al. 2018).  Off by default: on a
-    double integrator (T = 15, 2 + 2 steps of delay) the terminal horizon alone learned sooner on
-    both seeds paired (success at 30k 0.96 and 0.56 against 0.61 and 0.12 with the time left;
-    docs/DESIGN.md, "The spec's horizon")."""
-    preprocess: bool = True
-    """Use the preprocessed state ẑ (flags) instead of the raw window z."""
-    past_actions: bool = True
-    """Include past actions a^d (τd-MDP); False gives the τ-MDP ablation."""
+    """Append (T − k)/T to the agent's and plant critic's state (Pardo et al. 2018); off: it learned
+    later on the one task measured."""
+
+    # ── Run and evaluation ─────────────────────────────────────────────────────────────────────
+    steps: int = 300_000
+    """Environment steps to train for (paper: 6e5)."""
+    eval_every: int = 10_000
+    """Evaluate the deterministic policy every this many steps (paper: 10,000)."""
+    eval_episodes: int = 100
+    """Fixed initial states per evaluation (paper: 100)."""
+    eval_seed: int = 12345
+    """Seed of the evaluation's initial states (the same at every evaluation)."""
+    checkpoint_every: int = 50_000
+    """Checkpoint at the first episode boundary past each multiple of this (also at the end, on Ctrl-C)."""
+    keep_checkpoints: int = 3
+    """Newest checkpoints kept (``best`` is kept besides them)."""
+    tensorboard: bool = False
+    """Also log each evaluation to DIR/tensorboard (the ``stlc[tensorboard]`` extra)."""
+    preset: str = ""
+    """The preset these values started from (``paper``, ``authors``; empty: stlc's defaults)."""
+
+    # ── Execution: where and how fast; what is learned stays the same ──────────────────────────
     device: str = "cpu"
     """Torch device: cpu or cuda."""
     threads: int = 0
-    """torch.set_num_threads; 0 picks the faster of 1 and all cores by timing a few updates at the
-    start of the run (the choice is recorded in run.json)."""
+    """torch.set_num_threads; 0: the faster of 1 and all cores, timed at the start (run.json keeps it)."""
     flush_denormal: bool = True
-    """Flush subnormal floats to zero while the run trains (``torch.set_flush_denormal`` in the
-    training thread, inherited by the torch worker threads started during the run).  The Adam
-    moments of dead ReLU units decay through the subnormal range, where x86 arithmetic is up to
-    ~100× slower; measurements in :mod:`stlc.training.denormals`.  Values below 1.2e-38 become 0:
-    results are not bit-identical to gradual underflow, the algorithm is the same.  An execution
-    setting, like ``threads``: it may change on resume.  False: IEEE gradual underflow."""
-    tensorboard: bool = False
-    """Also log each evaluation to DIR/tensorboard (needs the `stlc[tensorboard]` extra)."""
-    env_options: Mapping[str, Any] = dataclasses.field(default_factory=dict)
-    """Keyword arguments of the plant (``gym.make(env, **env_options)``; a batched plant takes the
-    same), laid over the plant's own options for the preset (``stlc_env_options``: the robot wraps its
-    heading except under ``paper``); config.toml keeps what the plant got."""
-    obs_scale: str = "auto"
-    """What the agent sees of the state, (x − shift)/scale: ``auto`` (the plant's declared scaling,
-    else its finite observation bounds mapped onto [−1, 1], else the spec's constants),
-    ``plant`` (the declared one, else none), ``none``, or ``"SHIFT;SCALE"`` given, each a number or
-    one per signal (``"2.5,2.5,0;1"``); see ``stlc.training.obs_scaling``."""
-    reset_options: Mapping[str, Any] = dataclasses.field(default_factory=dict)
-    """Options of every reset of the plant, training and evaluation alike (``env.reset(options=…)``),
-    which set the task's initial states: e.g. ``{x_init = 0.3, y_init = 0.5}`` starts Pendulum-v1
-    within ±0.3 rad of upright at |θ̇| ≤ 0.5 (its default: anywhere, |θ̇| ≤ 1); the robot takes
-    ``{state = [x, y, θ]}``."""
-    preset: str = ""
-    """The preset these values started from (``paper``, ``authors``; empty: stlc's defaults)."""
+    """Flush subnormal floats to zero while training (x86 is up to ~100× slower on them); may change
+    on resume."""
+    learner: str = "fast"
+    """``fast``: the batched SAC with hand-written gradients; ``plain``: the autograd reference
+    (slower, easiest to change); the same update, tested equal."""
+
+    # ── Experimental: never screened or lost; off, kept so committed results reload ────────────
+    alpha_min: float = 0.0
+    """Floor on α (log α clamped after each step); lost in the screen (0 of 3 seeds)."""
+    critic_privileged: bool = False
+    """Asymmetric critics reading the simulator's privileged vector (Pinto et al. 2018); never
+    screened, plain learner only."""
+    critic_layernorm: bool = False
+    """LayerNorm after the critics' hidden layers (DroQ); never screened, plain learner only."""
+    spec_time_margin: int = 0
+    """Slack in time, in steps, of the agent's spec (F[ts+k,te], G[ts−k,te]); lost (it delayed learning)."""
 
     def delays(self) -> dict[str, Any]:
         """The τd-MDP's delay arguments for this config (see :attr:`delay_model`)."""

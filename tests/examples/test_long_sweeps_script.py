@@ -103,7 +103,7 @@ def test_start_with_names_starts_and_freezes_only_those(tmp_path: Path) -> None:
     out = subprocess.run(["bash", str(SCRIPT), "start", "combos"], capture_output=True, text=True,
                          env=env, timeout=120)
     assert out.returncode == 0, out.stderr
-    assert "beyond_paper/combos.toml: from" in out.stdout and "screen.toml" not in out.stdout
+    assert "beyond_paper/archive/combos.toml: from" in out.stdout and "screen.toml" not in out.stdout
     assert sorted(p.name for p in sweeps.iterdir() if not p.name.startswith(".")) == [
         "code", "combos", "logs"]                  # no other sweep folder made or frozen
     assert (sweeps / "combos" / ".code").read_text().strip()

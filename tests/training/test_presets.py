@@ -90,12 +90,14 @@ def test_a_saved_preset_run_without_a_newer_field_reads_it_as_the_paper_s_too(tm
 
 
 def _trials(sweep: str) -> list:
-    """The trials of a sweep file of examples/beyond_paper."""
+    """The trials of a sweep file of examples/beyond_paper (today's, or an archived one)."""
     from pathlib import Path
 
     from stlc.sweep import sweep_file
 
-    return sweep_file.load(Path(__file__).resolve().parents[2] / "examples" / "beyond_paper" / sweep).trials
+    folder = Path(__file__).resolve().parents[2] / "examples" / "beyond_paper"
+    path = folder / sweep if (folder / sweep).is_file() else folder / "archive" / sweep
+    return sweep_file.load(path).trials
 
 
 def _changed(config: TrainConfig, reference: TrainConfig) -> set[str]:
