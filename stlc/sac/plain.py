@@ -19,7 +19,8 @@ to try new ideas first. ``update_order`` and ``alpha_loss`` select between:
   with torch defaults (betas 0.9/0.999, eps 1e-8), lr 3e-4 each, no gradient clipping,
   no weight decay; log-std clamped to [−20, 2] before sampling; 2×256 ReLU networks.
   Their log π uses log(1 − tanh²u + 1e-6); stlc uses the exact, stable
-  2(log 2 − u − softplus(−2u)) in both learners.
+  2(log 2 − |u| − log1p(e^{−2|u|})) in both learners (softplus's linear branch past 20 would give
+  autograd a derivative ~e⁻²⁰ off the fast path's exact 2·tanh u).
 * ``alpha_loss``: ``alpha`` J_α = α·mean(−log π − H_0) (gradient on log α, the paper and
   CleanRL); ``log_alpha`` J_α = log α·mean(−log π − H_0) (the authors, SB3).
 
@@ -77,7 +78,8 @@ def sample(actor: nn.Module, obs: Tensor, eps: Tensor) -> tuple[Tensor, Tensor]:
     mu, raw = actor(obs).chunk(2, dim=-1)
     log_std = raw.clamp(LOG_STD_MIN, LOG_STD_MAX)
     u = mu + log_std.exp() * eps
-    log_det = 2.0 * (LOG_2 - u - F.softplus(-2.0 * u))  # log(1 − tanh²u), stable
+    au = u.abs()
+    log_det = 2.0 * (LOG_2 - au - torch.log1p(torch.exp(-2.0 * au)))  # log(1 − tanh²u), stable, exact
     return torch.tanh(u), (-0.5 * eps**2 - HALF_LOG_2PI - log_std - log_det).sum(-1)
 
 

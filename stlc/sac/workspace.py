@@ -47,11 +47,14 @@ class SquashedSample:
         torch.exp(self.log_std, out=self.std)
         torch.addcmul(self.mu, self.std, self.eps, out=self.u)
         torch.tanh(self.u, out=self.a)
-        # log π = Σ_A −ε²/2 − log(2π)/2 − log σ − log(1 − tanh²u), with the stable
-        # log(1 − tanh²u) = 2(log 2 − u − softplus(−2u)); softplus(−2u) = −2·softplus(u; β=−2)
-        torch._C._nn.softplus(self.u, -2.0, 20.0, out=self.tmp2)  # type: ignore[call-arg]  # the stub lacks out=
+        # log π = Σ_A −ε²/2 − log(2π)/2 − log σ − log(1 − tanh²u), with the stable and exact
+        # log(1 − tanh²u) = 2(log 2 − |u| − log1p(e^{−2|u|})): no branch (softplus turns linear
+        # past 20, which autograd's reference then differentiates ~e⁻²⁰ off 2·tanh u)
+        torch.abs(self.u, out=self.tmp2)
         torch.addcmul(self.logp_const, self.eps, self.eps, value=-0.5, out=self.tmp)
-        self.tmp.sub_(self.log_std).add_(self.u, alpha=2.0).add_(self.tmp2, alpha=-4.0)
+        self.tmp.sub_(self.log_std).add_(self.tmp2, alpha=2.0)
+        self.tmp2.mul_(-2.0).exp_().log1p_()
+        self.tmp.add_(self.tmp2, alpha=2.0)
         torch.sum(self.tmp, dim=1, out=self.logp)
 
 

@@ -9,7 +9,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 import torch
-from hypothesis import given, settings, strategies as st
+from hypothesis import example, given, settings, strategies as st
 
 from stlc.config import TrainConfig
 from stlc.sac.agent import STATS, SACAgent
@@ -72,17 +72,22 @@ def run_both(D: int, A: int, B: int, H: int, S: int, low: np.ndarray, high: np.n
 @given(D=st.integers(1, 4), A=st.integers(1, 3), B=st.integers(1, 9), H=st.integers(2, 8),
        S=st.sampled_from([1, 3]), order=st.sampled_from(ORDERS), alpha_loss=st.sampled_from(ALPHA_LOSSES),
        seed=st.integers(0, 1000), unit=st.booleans(), given_noise=st.booleans(), data=st.data())
+# a pre-tanh action beyond 10 (CI, 2026-12-24): the softplus form failed it
+@example(D=4, A=1, B=6, H=3, S=1, order="joint", alpha_loss="alpha", seed=131, unit=True, given_noise=True,
+         data=None)
 def test_fast_equals_plain_float64(D: int, A: int, B: int, H: int, S: int, order: str, alpha_loss: str,
-                                   seed: int, unit: bool, given_noise: bool, data: st.DataObject) -> None:
+                                   seed: int, unit: bool, given_noise: bool, data: st.DataObject | None) -> None:
     if unit:
         low, high = -np.ones(A), np.ones(A)
     else:
+        assert data is not None
         low = np.array(data.draw(st.lists(st.floats(-3, 2), min_size=A, max_size=A)))
         high = low + np.array(data.draw(st.lists(st.floats(0.1, 4), min_size=A, max_size=A)))
+    target_entropy = None if data is None else data.draw(st.sampled_from([None, 0.5]))
     cfg = paper_config(hidden=H, lr=1e-2, gamma=0.9, tau_soft=0.1, update_order=order,
-                      alpha_loss=alpha_loss, target_entropy=data.draw(st.sampled_from([None, 0.5])))
-    # not tighter: where |u| > 10 softplus takes its linear branch, and autograd's derivative
-    # of that differs from the fast path's exact ∂log π/∂u = 2·tanh u by ~e⁻²⁰
+                      alpha_loss=alpha_loss, target_entropy=target_entropy)
+    # both learners' log(1 − tanh²u) have exact derivatives (no softplus linear branch past |u| = 10,
+    # whose ~e⁻²⁰ error three Adam steps carried to 1.5e-7 on the example above)
     run_both(D, A, B, H, S, low, high, cfg, torch.float64, updates=3, seed=seed, given_noise=given_noise,
              rtol=1e-7, atol=1e-9)
 
