@@ -125,6 +125,9 @@ class TrainConfig:
     shaping_and: str = "sum"
     """How the ``unmet`` potential combines sub-formulae under ∧: ``sum`` (stlc) or ``min``
     (experimental: lost); ∨ is always max."""
+    shaping_discount: str = "none"
+    """``gamma``: γΦ(z′) − Φ(z), policy-invariant (Ng et al. 1999); ``none`` (stlc): Φ(z′) − Φ(z),
+    which adds a per-step cost (1 − γ)·Φ(z′) of what the window still lacks, so arriving beats waiting."""
     horizon_end: str = "auto"
     """The step at the spec's horizon T: ``terminal`` (not bootstrapped), ``truncate`` (the paper), or
     ``auto`` (stlc: ``terminal`` where T ≤ 1/(1 − γ), else ``truncate``)."""
@@ -200,6 +203,10 @@ class TrainConfig:
         ``unmet`` (also what ``auto`` is there), or None for the bare R_z."""
         return {"none": None, "robustness": "window"}.get(self.reward_shaping, "unmet")
 
+    def shaping_gamma(self) -> float:
+        """The discount of the shaping's potential difference (``shaping_discount``)."""
+        return self.gamma if self.shaping_discount == "gamma" else 1.0
+
     def failure_discount(self) -> float | None:
         """γ where a plant's termination is a lasting failure (``plant_termination``), else None."""
         return self.gamma if self.plant_termination == "failure" else None
@@ -248,7 +255,8 @@ PRESETS: dict[str, dict[str, Any]] = {
               "spec_margin": 0.0, "spec_units": "none", "spec_time_margin": 0, "spec_margin_mode": "replace",
               "learning_starts": 0, "updates_per_step": 1, "policy_delay": 1, "update_order": "joint",
               "alpha_loss": "alpha", "env_options": {}, "obs_scale": "plant", "delay_model": "fixed",
-              "n_step": 1, "alpha_min": 0.0, "reward_shaping": "none", "critic_privileged": False,
+              "n_step": 1, "alpha_min": 0.0, "reward_shaping": "none", "shaping_discount": "gamma",
+              "critic_privileged": False,
               "critic_layernorm": False, "critic_input": "observation", "actor_average": 0.0,
               "noise_beta": 0.0, "horizon_end": "truncate", "time_left": False, "plant_termination": "end",
               "preprocess": True, "past_actions": True},
@@ -274,7 +282,7 @@ both run the same update) and the shaping's sizes (inert while a preset's ``rewa
 ``none``)."""
 _CHOICES = {"update_order": ("joint", "sequential"), "alpha_loss": ("alpha", "log_alpha"),
             "delay_model": ("fixed", "episode", "step"), "reward_shaping": ("none", "robustness", "unmet", "auto"),
-            "shaping_and": ("min", "sum"),
+            "shaping_and": ("min", "sum"), "shaping_discount": ("gamma", "none"),
             "learner": ("fast", "plain"), "critic_input": ("observation", "plant", "auto"),
             "spec_margin_mode": ("replace", "bonus"), "horizon_end": ("truncate", "terminal", "auto"),
             "plant_termination": ("failure", "end")}

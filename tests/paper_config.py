@@ -21,6 +21,7 @@ def paper_config(**changes: Any) -> TrainConfig:
 OTHER_DEFAULTS = dict(
     hidden=64, buffer_size=5000, batch_size=128, lr=1e-3, tau_soft=0.005, gamma=0.9,
     target_entropy=-1.0, alpha_init=0.5, alpha_min=0.01, beta=10.0, reward_shaping="robustness",
+    shaping_discount="none",
     learning_starts=500, update_order="sequential", alpha_loss="log_alpha", updates_per_step=2, policy_delay=2,
     critic_layernorm=True, actor_average=0.001, critic_input="plant", n_step=4,
     delay_model="step", env_options={"wrap_angle": True, "other": 1}, obs_scale="none",

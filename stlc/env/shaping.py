@@ -1,7 +1,11 @@
 """Potential-based reward shaping from the spec's robustness (an option of the τd-MDP).
 
 Ng, Harada & Russell (1999): adding F = γΦ(z') − Φ(z) to every reward leaves the optimal
-policies of an MDP unchanged, whatever the potential Φ.  Two potentials:
+policies of an MDP unchanged, whatever the potential Φ.  Its sum telescopes, though: once a critic
+has learned V − Φ, every action is worth the same until the spec's reward is first seen.  With the
+shaping's own ``gamma`` set to 1 (stlc's default, ``shaping_discount = "none"``) the difference
+Φ(z') − Φ(z) adds (1 − γ)·Φ(z') ≤ 0 besides: a small, lasting cost of what the window lacks, zero
+where it lacks nothing, so the optimum moves only toward the spec.  Two potentials:
 
 ``window`` (``reward_shaping = "robustness"``)
 

@@ -119,7 +119,7 @@ def shaping_of(config: TrainConfig) -> Any:
         return None
     from stlc.env.shaping import RobustnessShaping
 
-    return RobustnessShaping(config.gamma, config.shaping_scale, config.shaping_rho_scale, potential,
+    return RobustnessShaping(config.shaping_gamma(), config.shaping_scale, config.shaping_rho_scale, potential,
                              config.shaping_and)
 
 

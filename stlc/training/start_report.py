@@ -74,7 +74,8 @@ def shaping_line(cfg: Any) -> str:
     what = (f"the window's robustness, size {cfg.shaping_scale}" if cfg.shaping_potential() == "window" else
             f"the newest state's distance to each sub-formula the window lacks (∧ as {cfg.shaping_and}), "
             f"{cfg.shaping_scale} per sub-formula")
-    return (f"training reward shaped (reward_shaping = {named}): r + γΦ(z') − Φ(z), Φ from {what}, "
+    form = "r + γΦ(z') − Φ(z)" if cfg.shaping_discount == "gamma" else "r + Φ(z') − Φ(z) (shaping_discount = none)"
+    return (f"training reward shaped (reward_shaping = {named}): {form}, Φ from {what}, "
             f"saturating at a robustness of {cfg.shaping_rho_scale}"
             + (" (of a predicate's span)" if cfg.signal_ranges() is not None else "")
             + "; evaluation and success use the "

@@ -27,6 +27,7 @@ def test_the_paper_preset_is_the_paper_s_text() -> None:
     assert {k: getattr(paper, k) for k in ALGORITHM} == dict(
         hidden=256, buffer_size=100_000, batch_size=64, lr=3e-4, tau_soft=0.01, gamma=0.99,
         target_entropy=None, alpha_init=1.0, alpha_min=0.0, beta=100.0, reward_shaping="none",
+        shaping_discount="gamma",
         learning_starts=0, update_order="joint", alpha_loss="alpha", updates_per_step=1, policy_delay=1,
         critic_layernorm=False, critic_privileged=False, actor_average=0.0,
         critic_input="observation", n_step=1, delay_model="fixed", env_options={}, obs_scale="plant",
@@ -125,8 +126,10 @@ def test_the_defaults_are_the_confirmed_combination() -> None:
     differ = {k for k in ALGORITHM if getattr(defaults, k) != getattr(confirmed, k)}
     # a plant's termination is a lasting failure: inert on the robot, which never terminates
     assert (defaults.plant_termination, confirmed.plant_termination) == ("failure", "end")
+    # the shaping's difference undiscounted (issue 30): confirmed on its own, confirm_shaping_cost.toml
+    assert (defaults.shaping_discount, confirmed.shaping_discount) == ("none", "gamma")
     assert differ == {"critic_input", "reward_shaping", "obs_scale", "horizon_end", "spec_units", "spec_margin",
-                      "plant_termination"}
+                      "plant_termination", "shaping_discount"}
     sizes = ("shaping_scale", "shaping_and")   # run settings: a preset leaves them
     assert [getattr(defaults, k) for k in sizes] == [getattr(confirmed, k) for k in sizes]
     assert defaults.steps == confirmed.steps

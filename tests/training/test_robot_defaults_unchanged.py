@@ -1,4 +1,5 @@
-"""On the paper's task stlc's defaults still train what confirm_pink.toml confirmed, bit for bit.
+"""On the paper's task stlc's defaults still train what confirm_pink.toml confirmed, bit for bit,
+but for the one later change, the shaping's discount (its own confirmation: confirm_shaping_cost.toml).
 
 The "Your plant" issue made the defaults unit-free (margins in each predicate's span, the horizon's
 end chosen from T and γ) and moved the robot's own settings onto the robot.  On the robot they
@@ -33,7 +34,11 @@ def test_the_defaults_train_the_confirmed_combination_bit_for_bit(tmp_path: Path
     assert (confirmed.spec_units, confirmed.spec_margin, confirmed.shaping_rho_scale) == ("none", 0.1, 2.0)
     assert (confirmed.horizon_end, confirmed.obs_scale) == ("truncate", "plant")
     factory = EnvFactory()
-    for name, config in (("defaults", TrainConfig()), ("confirmed", confirmed)):
+    # the one change since: the shaping's difference undiscounted (shaping_discount = "none", issue
+    # 30), whose own confirmation on the paper's task is confirm_shaping_cost.toml
+    assert (TrainConfig().shaping_discount, confirmed.shaping_discount) == ("none", "gamma")
+    defaults = TrainConfig().replace(shaping_discount="gamma")
+    for name, config in (("defaults", defaults), ("confirmed", confirmed)):
         train(factory, spec, factory.resolved(config).replace(**RUN), tmp_path / name, seeds=[3], progress="none")
     assert digests(tmp_path / "defaults") == digests(tmp_path / "confirmed")
     assert len(digests(tmp_path / "defaults")) >= 3         # weights, replay buffer, random state

@@ -70,3 +70,23 @@ def test_unmet_shaping_binds_the_state_potential(tmp_path: Path) -> None:
     assert shaped.vec.shaping.potential == "unmet" and plain.vec.shaping is None
     assert shaped.vec.shaping.conjunction == "sum"
     assert type(shaped.vec._potential).__name__ == "UnmetPotential"
+
+
+def test_shaping_discount_none_adds_the_cost_of_what_the_window_lacks(tmp_path: Path) -> None:
+    """``shaping_discount = "none"``: r + Φ(z′) − Φ(z), i.e. the γ-form plus (1 − γ)·Φ(z′), step by step."""
+    rewards, potentials = {}, {}
+    for form in ("gamma", "none"):
+        cfg = SHAPED.replace(reward_shaping="unmet", shaping_and="sum", shaping_discount=form)
+        s = Session(EnvFactory(), stlc.loads(SPEC), cfg, tmp_path / form, [0, 1], {}, None, None)
+        batch = s.make_batch(2)
+        assert batch.vec.shaping.gamma == (cfg.gamma if form == "gamma" else 1.0)
+        batch.reset([5, 6])
+        steps = []
+        for k in range(6):
+            steps.append((batch.step(np.full((2, 2), 0.3 * (-1) ** k)).reward.copy(),
+                          batch.vec._potential.phi.copy()))
+        rewards[form], potentials[form] = zip(*steps)
+    np.testing.assert_array_equal(np.array(potentials["gamma"]), np.array(potentials["none"]))
+    assert np.any(np.array(potentials["none"]) < 0)            # the cost is not vacuous here
+    cost = (1 - SHAPED.gamma) * np.array(potentials["none"])
+    np.testing.assert_allclose(np.array(rewards["none"]), np.array(rewards["gamma"]) + cost, rtol=0, atol=1e-12)
