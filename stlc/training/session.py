@@ -286,11 +286,25 @@ class Session:
             self._evaluate(rep)
         if self._ckpt_step() != self.state.step or self.last_ckpt is None:
             self._checkpoint(rep)
+        self._record_memory(rep)
         if interrupted:
             rep.message(f"stopped at step {self.state.step}; checkpoint {self.last_ckpt}\n"
                         f"resume with: {resume_command(self.out)}")
         return TrainResult(self.out, self.state.step, "interrupted" if interrupted else "done",
                            self.last_ckpt, stopped_by if interrupted else None)
+
+    def _record_memory(self, rep: Reporter) -> None:
+        """run.json's ``peak_rss_mib``: this process's peak resident memory (buffer included)."""
+        import json
+
+        from stlc.training.memory import record_peak
+        from stlc.training.run_dir import read_run_json, write_atomic
+
+        info = record_peak(dict(read_run_json(self.out)))
+        if "peak_rss_mib" in info:
+            write_atomic(self.out / "run.json", (json.dumps(info, indent=2) + "\n").encode("utf-8"))
+            if rep.mode != "none":
+                rep.message(f"peak memory {info['peak_rss_mib']:.0f} MiB (run.json: peak_rss_mib)")
 
     # ------------------------------------------------------------------ checks, eval, save
     def _check_finite(self) -> None:

@@ -44,6 +44,9 @@ def test_progress_csv_has_the_documented_columns(tmp_path: Path) -> None:
     run_json = json.loads((tmp_path / "r" / "run.json").read_text())
     assert run_json["seeds"] == [3, 5] and run_json["obs_dim"] == 2
     assert (tmp_path / "r" / "config.toml").read_text().startswith("[train]")
+    resource = pytest.importorskip("resource")
+    own = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024     # this test process, KiB → MiB
+    assert 10 < run_json["peak_rss_mib"] <= own + 1                     # the run's process is this one
 
 
 def test_checkpoints_are_pruned_and_best_is_kept(tmp_path: Path) -> None:
