@@ -126,8 +126,8 @@ class TrainConfig:
     """How the ``unmet`` potential combines sub-formulae under ∧: ``sum`` (stlc) or ``min``
     (experimental: lost); ∨ is always max."""
     shaping_discount: str = "none"
-    """``gamma``: γΦ(z′) − Φ(z), policy-invariant (Ng et al. 1999); ``none`` (stlc): Φ(z′) − Φ(z),
-    which adds a per-step cost (1 − γ)·Φ(z′) of what the window still lacks, so arriving beats waiting."""
+    """``gamma``: γΦ(z′) − Φ(z), policy-invariant (Ng et al. 1999); ``none`` (stlc, chosen on the benchmark,
+    its paper-task confirmation running): Φ(z′) − Φ(z), plus a lasting cost (1 − γ)·Φ(z′) of what is missing."""
     horizon_end: str = "auto"
     """The step at the spec's horizon T: ``terminal`` (not bootstrapped), ``truncate`` (the paper), or
     ``auto`` (stlc: ``terminal`` where T ≤ 1/(1 − γ), else ``truncate``)."""

@@ -56,7 +56,8 @@ POTENTIALS = ("window", "unmet")
 
 @dataclass(frozen=True)
 class RobustnessShaping:
-    """The shaping of the module docstring: γ (the learner's), the scale of Φ and of ρ, which Φ."""
+    """The shaping of the module docstring: its γ (the learner's, or 1 for ``shaping_discount =
+    "none"``), the scale of Φ and of ρ, which Φ."""
 
     gamma: float
     scale: float = 1.0

@@ -1,5 +1,9 @@
 """The peak resident memory of the training process, for run.json (a user sizing a machine for
-many seeds wants it, and a replay buffer that silently grows past the RAM is a crash hours in)."""
+many seeds wants it, and a replay buffer that silently grows past the RAM is a crash hours in).
+
+It is the process's high-water mark: a run inside a notebook includes the notebook's own memory,
+and a sweep trial on a reused worker (Ray, or the serial engine's one process) the largest of the
+trials before it there."""
 from __future__ import annotations
 
 import sys

@@ -112,6 +112,8 @@ class Session:
             info["command"] = first.get("command", info.get("command"))
             info["resumed_by"] = [*first.get("resumed_by", []), self.run_info.get("command")]
             info.update(self.divergence.resumed(first, self.state.step))
+            if "peak_rss_mib" in first:             # the larger of the sessions' peaks is kept at the end
+                info["peak_rss_mib"] = first["peak_rss_mib"]
             before = first.get("cpu")
             if before and not before.endswith(info["cpu"]):   # moved machines: both CPUs, in order
                 info["cpu"] = f"{before}, then {info['cpu']}"

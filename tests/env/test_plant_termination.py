@@ -54,3 +54,27 @@ def test_the_default_counts_a_termination_as_failure_and_the_paper_does_not():
 def test_an_impossible_discount_is_refused(bad):
     with pytest.raises(ValueError, match="failure_discount must be in"):
         TauDMDP(Integrator(1), stlc.loads(G_SPEC), 0, 0, 0, 0, failure_discount=bad)
+
+
+@pytest.mark.parametrize("discount_of_shaping", ["gamma", "none"])
+def test_under_the_undiscounted_shaping_a_plant_failure_keeps_its_cost(discount_of_shaping):
+    """``shaping_discount = "none"`` costs (1 − γ)·Φ each step: a plant that falls keeps Φ(z′) at its
+    termination (the discounted rest of that cost), so ending early saves nothing; with γ the
+    absorbing state's Φ is 0 (Ng et al.'s invariance), as before."""
+    from stlc.env.shaping import RobustnessShaping
+
+    gamma = 0.99
+    shaping = RobustnessShaping(gamma if discount_of_shaping == "gamma" else 1.0, 1.0, 1.0, "unmet", "sum")
+    env = TauDMDP(Integrator(1, end_after=4), stlc.loads(F_SPEC), 0, 0, 0, 0, failure_discount=gamma,
+                  shaping=shaping)
+    env.reset(seed=0)
+    phi_before, done = 0.0, False
+    while not done:
+        phi_before = float(env._potential.phi[0])
+        _, r, term, trunc, info = env.step(np.array([1.0]))
+        done = term or trunc
+    assert term and not trunc
+    phi_end = float(env._potential.potential()[0])          # Φ of the state the plant fell in
+    assert phi_end < 0                                        # the F is still missing there
+    kept = phi_end if discount_of_shaping == "none" else 0.0
+    assert r == pytest.approx(info["spec_reward"] + shaping.gamma * kept - phi_before + env.failure_value)

@@ -231,3 +231,13 @@ def test_a_resumed_run_keeps_the_thread_choice_of_its_start_and_train_restores_t
     run(tmp_path / "r", cfg, resume=True)
     kept = json.loads((tmp_path / "r" / "run.json").read_text())["threads"]
     assert kept["threads"] == first["threads"] and "kept on resume" in kept["how"]
+
+
+def test_a_resumed_run_keeps_the_larger_peak_memory_of_its_sessions(tmp_path: Path) -> None:
+    pytest.importorskip("resource")
+    run(tmp_path / "r", CFG.replace(steps=20), seeds=[0])
+    path = tmp_path / "r" / "run.json"
+    info = json.loads(path.read_text())
+    path.write_text(json.dumps({**info, "peak_rss_mib": 1e6}))        # an earlier, larger session
+    run(tmp_path / "r", CFG.replace(steps=40), seeds=[0], resume=True)
+    assert json.loads(path.read_text())["peak_rss_mib"] == 1e6
