@@ -128,11 +128,15 @@ class TauDMDP(gymnasium.Wrapper, gymnasium.utils.RecordConstructorArgs):
                 f"max_episode_steps={self.engine.T}) or shorten the spec's intervals")
         self.compiled_spec = self.engine.spec
         self.failure_value = failure_value(self.compiled_spec.kind, beta, failure_discount)
-        self._plant_failure = failure_discount is not None
         self.observation_space = self.engine.observation_space
         self._per_step_delays = self.engine.delays.model is not None
         self.shaping = shaping
         self._potential = None if shaping is None else shaping.bind(self.engine)
+        # a plant's failure is lasting: under the undiscounted shaping (γ 1) its cost of what the
+        # window lacks goes on, so such a termination keeps Φ(z′) (the discounted sum of that cost
+        # from there); the spec's horizon, which decides the episode, ends it (Φ(z′) = 0)
+        self._failure_keeps_phi = (failure_discount is not None and shaping is not None
+                                   and shaping.gamma == 1.0)
         self.privileged_dim = privileged_dim(self.engine) if privileged else 0
         self._over = True
 
@@ -181,11 +185,8 @@ class TauDMDP(gymnasium.Wrapper, gymnasium.utils.RecordConstructorArgs):
         reward = float(spec_reward[0])
         if self._potential is not None:
             info["spec_reward"] = reward
-            # a plant's failure is lasting: under the undiscounted shaping its cost of what the window
-            # lacks goes on, Φ(z′) kept (its discounted sum from here is Φ(z′)), so falling is no
-            # escape from it; the spec's horizon, which decides the episode, ends it (Φ(z′) = 0)
-            lasting = plant_ended and self._plant_failure and self._potential.shaping.gamma == 1.0
-            reward = self._potential.shape_one(reward, terminated and not lasting)
+            keeps_phi = plant_ended and self._failure_keeps_phi
+            reward = self._potential.shape_one(reward, terminated and not keeps_phi)
         if plant_ended and self.failure_value:
             reward += self.failure_value
         if self._per_step_delays:

@@ -206,12 +206,9 @@ class DivergenceWatch:
         return sound[-1] if sound else None
 
     def _record(self, d: Divergence) -> None:
-        import json
+        from stlc.training.run_dir import read_run_json, write_run_json
 
-        from stlc.training.run_dir import read_run_json, write_atomic
-
-        info = {**read_run_json(self.out), "diverging": asdict(d)}
-        write_atomic(self.out / "run.json", (json.dumps(info, indent=2) + "\n").encode("utf-8"))
+        write_run_json(self.out, {**read_run_json(self.out), "diverging": asdict(d)})
 
 
 def recorded(info: Mapping[str, Any], step: int) -> dict[str, Any] | None:

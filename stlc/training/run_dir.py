@@ -118,6 +118,11 @@ def write_run_files(out: Path, config: TrainConfig, run_info: Mapping[str, Any],
     if spec_text is not None:
         write_atomic(out / SPEC_COPY, spec_text.encode("utf-8"))
     write_atomic(out / "config.toml", dump_toml(config).encode("utf-8"))
+    write_run_json(out, run_info)
+
+
+def write_run_json(out: Path, run_info: Mapping[str, Any]) -> None:
+    """run.json, atomically (a later entry — divergence, peak memory — rewrites the whole file)."""
     write_atomic(out / "run.json", (json.dumps(dict(run_info), indent=2) + "\n").encode("utf-8"))
 
 

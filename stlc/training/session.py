@@ -297,14 +297,12 @@ class Session:
 
     def _record_memory(self, rep: Reporter) -> None:
         """run.json's ``peak_rss_mib``: this process's peak resident memory (buffer included)."""
-        import json
-
         from stlc.training.memory import record_peak
-        from stlc.training.run_dir import read_run_json, write_atomic
+        from stlc.training.run_dir import read_run_json, write_run_json
 
         info = record_peak(dict(read_run_json(self.out)))
         if "peak_rss_mib" in info:
-            write_atomic(self.out / "run.json", (json.dumps(info, indent=2) + "\n").encode("utf-8"))
+            write_run_json(self.out, info)
             if rep.mode != "none":
                 rep.message(f"peak memory {info['peak_rss_mib']:.0f} MiB (run.json: peak_rss_mib)")
 
