@@ -62,6 +62,7 @@ sweep_table=(
   "beyond_paper/archive/horizon_terminal.toml   horizon_terminal beyond_paper/results"
   "beyond_paper/confirm_shaping_cost.toml       confirm_shaping_cost beyond_paper/results"
   "benchmark/bench.toml                         bench            benchmark/results"
+  "minutes/levers.toml                          levers           minutes/results"
 )
 files=() dirs=() results=()   # the table's columns, index by index
 for entry in "${sweep_table[@]}"; do
