@@ -63,6 +63,7 @@ sweep_table=(
   "beyond_paper/confirm_shaping_cost.toml       confirm_shaping_cost beyond_paper/results"
   "benchmark/bench.toml                         bench            benchmark/results"
   "minutes/levers.toml                          levers           minutes/results"
+  "minutes/confirm_hidden128.toml               confirm_hidden128 minutes/results"
 )
 files=() dirs=() results=()   # the table's columns, index by index
 for entry in "${sweep_table[@]}"; do

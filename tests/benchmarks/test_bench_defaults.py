@@ -9,6 +9,11 @@ learn from 4-step returns with pink exploration noise (``previous_default``: wit
 issue "Defaults that beat the paper" asks for no worse than half the env-steps/s of the paper's
 algorithm.  The ratios are printed from medians of this run only.
 
+Beside them SB3's SAC (stable-baselines3, the ``bench`` extra; skipped without it) with its own
+two 256-unit layers and one update per env step, batch 64, on the same τd-MDP env
+(``examples/benchmark/baselines.py``'s ``sb3_taud``): what most users would pick, and the issue
+"Minutes to a controller" asks the defaults for ≥ 2.5× its env-steps/s.
+
 Run: ``pytest tests/benchmarks/test_bench_defaults.py --benchmark-enable -s
 --benchmark-columns=median,iqr,rounds`` (not ``--benchmark-only``, which skips the ratio test).
 Disabled (the default addopts), each config trains a few hundred steps once, as a smoke test.
@@ -33,6 +38,7 @@ CONFIGS = {"default": lambda: TrainConfig(), "authors": lambda: preset("authors"
            # the defaults before 4-step returns and pink noise (examples/beyond_paper/confirm_bonus.toml)
            "previous_default": lambda: TrainConfig().replace(n_step=1, noise_beta=0.0)}
 _SECONDS: dict[str, list[float]] = {}
+SB3 = "sb3_sac"
 
 
 def _train_once(name: str, tmp: Path, steps: int) -> None:
@@ -41,6 +47,39 @@ def _train_once(name: str, tmp: Path, steps: int) -> None:
     spec = stlc.load(ROOT / "specs" / "two_wheeled_robot.stl")
     result = train(EnvFactory(), spec, cfg, tmp, seeds=[0], progress="none", overwrite=True)
     assert result.status == "done" and result.step == steps
+
+
+def _sb3_once(steps: int) -> None:
+    from stable_baselines3 import SAC
+
+    from tests.examples.example_scripts import load_example
+
+    baselines = load_example("examples/benchmark/baselines.py")
+    trial = baselines.Trial(baselines.task("robot_paper"), "sb3_taud", 0)
+    config = trial.config().replace(steps=steps)
+    env = baselines.training_env(trial.task.env, trial.method, 0, baselines.spec_of(trial.task), config)
+    model = SAC("MlpPolicy", env, seed=0, device="cpu", buffer_size=steps, learning_starts=WARM_UP,
+                **baselines.SB3_SAC)
+    model.learn(total_timesteps=steps)
+    assert model.num_timesteps == steps
+    env.close()
+
+
+def test_env_steps_of_sb3_sac(benchmark: Any) -> None:
+    pytest.importorskip("stable_baselines3")
+    import torch
+
+    benchmark.group = f"robot, paper spec, 1 seed, 1 thread, {STEPS} steps ({WARM_UP} warm-up)"
+    steps = 300 if benchmark.disabled else STEPS
+    threads = torch.get_num_threads()
+    torch.set_num_threads(1)
+    try:
+        benchmark.pedantic(_sb3_once, args=(steps,), rounds=3, iterations=1)
+    finally:
+        torch.set_num_threads(threads)
+    if benchmark.stats is not None:
+        _SECONDS[SB3] = list(benchmark.stats.stats.data)
+        benchmark.extra_info["env_steps_per_s"] = round(steps / benchmark.stats.stats.median, 1)
 
 
 @pytest.mark.parametrize("name", list(CONFIGS))
@@ -63,3 +102,7 @@ def test_ratios_to_the_presets() -> None:
         for base in ("authors", "paper"):
             print(f"\n{name} / {base}: {median[base] / median[name]:.2f}× the env-steps/s "
                   f"({STEPS / median[name]:.0f} vs {STEPS / median[base]:.0f})")
+    if SB3 in median:
+        for name in ("default", "paper"):
+            print(f"\n{name} / SB3 SAC: {median[SB3] / median[name]:.2f}× the env-steps/s "
+                  f"({STEPS / median[name]:.0f} vs {STEPS / median[SB3]:.0f})")
