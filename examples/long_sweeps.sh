@@ -64,6 +64,7 @@ sweep_table=(
   "benchmark/bench.toml                         bench            benchmark/results"
   "minutes/levers.toml                          levers           minutes/results"
   "minutes/confirm_hidden128.toml               confirm_hidden128 minutes/results"
+  "minutes/levers128.toml                       levers128        minutes/results"
 )
 files=() dirs=() results=()   # the table's columns, index by index
 for entry in "${sweep_table[@]}"; do
