@@ -60,7 +60,6 @@ sweep_table=(
   "beyond_paper/archive/pink.toml               pink             beyond_paper/results"
   "beyond_paper/confirm_pink.toml               confirm_pink     beyond_paper/results"
   "beyond_paper/archive/horizon_terminal.toml   horizon_terminal beyond_paper/results"
-  "beyond_paper/confirm_shaping_cost.toml       confirm_shaping_cost beyond_paper/results"
   "benchmark/bench.toml                         bench            benchmark/results"
   "minutes/levers.toml                          levers           minutes/results"
   "minutes/confirm_hidden128.toml               confirm_hidden128 minutes/results"

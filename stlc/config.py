@@ -36,8 +36,9 @@ class TrainConfig:
     field here; the paper's values and the evidence for each default: docs/config.md#<field>."""
 
     # ── The paper's SAC (Algorithm 2, Sec. V) ──────────────────────────────────────────────────
-    hidden: int = 256
-    """Units in each of the two hidden layers of actor and critics (paper: 256)."""
+    hidden: int = 128
+    """Units in each of the two hidden layers of actor and critics (paper: 256; stlc: 128, the same
+    env steps to success at 2.1× the env-steps/s)."""
     buffer_size: int = 300_000
     """Replay buffer capacity (paper: 1e5; stlc: 3e5, so a 300k-step run forgets nothing)."""
     batch_size: int = 64

@@ -24,8 +24,11 @@ from stlc.sweep.report import Curves, evaluated_at, read_reference, read_sweep, 
 HERE = Path(__file__).resolve().parent
 BASELINE = "authors"
 DEFAULT = "confirm_pink"
-"""The confirmation's variant: stlc's defaults on fresh seeds (confirm_pink.toml; until all
-CONFIRM_SEEDS of it have finished, the figure of the previous defaults, ``confirm``, stays)."""
+"""The confirmation's variant in this folder's results (confirm_pink.toml); the newer confirmation of
+today's defaults lives in examples/minutes (HEADLINE)."""
+HEADLINE = HERE.parent / "minutes" / "results" / "confirm_hidden128"
+"""Today's defaults on 10 fresh seeds (examples/minutes/confirm_hidden128.toml): the headline figure's
+stlc curve, drawn whichever folder is analysed."""
 CONFIRM_SEEDS = 10
 AUTHORS_RESULTS = HERE.parent / "paper_section5" / "authors_results" / "tau_delta_preprocess"
 SECTION5_RESULTS = HERE.parent / "paper_section5" / "results"
@@ -353,7 +356,8 @@ def main() -> None:
     checks = checks_figure(curves, section5, args.figure.with_name("checks.png"))
     if checks is not None:
         print(checks)
-    default = next((c for c in curves if c.name == DEFAULT), None)
+    default = next((c for c in read_sweep(HEADLINE.parent) if c.name == HEADLINE.name), None) \
+        if HEADLINE.is_dir() else None
     if default is not None and len(default.success) >= CONFIRM_SEEDS and AUTHORS_RESULTS.is_dir():
         authors = read_reference("authors' code", AUTHORS_RESULTS)
         print(headline_figure(default, authors, args.figure.with_name("default_vs_paper.png")))

@@ -30,7 +30,13 @@ README = HERE / "README.md"
 START, END = "<!-- report:start -->", "<!-- report:end -->"
 TARGET = 0.95
 FLOOR = 0.8
+XLIM_MINUTES = 6
+"""The figure's span: where the first successes are (later minutes only show them held)."""
 """The confirmation protocol's floor after the first success."""
+
+ORDER = ("default", "paper", "hidden128", "hidden64", "utd1", "batch128_utd1", "warmup2k", "nstep1",
+         "confirm_hidden128")
+"""The table's rows in this order (this folder's sweeps: the baseline, then each lever); others after."""
 
 Rows = list[dict[str, Any]]
 
@@ -73,7 +79,8 @@ def load(root: Path) -> dict[str, list[Seed]]:
         variant = csv.parent.parent.relative_to(root).as_posix()
         out.setdefault(variant, []).append(Seed(int(match.group(1)), rows, first, str(info.get("cpu", "")),
                                                 float(info.get("peak_rss_mib") or math.nan)))
-    return out
+    rank = {name: i for i, name in enumerate(ORDER)}
+    return dict(sorted(out.items(), key=lambda item: (rank.get(item[0], len(ORDER)), item[0])))
 
 
 def _median_worst(values: list[float], never: int, fmt: str) -> str:
@@ -125,7 +132,7 @@ def figure(results: dict[str, list[Seed]], path: Path) -> None:
     ax.axvline(3, color="k", ls=":", lw=1)
     ax.axhline(TARGET, color="k", ls=":", lw=1)
     ax.set(xlabel="minutes since the start of stlc train (one core)", ylabel="success rate",
-           ylim=(-0.02, 1.02), title="the paper's task: success against wall-clock time")
+           ylim=(-0.02, 1.02), xlim=(0, XLIM_MINUTES), title="the paper's task: success against wall-clock time")
     ax.legend(loc="lower right", fontsize=7)
     fig.tight_layout()
     path.parent.mkdir(parents=True, exist_ok=True)

@@ -126,13 +126,29 @@ def test_the_defaults_are_the_confirmed_combination() -> None:
     differ = {k for k in ALGORITHM if getattr(defaults, k) != getattr(confirmed, k)}
     # a plant's termination is a lasting failure: inert on the robot, which never terminates
     assert (defaults.plant_termination, confirmed.plant_termination) == ("failure", "end")
-    # the shaping's difference undiscounted (issue 30): confirmed on its own, confirm_shaping_cost.toml
+    # the shaping's difference undiscounted (issue 30) and two 128-unit layers (issue 32), confirmed
+    # together later: test_the_defaults_are_the_newest_confirmation
     assert (defaults.shaping_discount, confirmed.shaping_discount) == ("none", "gamma")
+    assert (defaults.hidden, confirmed.hidden) == (128, 256)
     assert differ == {"critic_input", "reward_shaping", "obs_scale", "horizon_end", "spec_units", "spec_margin",
-                      "plant_termination", "shaping_discount"}
+                      "plant_termination", "shaping_discount", "hidden"}
     sizes = ("shaping_scale", "shaping_and")   # run settings: a preset leaves them
     assert [getattr(defaults, k) for k in sizes] == [getattr(confirmed, k) for k in sizes]
     assert defaults.steps == confirmed.steps
+
+
+def test_the_defaults_are_the_newest_confirmation() -> None:
+    """examples/minutes/confirm_hidden128.toml (10 fresh seeds × 300k on the paper's task, the target
+    met) trained exactly today's algorithm: every field a preset pins equals the defaults'."""
+    from pathlib import Path
+
+    from stlc.sweep import sweep_file
+    from stlc.training.envs import EnvFactory
+
+    path = Path(__file__).resolve().parents[2] / "examples" / "minutes" / "confirm_hidden128.toml"
+    confirmed = sweep_file.load(path).trials[0].config
+    defaults = EnvFactory().resolved(TrainConfig())      # with the robot's own env options, as trials
+    assert {k for k in ALGORITHM if getattr(defaults, k) != getattr(confirmed, k)} == set()
 
 
 def test_the_checks_run_the_confirmed_combination_but_for_their_one_change() -> None:

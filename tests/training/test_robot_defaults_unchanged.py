@@ -1,5 +1,6 @@
 """On the paper's task stlc's defaults still train what confirm_pink.toml confirmed, bit for bit,
-but for the one later change, the shaping's discount (its own confirmation: confirm_shaping_cost.toml).
+but for the two later changes, the shaping's discount and the width (their confirmation:
+examples/minutes/confirm_hidden128.toml; the width is the run's own here, 32 units, for speed).
 
 The "Your plant" issue made the defaults unit-free (margins in each predicate's span, the horizon's
 end chosen from T and γ) and moved the robot's own settings onto the robot.  On the robot they
@@ -34,8 +35,8 @@ def test_the_defaults_train_the_confirmed_combination_bit_for_bit(tmp_path: Path
     assert (confirmed.spec_units, confirmed.spec_margin, confirmed.shaping_rho_scale) == ("none", 0.1, 2.0)
     assert (confirmed.horizon_end, confirmed.obs_scale) == ("truncate", "plant")
     factory = EnvFactory()
-    # the one change since: the shaping's difference undiscounted (shaping_discount = "none", issue
-    # 30), whose own confirmation on the paper's task is confirm_shaping_cost.toml
+    # the changes since: the shaping's difference undiscounted (shaping_discount = "none", issue 30)
+    # and two 128-unit layers (issue 32; RUN sets 32 for both), confirmed by confirm_hidden128.toml
     assert (TrainConfig().shaping_discount, confirmed.shaping_discount) == ("none", "gamma")
     defaults = TrainConfig().replace(shaping_discount="gamma")
     for name, config in (("defaults", defaults), ("confirmed", confirmed)):
