@@ -3,7 +3,7 @@
 The real loop (``stlc.training.loop.train``: the robot's τd-MDP of the paper's spec, d_sc = 3,
 d_ca = 4, bounds 5 + 5, one seed, 1 thread), past a short warm-up so that nearly every step
 updates.  The defaults take two critic steps and one actor step per env step (``updates_per_step
-= 2``, ``policy_delay = 2``) on a critic that reads the plant's state instead of ẑ, and shape the
+= 2``, ``policy_delay = 2``) on two 128-unit layers (the presets: 256) with a critic that reads the plant's state instead of ẑ, and shape the
 reward with the unmet potential over the flags of the spec and of its 0.1 m tightening, and
 learn from 4-step returns with pink exploration noise (``previous_default``: without these two); the
 issue "Defaults that beat the paper" asks for no worse than half the env-steps/s of the paper's
@@ -74,7 +74,8 @@ def test_env_steps_of_sb3_sac(benchmark: Any) -> None:
     threads = torch.get_num_threads()
     torch.set_num_threads(1)
     try:
-        benchmark.pedantic(_sb3_once, args=(steps,), rounds=3, iterations=1)
+        # a warm-up round: the first call imports SB3 and builds the example's task table (seconds)
+        benchmark.pedantic(_sb3_once, args=(steps,), rounds=3, iterations=1, warmup_rounds=1)
     finally:
         torch.set_num_threads(threads)
     if benchmark.stats is not None:
