@@ -1,13 +1,14 @@
 """Env-steps/s of ``stlc train``'s defaults against the presets they replaced, on the paper's task.
 
-The real loop (``stlc.training.loop.train``: the robot's τd-MDP of the paper's spec, d_sc = 3,
-d_ca = 4, bounds 5 + 5, one seed, 1 thread), past a short warm-up so that nearly every step
-updates.  The defaults take two critic steps and one actor step per env step (``updates_per_step
-= 2``, ``policy_delay = 2``) on two 128-unit layers (the presets: 256) with a critic that reads the plant's state instead of ẑ, and shape the
-reward with the unmet potential over the flags of the spec and of its 0.1 m tightening, and
-learn from 4-step returns with pink exploration noise (``previous_default``: without these two); the
-issue "Defaults that beat the paper" asks for no worse than half the env-steps/s of the paper's
-algorithm.  The ratios are printed from medians of this run only.
+The real loop (``stlc.training.loop.train``: the robot's τd-MDP of the paper's spec, d_sc = 3, d_ca
+= 4, bounds 5 + 5, one seed, 1 thread), past a short warm-up so that nearly every step updates. The
+defaults take two critic steps and one actor step per env step (``updates_per_step = 2``,
+``policy_delay = 2``) on two 128-unit layers (the presets: 256) with a critic that reads the plant's
+state instead of ẑ, and shape the reward with the unmet potential over the flags of the spec and of
+its 0.1 m tightening, and learn from 4-step returns with pink exploration noise
+(``previous_default``: without these two); the issue "Defaults that beat the paper" asks for no
+worse than half the env-steps/s of the paper's algorithm. The ratios are printed from medians of
+this run only.
 
 Beside them SB3's SAC (stable-baselines3, the ``bench`` extra; skipped without it) with its own
 two 256-unit layers and one update per env step, batch 64, on the same τd-MDP env
