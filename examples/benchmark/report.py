@@ -23,11 +23,11 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 from tasks import Task, load_tasks
 
+from stlc.sweep.report import write_results_block
 from stlc.training.run_dir import read_progress
 
 HERE = Path(__file__).resolve().parent
 README = HERE / "README.md"
-START, END = "<!-- report:start -->", "<!-- report:end -->"
 METHODS = ("default", "paper", "tau_mdp", "sb3_taud", "sb3_delayed")
 FRACTIONS = (0.25, 0.5, 0.75, 1.0)
 TARGET = 0.9
@@ -161,11 +161,6 @@ def report(root: Path, tasks: list[Task], figures: Path | None = None) -> str:
     return "\n\n".join(parts)
 
 
-def replace_between_markers(text: str, body: str) -> str:
-    start, end = text.index(START) + len(START), text.index(END)
-    return text[:start] + "\n" + body + "\n" + text[end:]
-
-
 def main(argv: list[str] | None = None) -> str:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0] if __doc__ else None)
     parser.add_argument("results", type=Path, help="RESULTS_DIR/<task>/<method>/seed<k>/progress.csv")
@@ -175,7 +170,7 @@ def main(argv: list[str] | None = None) -> str:
     text = report(args.results, load_tasks(), README.parent / "figures" if args.readme else None)
     print(text)
     if args.readme:
-        README.write_text(replace_between_markers(README.read_text(encoding="utf-8"), text), encoding="utf-8")
+        write_results_block(README, text + "\n", name="report")
     return text
 
 

@@ -23,11 +23,9 @@ from stlc.sweep.report import Curves, evaluated_at, read_reference, read_sweep, 
 
 HERE = Path(__file__).resolve().parent
 BASELINE = "authors"
-DEFAULT = "confirm_pink"
-"""The confirmation's variant in this folder's results (confirm_pink.toml); the newer confirmation of
-today's defaults lives in examples/minutes (HEADLINE)."""
 HEADLINE = HERE.parent / "minutes" / "results" / "confirm_hidden128"
-"""Today's defaults on 10 fresh seeds (examples/minutes/confirm_hidden128.toml): the headline figure's
+"""Today's defaults on 10 fresh seeds (examples/minutes/confirm_hidden128.toml; this folder's own
+confirmation of the defaults before, confirm_pink, is a row of its table): the headline figure's
 stlc curve, drawn whichever folder is analysed."""
 CONFIRM_SEEDS = 10
 AUTHORS_RESULTS = HERE.parent / "paper_section5" / "authors_results" / "tau_delta_preprocess"

@@ -23,16 +23,14 @@ from typing import Any
 
 import numpy as np
 
+from stlc.sweep.report import write_results_block
 from stlc.training.run_dir import read_progress
 
 HERE = Path(__file__).resolve().parent
 README = HERE / "README.md"
-START, END = "<!-- report:start -->", "<!-- report:end -->"
 TARGET = 0.95
-FLOOR = 0.8
 XLIM_MINUTES = 6
 """The figure's span: where the first successes are (later minutes only show them held)."""
-"""The confirmation protocol's floor after the first success."""
 
 ORDER = ("default", "paper", "hidden128", "hidden64", "utd1", "batch128_utd1", "warmup2k", "nstep1",
          "confirm_hidden128")
@@ -91,11 +89,11 @@ def _median_worst(values: list[float], never: int, fmt: str) -> str:
 
 
 def row(variant: str, seeds: list[Seed]) -> list[str]:
-    hit = [s for s in seeds if s.first is not None]
-    never = len(seeds) - len(hit)
-    minutes = [s.first["wall_time_s"] / 60 for s in hit if s.first is not None]
-    steps = [s.first["step"] / 1000 for s in hit if s.first is not None]
-    held = [h for s in hit if (h := s.held) is not None]
+    firsts = [s.first for s in seeds if s.first is not None]
+    never = len(seeds) - len(firsts)
+    minutes = [first["wall_time_s"] / 60 for first in firsts]
+    steps = [first["step"] / 1000 for first in firsts]
+    held = [h for s in seeds if (h := s.held) is not None]
     last_step = min(s.rows[-1]["step"] for s in seeds)
     final = [next(r for r in reversed(s.rows) if r["step"] <= last_step)["success_rate"] for s in seeds]
     return [f"`{variant}`", f"{len(seeds)}",
@@ -140,11 +138,6 @@ def figure(results: dict[str, list[Seed]], path: Path) -> None:
     plt.close(fig)
 
 
-def replace_between_markers(text: str, body: str) -> str:
-    start, end = text.index(START) + len(START), text.index(END)
-    return text[:start] + "\n" + body + "\n" + text[end:]
-
-
 def main(argv: list[str] | None = None) -> str:
     parser = argparse.ArgumentParser(description=(__doc__ or "").splitlines()[0])
     parser.add_argument("results", type=Path, help="DIR/<variant>/seed<k>/progress.csv")
@@ -158,7 +151,7 @@ def main(argv: list[str] | None = None) -> str:
     if args.readme:
         figure(results, HERE / "figures" / "minutes.png")
         text += "\n\n![success against minutes](figures/minutes.png)"
-        README.write_text(replace_between_markers(README.read_text(encoding="utf-8"), text), encoding="utf-8")
+        write_results_block(README, text + "\n", name="report")
     print(text)
     return text
 

@@ -50,12 +50,9 @@ def _train_once(name: str, tmp: Path, steps: int) -> None:
     assert result.status == "done" and result.step == steps
 
 
-def _sb3_once(steps: int) -> None:
+def _sb3_once(baselines: Any, steps: int) -> None:
     from stable_baselines3 import SAC
 
-    from tests.examples.example_scripts import load_example
-
-    baselines = load_example("examples/benchmark/baselines.py")
     trial = baselines.Trial(baselines.task("robot_paper"), "sb3_taud", 0)
     config = trial.config().replace(steps=steps)
     env = baselines.training_env(trial.task.env, trial.method, 0, baselines.spec_of(trial.task), config)
@@ -70,13 +67,16 @@ def test_env_steps_of_sb3_sac(benchmark: Any) -> None:
     pytest.importorskip("stable_baselines3")
     import torch
 
+    from tests.examples.example_scripts import load_example
+
+    baselines = load_example("examples/benchmark/baselines.py")   # once, outside the timed rounds
     benchmark.group = f"robot, paper spec, 1 seed, 1 thread, {STEPS} steps ({WARM_UP} warm-up)"
     steps = 300 if benchmark.disabled else STEPS
     threads = torch.get_num_threads()
     torch.set_num_threads(1)
     try:
-        # a warm-up round: the first call imports SB3 and builds the example's task table (seconds)
-        benchmark.pedantic(_sb3_once, args=(steps,), rounds=3, iterations=1, warmup_rounds=1)
+        # a warm-up round: the first call imports SB3's modules (seconds)
+        benchmark.pedantic(_sb3_once, args=(baselines, steps), rounds=3, iterations=1, warmup_rounds=1)
     finally:
         torch.set_num_threads(threads)
     if benchmark.stats is not None:

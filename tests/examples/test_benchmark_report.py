@@ -87,7 +87,7 @@ def test_readme_rewrites_only_between_the_markers(results: Path, tmp_path: Path,
                                                   monkeypatch: pytest.MonkeyPatch) -> None:
     readme = tmp_path / "bench" / "README.md"
     readme.parent.mkdir()
-    before, after = "# title\n\nabove\n" + report.START, report.END + "\nbelow\n"
+    before, after = "# title\n\nabove\n<!-- report:start -->", "<!-- report:end -->\nbelow\n"
     readme.write_text(before + "\nold table\n" + after, encoding="utf-8")
     monkeypatch.setattr(report, "README", readme)
     text = report.main([str(results), "--readme"])

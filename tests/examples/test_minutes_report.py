@@ -50,7 +50,7 @@ def test_readme_rewrites_only_between_the_markers(results: Path, tmp_path: Path,
                                                   monkeypatch: pytest.MonkeyPatch) -> None:
     readme = tmp_path / "minutes" / "README.md"
     readme.parent.mkdir()
-    before, after = "# title\n" + report.START, report.END + "\nbelow\n"
+    before, after = "# title\n<!-- report:start -->", "<!-- report:end -->\nbelow\n"
     readme.write_text(before + "\nold\n" + after, encoding="utf-8")
     monkeypatch.setattr(report, "README", readme)
     monkeypatch.setattr(report, "HERE", readme.parent)
