@@ -64,6 +64,7 @@ sweep_table=(
   "minutes/levers.toml                          levers           minutes/results"
   "minutes/confirm_hidden128.toml               confirm_hidden128 minutes/results"
   "minutes/levers128.toml                       levers128        minutes/results"
+  "benchmark/width_paired.toml                  width_paired     benchmark/probes/width_paired"
 )
 files=() dirs=() results=()   # the table's columns, index by index
 for entry in "${sweep_table[@]}"; do
