@@ -8,7 +8,9 @@ whose worker or node dies, and the retried trial resumes from its newest checkpo
 ``trial.py``); stlc schedules nothing itself.
 
 Ctrl-C (either engine) asks every running trial to stop at its next episode boundary with a
-checkpoint; a second Ctrl-C quits at once (the checkpoints already written stay intact).
+checkpoint; a second Ctrl-C quits at once (the checkpoints already written stay intact).  On Ray
+the trials still queued for a CPU (behind another sweep's, on a shared cluster) are cancelled, so
+that a stop does not wait for cores to come free.
 The same command with ``--resume`` carries on and skips the finished trials.
 """
 from __future__ import annotations
@@ -108,10 +110,23 @@ def run_serial(trials: Sequence[Any], out: Path, *, command: str, say: Say,
     return results
 
 
+STARTED = ".started"
+"""The sweep folder's record of which submitted trials a worker has begun (one empty file each)."""
+
+
+def started_marker(out: Path, trial: Any) -> Path:
+    """Written by the worker as it begins ``trial``: until then the trial is only queued, and a
+    stop may cancel it outright (Ray tells the driver no such thing cheaply)."""
+    return out / STARTED / trial.name.replace("/", "__")
+
+
 def _ray_task(trial: Any, out: str, command: str) -> TrialResult:
     """The body of a Ray task: one torch thread, idle threads that sleep."""
     import os
 
+    marker = started_marker(Path(out), trial)
+    marker.parent.mkdir(exist_ok=True)
+    marker.touch()
     os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
     return run_trial(trial, out, command=command, threads=trial.config.threads or 1)
 
@@ -165,21 +180,28 @@ def run_ray(trials: Sequence[Any], out: Path, *, command: str, say: Say, address
     task = ray.remote(num_cpus=1, max_retries=max_retries, retry_exceptions=True)(_ray_task)
     capacity = max_concurrent or max(1, int(ray.cluster_resources().get("CPU", 1)))
     pending = list(trials)
-    running: dict[Any, Any] = {}  # Ray's ObjectRef → its trial
+    running: dict[Any, Any] = {}  # Ray's ObjectRef → its trial (submitted: queued or begun)
+    cancelled: set[Any] = set()   # queued ones a stop took back before a worker began them
     results: list[TrialResult] = []
     try:
         with Interrupt(out, say) as interrupt:
             while pending or running:
                 while pending and len(running) < capacity and not interrupt.check():
                     trial = pending.pop(0)
+                    started_marker(out, trial).unlink(missing_ok=True)  # from an earlier sweep
                     running[task.remote(trial, str(out), command)] = trial
                 if not running:
                     break
                 done, _ = ray.wait(list(running), num_returns=1, timeout=1.0)
-                interrupt.check()
+                if interrupt.check():
+                    for ref, trial in running.items():
+                        if ref not in cancelled and not started_marker(out, trial).exists():
+                            ray.cancel(ref, force=False)
+                            cancelled.add(ref)
                 for ref in done:
-                    results.append(_ended(_result_of(ray, ref, running.pop(ref), out, max_retries),
-                                          say))
+                    trial = running.pop(ref)
+                    results.append(_ended(_result_of(ray, ref, trial, out, max_retries,
+                                                     cancelled=ref in cancelled), say))
     except KeyboardInterrupt:
         for ref in running:
             ray.cancel(ref, force=True)
@@ -189,11 +211,17 @@ def run_ray(trials: Sequence[Any], out: Path, *, command: str, say: Say, address
     return results
 
 
-def _result_of(ray: Any, ref: Any, trial: Any, out: Path, retries: int) -> TrialResult:
+def _result_of(ray: Any, ref: Any, trial: Any, out: Path, retries: int, *,
+               cancelled: bool = False) -> TrialResult:
+    """The trial's own result; ``cancelled``: a stop took it back while it was queued (one a
+    worker began in the meantime still reports itself)."""
     try:
         result: TrialResult = ray.get(ref)
         return result
     except Exception as exc:  # retries exhausted: the worker kept dying or crashing
+        if cancelled and isinstance(exc, ray.exceptions.TaskCancelledError):
+            return TrialResult(trial.name, "interrupted", finished_step(trial.folder(out)) or 0,
+                               "not started: the sweep is stopping")
         cause = getattr(exc, "cause", None) or exc
         return TrialResult(trial.name, "failed", finished_step(trial.folder(out)) or 0,
                            f"{type(cause).__name__}: {cause} (Ray retries a dying worker or a "

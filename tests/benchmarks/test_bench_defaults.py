@@ -6,7 +6,8 @@ defaults take two critic steps and one actor step per env step (``updates_per_st
 ``policy_delay = 2``) on two 128-unit layers (the presets: 256) with a critic that reads the plant's
 state instead of ẑ, and shape the reward with the unmet potential over the flags of the spec and of
 its 0.1 m tightening, and learn from 4-step returns with pink exploration noise
-(``previous_default``: without these two); the issue "Defaults that beat the paper" asks for no
+(``previous_default``: without these two), and the levers of time to success, each one change to
+the defaults (``LEVERS``: examples/minutes/); the issue "Defaults that beat the paper" asks for no
 worse than half the env-steps/s of the paper's algorithm. The ratios are printed from medians of
 this run only.
 
@@ -38,6 +39,14 @@ CONFIGS = {"default": lambda: TrainConfig(), "authors": lambda: preset("authors"
            "paper": lambda: preset("paper"),
            # the defaults before 4-step returns and pink noise (examples/beyond_paper/confirm_bonus.toml)
            "previous_default": lambda: TrainConfig().replace(n_step=1, noise_beta=0.0)}
+# the levers of time to success (examples/minutes/levers.toml, levers128.toml), each one change to
+# the defaults: their env-steps/s measured in one run, beside the steps to success of the screens
+LEVERS = {"hidden256": dict(hidden=256), "hidden64": dict(hidden=64),
+          "utd1": dict(updates_per_step=1, policy_delay=1),
+          "batch128_utd1": dict(batch_size=128, updates_per_step=1, policy_delay=1),
+          "nstep1": dict(n_step=1)}
+CONFIGS.update({name: (lambda change=change: TrainConfig().replace(**change))
+                for name, change in LEVERS.items()})
 _SECONDS: dict[str, list[float]] = {}
 SB3 = "sb3_sac"
 
@@ -104,6 +113,9 @@ def test_ratios_to_the_presets() -> None:
         for base in ("authors", "paper"):
             print(f"\n{name} / {base}: {median[base] / median[name]:.2f}× the env-steps/s "
                   f"({STEPS / median[name]:.0f} vs {STEPS / median[base]:.0f})")
+    for name in LEVERS:
+        print(f"\n{name} / default: {median['default'] / median[name]:.2f}× the env-steps/s "
+              f"({STEPS / median[name]:.0f} vs {STEPS / median['default']:.0f})")
     if SB3 in median:
         for name in ("default", "paper"):
             print(f"\n{name} / SB3 SAC: {median[SB3] / median[name]:.2f}× the env-steps/s "
