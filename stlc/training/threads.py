@@ -31,16 +31,25 @@ def available_cores() -> int:
 
 def cpu_model(cpuinfo: str = "/proc/cpuinfo") -> str:
     """The CPU's model name (as ``lscpu`` prints it), kept in run.json: training is deterministic
-    per seed on one CPU, not across CPUs, and speeds compare only on the same one."""
+    per seed on one CPU, not across CPUs, and speeds compare only on the same one.  A virtual
+    machine's name may hide the generation ("AMD EPYC" is a Zen 2 on one host and a Zen 5 at half
+    the env-steps/s on another): a name without a digit gets the CPU's family and model numbers."""
+    fields: dict[str, str] = {}
     try:
         with open(cpuinfo, encoding="utf-8", errors="replace") as f:
             for line in f:
                 key, _, value = line.partition(":")
-                if key.strip() == "model name" and value.strip():
-                    return value.strip()
+                if not key.strip() and fields:
+                    break                                   # the first processor's block is enough
+                fields.setdefault(key.strip(), value.strip())
     except OSError:
         pass
-    return platform.processor() or platform.machine() or "unknown"
+    name = fields.get("model name", "")
+    if not name:
+        return platform.processor() or platform.machine() or "unknown"
+    if not any(c.isdigit() for c in name) and fields.get("cpu family") and fields.get("model"):
+        return f"{name} (family {fields['cpu family']}, model {fields['model']})"
+    return name
 
 
 def _time_updates(update: Callable[[], Any], threads: int, repeats: int) -> float:

@@ -26,6 +26,13 @@ def test_the_model_name_is_read_from_cpuinfo(tmp_path: Path) -> None:
     assert cpu_model(str(tmp_path / "absent")) not in ("", None)       # platform's word instead
 
 
+def test_a_name_that_hides_the_generation_gets_the_family_and_model(tmp_path: Path) -> None:
+    info = tmp_path / "cpuinfo"
+    info.write_text("processor\t: 0\ncpu family\t: 26\nmodel\t\t: 2\nmodel name\t: AMD EPYC\n\n"
+                    "processor\t: 1\ncpu family\t: 26\nmodel\t\t: 2\nmodel name\t: AMD EPYC\n")
+    assert cpu_model(str(info)) == "AMD EPYC (family 26, model 2)"
+
+
 def test_a_run_records_its_cpu_and_a_resume_elsewhere_adds_the_new_one(tmp_path: Path,
                                                                        monkeypatch: pytest.MonkeyPatch) -> None:
     out = tmp_path / "run"
