@@ -117,7 +117,8 @@ STARTED = ".started"
 def started_marker(out: Path, trial: Any) -> Path:
     """Written by the worker as it begins ``trial``: until then the trial is only queued, and a
     stop may cancel it outright (Ray tells the driver no such thing cheaply)."""
-    return out / STARTED / trial.name.replace("/", "__")
+    name: str = trial.name
+    return out / STARTED / name.replace("/", "__")
 
 
 def _ray_task(trial: Any, out: str, command: str) -> TrialResult:
