@@ -24,7 +24,7 @@ from pathlib import Path
 from typing import Any
 
 from stlc.errors import UsageError
-from stlc.sweep.trial import STOP_FILE, TrialResult, finished_step, run_trial
+from stlc.sweep.trial import NOT_STARTED, STOP_FILE, TrialResult, finished_step, run_trial
 
 Say = Callable[[str], None]
 
@@ -121,13 +121,18 @@ def started_marker(out: Path, trial: Any) -> Path:
     return out / STARTED / name.replace("/", "__")
 
 
+def mark_started(out: Path, trial: Any) -> None:
+    """The worker's first act on a trial (see :func:`started_marker`)."""
+    marker = started_marker(out, trial)
+    marker.parent.mkdir(exist_ok=True)
+    marker.touch()
+
+
 def _ray_task(trial: Any, out: str, command: str) -> TrialResult:
     """The body of a Ray task: one torch thread, idle threads that sleep."""
     import os
 
-    marker = started_marker(Path(out), trial)
-    marker.parent.mkdir(exist_ok=True)
-    marker.touch()
+    mark_started(Path(out), trial)
     os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
     return run_trial(trial, out, command=command, threads=trial.config.threads or 1)
 
@@ -222,7 +227,7 @@ def _result_of(ray: Any, ref: Any, trial: Any, out: Path, retries: int, *,
     except Exception as exc:  # retries exhausted: the worker kept dying or crashing
         if cancelled and isinstance(exc, ray.exceptions.TaskCancelledError):
             return TrialResult(trial.name, "interrupted", finished_step(trial.folder(out)) or 0,
-                               "not started: the sweep is stopping")
+                               NOT_STARTED)
         cause = getattr(exc, "cause", None) or exc
         return TrialResult(trial.name, "failed", finished_step(trial.folder(out)) or 0,
                            f"{type(cause).__name__}: {cause} (Ray retries a dying worker or a "

@@ -20,6 +20,8 @@ from stlc.errors import SpecError, TraceError, UsageError
 
 STOP_FILE = ".stop"
 """Created in the sweep folder to ask every running trial to stop at its next checkpoint."""
+NOT_STARTED = "not started: the sweep is stopping"
+"""What a trial the stop reached before it began reports (queued on a worker or in Ray's queue)."""
 
 
 @dataclass(frozen=True)
@@ -163,8 +165,7 @@ def run_trial(trial: Any, out: str | Path, *, command: str, progress: str = "non
     if is_finished(folder, config.steps):
         return TrialResult(trial.name, "skipped", finished_step(folder) or 0)
     if (out / STOP_FILE).exists():  # queued behind the stop: do not load a buffer to save it again
-        return TrialResult(trial.name, "interrupted", finished_step(folder) or 0,
-                           "not started: the sweep is stopping")
+        return TrialResult(trial.name, "interrupted", finished_step(folder) or 0, NOT_STARTED)
     _clear_stale_start(folder)
     resume = (folder / "run.json").is_file()
     try:

@@ -13,7 +13,7 @@ import pytest
 
 import stlc.sweep.engines as engines
 from stlc.sweep.sweep_file import load
-from stlc.sweep.trial import STOP_FILE, TrialResult
+from stlc.sweep.trial import NOT_STARTED, STOP_FILE, TrialResult
 from tests.sweep.conftest import TWO_VARIANTS, write_sweep
 
 
@@ -43,8 +43,7 @@ class FakeCluster:
                 ref = len(cluster.submitted)
                 cluster.submitted.append(trial)
                 if ref < cluster.cpus:
-                    engines.started_marker(Path(out), trial).parent.mkdir(exist_ok=True)
-                    engines.started_marker(Path(out), trial).touch()
+                    engines.mark_started(Path(out), trial)
                 return ref
 
         return lambda _fn: Task
@@ -95,5 +94,5 @@ def test_a_stop_cancels_the_queued_trials_and_lets_the_begun_ones_checkpoint(
     by_name = {r.name: r for r in results}
     assert set(by_name) == set(names)
     assert all(by_name[n].status == "interrupted" for n in names)
-    assert [by_name[n].message for n in names[2:]] == ["not started: the sweep is stopping"] * 2
-    assert f"{names[3]}: not started: the sweep is stopping" in said
+    assert [by_name[n].message for n in names[2:]] == [NOT_STARTED] * 2
+    assert f"{names[3]}: {NOT_STARTED}" in said
