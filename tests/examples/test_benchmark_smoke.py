@@ -15,6 +15,7 @@ from tests.examples.example_scripts import load_example
 
 tasks = load_example("examples/benchmark/tasks.py")
 feasibility = load_example("examples/benchmark/feasibility.py")
+budgets = load_example("examples/benchmark/budgets.py")
 TASKS = tasks.load_tasks()
 NAMES = [t.name for t in TASKS]
 TINY = dict(learning_starts=100, hidden=16, eval_episodes=2, eval_every=300, checkpoint_every=300,
@@ -41,9 +42,26 @@ def test_the_benchmark_covers_what_issue_30_asks() -> None:
 
 
 def test_the_budgets_fit_12_hours_of_2_cores() -> None:
-    """17 runs a task (5 seeds of the default, 3 each of 4 baselines) at ~150 env-steps/s a core."""
-    hours = 17 * sum(t.steps for t in TASKS) / 150 / 3600 / 2
-    assert hours <= 12, f"{hours:.1f} h"
+    """Every task × method × seed, each method at the env-steps/s its committed trials ran at."""
+    hours = budgets.grid_hours(TASKS, budgets.planning_rates())
+    assert hours <= budgets.HOURS, f"{hours:.1f} h"
+
+
+def test_a_method_without_trials_is_planned_from_the_defaults_rate(tmp_path: Path) -> None:
+    for method, seed, steps, seconds in [("default", 0, 1000, 10.0), ("default", 1, 1000, 30.0),
+                                         ("paper", 0, 1000, 50.0)]:
+        folder = tmp_path / "task" / method / f"seed{seed}"
+        folder.mkdir(parents=True)
+        (folder / "progress.csv").write_text(f"step,wall_time_s\n500,1\n{steps},{seconds}\n")
+    measured = budgets.measured_rates(tmp_path)
+    assert measured == pytest.approx({"default": (100 + 100 / 3) / 2, "paper": 20.0})   # a median of two
+    with pytest.raises(ValueError, match="tau_mdp"):
+        budgets.planning_rates(tmp_path)                         # neither measured nor planned
+    measured["tau_mdp"] = 25.0
+    rates = {**{m: measured["default"] * r for m, r in budgets.UNMEASURED_RATIO.items()}, **measured}
+    one = [TASKS[0]]
+    expected = sum(n * one[0].steps / rates[m] for m, n in budgets.SEEDS.items()) / 3600 / budgets.CORES
+    assert budgets.grid_hours(one, rates) == pytest.approx(expected)
 
 
 @pytest.mark.parametrize("name", NAMES)
