@@ -336,6 +336,21 @@ def test_row08_huge_literals_and_nan_inf_names(capsys, tmp_path, text, line, col
     assert len(err) < 1500  # a 5,000-digit literal is abbreviated, its line clipped
 
 
+@pytest.mark.parametrize("text,line,col,kind", [
+    ("signal nan, x\nspec G[0,1] x <= 1\n", 1, 8, "signal"),
+    ("const inf = 5\nsignal x\nspec G[0,inf] x <= 1\n", 1, 7, "constant"),
+    ("signal x\nconst Infinity = 5\nspec G[0,1] x <= Infinity\n", 2, 7, "constant"),
+    ("signal x\nNaN = x <= 1\nspec G[0,1] NaN\n", 2, 1, "formula"),
+], ids=["nan_signal", "inf_const", "Infinity_const", "NaN_formula"])
+def test_row08_a_name_that_reads_as_a_number_cannot_be_declared(capsys, tmp_path, text, line, col, kind):
+    """Declared, `const inf = 5` would make `F[0,inf]` look unbounded while meaning 5 steps."""
+    path, err = spec_error(capsys, tmp_path, text, SpecNameError)
+    assert f"reads as a number and cannot name a {kind}" in header_at(err, path, line, col)
+    assert_located(err, path, line, col)
+    assert "every number in stlc is finite" in hint_of(err)
+    assert "unknown" not in err              # its uses are not reported again
+
+
 @pytest.mark.parametrize("text,line,col,message,hint", [
     ("signal speed, angle\nspec G[0,10] sped <= 1\n", 2, 14, "unknown signal or constant `sped`",
      "known signals: speed, angle; did you mean `speed`?"),
@@ -406,12 +421,21 @@ def test_row12_deep_nesting_works_or_says_too_deep(capsys, tmp_path):
     # 199 nested `not`s: just inside the limit, and evaluated without recursion
     nots = XY + "spec G[0,2] " + "not " * 197 + "x <= 1\n"
     assert stlc.loads(nots).robustness(np.zeros((3, 2))) == -1.0
-    for text, depth in ((XY + "spec " + "not " * 5000 + "x <= 1\n", 5002),
-                        (XY + "spec " + " + ".join(["x"] * 20_000) + " <= 1\n", 20001)):
+    # each kind of chain gets the advice that shortens it
+    for text, depth, advice in (
+            (XY + "spec " + "not " * 5000 + "x <= 1\n", 5002, "`not not a` is `a`"),
+            (XY + "spec " + "- " * 3000 + "x <= 1\n", 3002, "`not not a` is `a`"),
+            (XY + "spec " + "G[0,1] " * 3000 + "x <= 1\n", None, "`G[a,b] G[c,d] φ` is `G[a+c,b+d] φ`"),
+            (XY + "spec " + "F[0,1] G[0,1] " * 150 + "x <= 1\n", None, "alternating F and G do not"),
+            (XY + "spec " + " + ".join(["x"] * 20_000) + " <= 1\n", 20001, "group it"),
+            (XY + "spec " + " and ".join(["x <= 1"] * 300) + "\n", None, "group it")):
         path, err = spec_error(capsys, tmp_path, text, SpecTooDeepError)
-        assert f"error: nested too deeply ({depth} > 200)" in err and "RecursionError" not in err
+        assert "error: nested too deeply (" in err and "RecursionError" not in err
+        if depth is not None:
+            assert f"error: nested too deeply ({depth} > 200)" in err
         assert_located(err, path, 2, int(err.split(":")[2]))
-        assert "group it" in hint_of(err)
+        assert advice in hint_of(err), (text[:40], hint_of(err))
+        assert ("group it" in hint_of(err)) == (advice == "group it")
 
 
 def _import_module(path: Path) -> Any:
@@ -1087,6 +1111,22 @@ def test_row26_a_plant_that_does_not_import_or_is_not_registered_is_one_line(cap
     # a run whose plant module is gone: eval and load_policy(...).make_env() say which, in one line
     code, _, err = stlc_cli(capsys, "train", "rover.stl", "--env", f"{module}:{env_id}", "--out", "run", *OWN)
     assert code == 0, err
+    # first the module still imports but no longer registers the id (as in a fresh process): the
+    # message names run.json's plant, not a --env the user never gave, and offers no other package's plant
+    source = folder / f"{module}.py"
+    source.write_text(PLANTS.replace('gym.register("ID", entry_point=Rover)', ""))
+    sys.modules.pop(module, None)
+    shutil.rmtree(folder / "__pycache__", ignore_errors=True)
+    from gymnasium.envs.registration import registry
+    registry.pop(env_id, None)
+    code, out, err = stlc_cli(capsys, "eval", "run")
+    assert code == 2 and out == "", err
+    line = one_line(err)
+    assert line.startswith(f"this run's plant '{module}:{env_id}' (recorded in its run.json) "
+                           f"cannot be built: module {module!r} registers no env {env_id!r}"), line
+    assert "--env" not in line.split("; ")[0] and "stlc/" not in line and "?;" not in line, line
+    with pytest.raises(stlc.UsageError, match=r"recorded in its run\.json"):
+        stlc.load_policy(folder / "run").make_env()
     (folder / f"{module}.py").unlink()
     sys.modules.pop(module, None)
     shutil.rmtree(folder / "__pycache__", ignore_errors=True)

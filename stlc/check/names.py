@@ -20,8 +20,14 @@ KEYWORDS = frozenset({
     "signal", "const", "spec", "not", "and", "or", "implies", "until", "always", "eventually",
     "G", "F", "U", "abs", "true", "false",
 })
-#: Names users reach for that stlc deliberately lacks.
-NOT_NUMBERS = frozenset({"nan", "NaN", "inf", "Inf", "infinity", "Infinity"})
+#: Names users reach for that stlc deliberately lacks (in any case: ``NaN``, ``Inf``, ``INFINITY``).
+NOT_NUMBERS = frozenset({"nan", "inf", "infinity"})
+
+
+def reads_as_a_number(name: str) -> bool:
+    """Whether ``name`` reads as a number stlc has none of: declared, ``F[0,inf]`` would look
+    unbounded while meaning the constant's steps, and ``x <= nan`` a comparison that never holds."""
+    return name.lower() in NOT_NUMBERS
 
 Kind = Literal["signal", "constant", "formula"]
 Decl = SignalDecl | ConstDecl | FormulaDecl
@@ -60,6 +66,12 @@ def declare(module: Module, errors: list[SpecError]) -> Table:
             errors.append(SpecNameError(
                 f"`{stmt.name}` is a keyword and cannot name a {_KIND[type(stmt)]}", stmt.span,
                 hint=f"pick another name, e.g. `{stmt.name}_1`"))
+        elif reads_as_a_number(stmt.name):
+            errors.append(SpecNameError(
+                f"`{stmt.name}` reads as a number and cannot name a {_KIND[type(stmt)]}", stmt.span,
+                hint="every number in stlc is finite, and a name like `inf` or `nan` would make the "
+                     "spec read as what it is not (`F[0,inf]` bounded by a constant); pick a name "
+                     "that says what it is, e.g. `horizon` or `limit`"))
         first = _lookup(table, stmt.name)
         if first is not None:
             errors.append(_duplicate(stmt, first))
@@ -108,14 +120,14 @@ def unknown_name(name: str, span: Span | None, table: Table, wanted: str) -> Spe
             "constant": "constant"}[wanted]
     known = "; ".join(f"{k}s: {', '.join(v)}" for k, v in pools.items() if v)
     hint = f"known {known}" if known else "nothing is declared yet"
-    if name in NOT_NUMBERS:
+    if reads_as_a_number(name):
         hint = (f"stlc has no `{name}`: every number must be finite (write a large finite "
                 f"bound, or use `true`/`false`); {hint}")
     close = _closest(name, [n for k in preferred for n in pools[k]]) or \
         _closest(name, [n for v in pools.values() for n in v])
     if close:
         hint += f"; did you mean `{close}`?"
-    elif wanted == "constant" and name not in NOT_NUMBERS:   # `const inf = 10` would read as a joke
+    elif wanted == "constant" and not reads_as_a_number(name):   # `const inf = 10` would read as a joke
         hint += f"; declare it, e.g. `const {name} = 10`"
     return SpecNameError(f"unknown {what} `{name}`", span, hint=hint)
 

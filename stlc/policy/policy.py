@@ -65,8 +65,13 @@ class Policy:
         from stlc.training.envs import EnvFactory, for_evaluation, wrap
 
         if plant is None:   # a plant stlc cannot rebuild (its module gone) is a UsageError here
+            from stlc.training.plant_source import from_run_json
+
             factory = EnvFactory(self.env_id)
-            plant = factory.make_plant(factory.env_options(self.config))
+            try:
+                plant = factory.make_plant(factory.env_options(self.config))
+            except UsageError as exc:
+                raise from_run_json(exc, self.env_id) from None
         return wrap(plant, self.spec, for_evaluation(self.config), self.obs_scale)
 
     @property

@@ -62,8 +62,8 @@ def iter_nodes(root: Any) -> Iterator[Any]:
         stack.extend(reversed(children(node)))
 
 
-def _depths(root: Any, limit: int | None) -> tuple[int, Any]:
-    """(depth of ``root``, first node found exactly ``limit + 1`` deep, or None)."""
+def _depths(root: Any, limit: int | None) -> tuple[dict[int, int], Any]:
+    """(depth of every node by id, first node found exactly ``limit + 1`` deep, or None)."""
     depth: dict[int, int] = {}
     crossing = None
     stack: list[tuple[Any, bool]] = [(root, False)]
@@ -80,26 +80,49 @@ def _depths(root: Any, limit: int | None) -> tuple[int, Any]:
         else:
             stack.append((node, True))
             stack.extend((k, False) for k in reversed(kids))
-    return depth[id(root)], crossing
+    return depth, crossing
+
+
+_UNARY = (ast.Not, ast.Neg)
+_TEMPORAL = (ast.Always, ast.Eventually)
+
+
+def _chain_hint(root: Any, depth: dict[int, int]) -> str:
+    """What to do about the chain on the deepest path: each kind of chain is shortened its own way."""
+    unary = temporal = other = 0
+    node = root
+    while kids := children(node):
+        if isinstance(node, _UNARY):
+            unary += 1
+        elif isinstance(node, _TEMPORAL):
+            temporal += 1
+        else:
+            other += 1
+        node = max(kids, key=lambda k: depth[id(k)])
+    if unary > max(temporal, other):
+        return ("every operator nests one level (parentheses do not); in a chain of `not` (or of "
+                "unary `-`) two cancel: `not not a` is `a`, so keep one or none")
+    if temporal > other:
+        return ("every operator nests one level (parentheses do not); consecutive G (or F) merge: "
+                "`G[a,b] G[c,d] φ` is `G[a+c,b+d] φ`; alternating F and G do not, and stop at "
+                f"{MAX_DEPTH} levels")
+    return ("every operator nests one level (parentheses do not); a long chain like "
+            "'a and b and c ...' nests once per operator: group it, e.g. '(a and b) and (c and d)'")
 
 
 def nesting_depth(node: Any) -> int:
     """The number of nodes on the longest path from ``node`` down to a leaf."""
-    return _depths(node, None)[0]
+    return _depths(node, None)[0][id(node)]
 
 
 def check_depth(node: Any, limit: int = MAX_DEPTH) -> None:
     """Raise :class:`SpecTooDeepError` if ``node`` nests deeper than ``limit``.
 
-    The error points at the sub-formula where the limit is crossed.
+    The error points at the sub-formula where the limit is crossed, and the hint says how to
+    shorten the kind of chain that makes the depth.
     """
     depth, crossing = _depths(node, limit)
-    if depth > limit:
+    if depth[id(node)] > limit:
         span = getattr(crossing, "span", None) or getattr(node, "span", None)
-        raise SpecTooDeepError(
-            f"nested too deeply ({depth} > {limit})",
-            span,
-            hint="every operator nests one level (parentheses do not); a long chain "
-            "like 'a and b and c ...' nests once per operator: group it, "
-            "e.g. '(a and b) and (c and d)'",
-        )
+        raise SpecTooDeepError(f"nested too deeply ({depth[id(node)]} > {limit})", span,
+                               hint=_chain_hint(node, depth))

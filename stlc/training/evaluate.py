@@ -133,6 +133,7 @@ def evaluate_run(run_dir: str | Path, which: str = "latest", *, episodes: int | 
     from stlc.errors import UsageError
     from stlc.training import checkpoint
     from stlc.training.envs import EnvFactory, batch_factory, for_evaluation
+    from stlc.training.plant_source import from_run_json
     from stlc.training.run_dir import check_config_of_checkpoint, read_config, read_run_json, sha256_text, spec_file
     from stlc.training.run_setup import load_spec
 
@@ -152,7 +153,10 @@ def evaluate_run(run_dir: str | Path, which: str = "latest", *, episodes: int | 
         raise UsageError(f"{where} has changed since {run} was trained "
                          "(sha256 differs); pass --spec with the original spec file")
     seeds, episodes = list(info["seeds"]), episodes or cfg.eval_episodes
-    envs = batch_factory(EnvFactory(info["env_id"]), spec, for_evaluation(cfg))(len(seeds) * episodes)
+    try:
+        envs = batch_factory(EnvFactory(info["env_id"]), spec, for_evaluation(cfg))(len(seeds) * episodes)
+    except UsageError as exc:   # the user named no plant here: the id is run.json's
+        raise from_run_json(exc, info["env_id"]) from None
     act_space = envs.single_action_space
     agent = _learner_of(ck.weights, cfg, int(info["obs_dim"]), int(info["act_dim"]), act_space, seeds)
     agent.load_state_dict(ck.weights)

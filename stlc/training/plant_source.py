@@ -99,13 +99,41 @@ def _registered(env: str, name: str, module: str | None) -> Any:
     registry = _registry()
     if name in registry:
         return registry[name]
-    near = difflib.get_close_matches(name, list(registry), n=3)
-    hint = f"; did you mean {', '.join(near)}?" if near else ""
-    if module:
+    if module:   # suggest only what that module offers: another package's plant is not a fix
+        found = sys.modules.get(module)
+        offered = [i for i, spec in registry.items() if _entry_module(spec.entry_point) == module]
+        offered += [n for n, v in vars(found).items() if isinstance(v, type) and _is_env(v)] if found else []
+        near = difflib.get_close_matches(name, offered, n=3)
+        hint = f" (did you mean {', '.join(near)}?)" if near else ""
         raise UsageError(f"--env {env}: module {module!r} registers no env {name!r} and has no "
                          f"gymnasium.Env class of that name{hint}; {FORMS}")
+    near = difflib.get_close_matches(name, list(registry), n=3)
+    hint = f" (did you mean {', '.join(near)}?)" if near else ""
     raise UsageError(f"--env {env}: no gymnasium env has this id{hint}; if a module of yours "
                      f"registers it, name the module: --env yourmodule:{name}; {FORMS}")
+
+
+def _entry_module(entry_point: Any) -> str | None:
+    """The module an entry point (``pkg.mod:Class`` or a callable) lives in."""
+    if isinstance(entry_point, str):
+        return entry_point.partition(":")[0]
+    return getattr(entry_point, "__module__", None)
+
+
+def _is_env(cls: type) -> bool:
+    import gymnasium
+
+    return issubclass(cls, gymnasium.Env) and cls is not gymnasium.Env
+
+
+def from_run_json(exc: UsageError, env: str) -> UsageError:
+    """``exc`` from rebuilding a saved run's plant, said as what it is: the user gave no ``--env``
+    here; the id is the one the run's run.json recorded when it was trained."""
+    text = str(exc)
+    prefix = f"--env {env}: "
+    if text.startswith(prefix):
+        text = text[len(prefix):]
+    return UsageError(f"this run's plant {env!r} (recorded in its run.json) cannot be built: {text}")
 
 
 def built_options(env: str, options: Mapping[str, Any]) -> dict[str, Any]:

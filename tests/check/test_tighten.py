@@ -50,7 +50,7 @@ def test_satisfaction_of_the_tightened_spec_asks_for_the_margin(case, margin):
     tight = tighten_formula(case.formula, margin)
     for trace in case.traces:
         room = ref.rho(case.formula, trace, 0) - margin
-        if room != 0 and not math.isnan(room):
+        if abs(room) > 1e-9 and not math.isnan(room):   # a tie up to rounding ((0.6 − 0.5) − 0.1) decides nothing
             assert ref.sat(tight, trace, 0) == (room > 0)
 
 
