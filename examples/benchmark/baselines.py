@@ -3,6 +3,7 @@
     pip install -e '.[bench]'                     # stable-baselines3, an optional extra
     python examples/benchmark/baselines.py --out ~/sweeps/bench           # every task × method × seeds 0-2
     python examples/benchmark/baselines.py --smoke --tasks rover_reach_avoid --out /tmp/bl
+    python examples/benchmark/baselines.py --out ~/sweeps/bench --address 127.0.0.1:6390   # beside long_sweeps.sh
     stlc sweep --report ~/sweeps/bench            # reads these trials beside stlc's (bench.toml)
 
 Two methods, each trained for the task's budget under the task's delays (tasks.toml) and evaluated
@@ -28,6 +29,7 @@ from __future__ import annotations
 import argparse
 import fnmatch
 import json
+import os
 import platform
 import sys
 import time
@@ -245,15 +247,20 @@ def _run_named(name: str, method: str, seed: int, smoke: bool, out: str) -> str:
     return run_trial(Trial(task(name), method, seed, smoke), Path(out))
 
 
-def run_all(trials: list[Trial], out: Path, serial: bool = False) -> list[str]:
-    """Every trial, on Ray (one a core, torch on one thread) when it is installed, else in turn."""
+def run_all(trials: list[Trial], out: Path, serial: bool = False, address: str | None = None) -> list[str]:
+    """Every trial, on Ray (one a core, torch on one thread) when it is installed, else in turn;
+    ``address``: a running cluster's (examples/long_sweeps.sh's, so that these trials share its
+    cores with stlc's sweeps instead of doubling up on them)."""
     try:
         import ray
     except ImportError:
         ray = None
-    if ray is None or serial or len(trials) < 2:
+    if ray is None or serial or (len(trials) < 2 and address is None):
         return [_say(run_trial(t, out)) for t in trials]
-    ray.init(include_dashboard=False)
+    here = str(Path(__file__).resolve().parent)
+    path = os.pathsep.join([here, str(Path(here).parents[1]), os.environ.get("PYTHONPATH", "")])
+    ray.init(address=address, include_dashboard=False if address is None else None,
+             runtime_env={"env_vars": {"PYTHONPATH": path}})   # the workers import tasks.py and stlc
     remote = ray.remote(num_cpus=1)(_run_named)
     pending = [remote.remote(t.task.name, t.method, t.seed, t.smoke, str(out)) for t in trials]
     lines, failed = [], 0
@@ -298,12 +305,15 @@ def main(argv: list[str] | None = None) -> list[str]:
                    help="trials whose name <task>/<method>/seed<k> matches, e.g. '*/sb3_delayed/*'")
     p.add_argument("--smoke", action="store_true", help="300 steps, an evaluation of 2 episodes every 150")
     p.add_argument("--serial", action="store_true", help="one trial after another, even with Ray installed")
+    p.add_argument("--address", default=None,
+                   help="a running Ray cluster to join, e.g. 127.0.0.1:6390 (examples/long_sweeps.sh's)")
     args = p.parse_args(argv)
     tasks = [task(n) for n in args.tasks.split(",")] if args.tasks else load_tasks()
     skipped = [t.missing() for t in tasks if t.missing()]
     for why in skipped:
         print(f"skipped {why}", file=sys.stderr)
-    return run_all(selected(tasks, args.seeds, args.only, args.smoke), args.out.expanduser(), args.serial)
+    return run_all(selected(tasks, args.seeds, args.only, args.smoke), args.out.expanduser(), args.serial,
+                   args.address)
 
 
 if __name__ == "__main__":
