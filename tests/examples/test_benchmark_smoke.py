@@ -99,3 +99,17 @@ def test_the_sweep_file_is_generated_from_the_task_list() -> None:
     make = load_example("examples/benchmark/make_sweep.py")
     assert make.SWEEP.read_text(encoding="utf-8") == make.sweep_text(make.load_tasks()), \
         "examples/benchmark/bench.toml is stale: run python examples/benchmark/make_sweep.py"
+
+
+def test_one_command_runs_both_halves_on_one_cluster_and_resumes(tmp_path: Path, capsys) -> None:
+    """run.py: stlc's sweep and the SB3 baselines join the same Ray cluster, then the report."""
+    run = load_example("examples/benchmark/run.py")
+    sweep, baselines, report = run.commands(tmp_path, "127.0.0.1:6390", readme=True)
+    assert sweep[sweep.index("sweep") + 1].endswith("bench.toml") and "--resume" in sweep
+    assert baselines[1].endswith("baselines.py")
+    for command in (sweep, baselines):
+        assert command[command.index("--address") + 1] == "127.0.0.1:6390"
+        assert command[command.index("--out") + 1] == str(tmp_path)
+    assert report[1].endswith("report.py") and report[2:] == [str(tmp_path), "--readme"]
+    assert run.main(["--out", str(tmp_path), "--dry-run"]) == 0
+    assert len(capsys.readouterr().out.splitlines()) == 3 and not any(tmp_path.iterdir())
