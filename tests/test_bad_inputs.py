@@ -428,13 +428,20 @@ def test_row12_deep_nesting_works_or_says_too_deep(capsys, tmp_path):
             (XY + "spec " + "G[0,1] " * 3000 + "x <= 1\n", None, "`G[a,b] G[c,d] φ` is `G[a+c,b+d] φ`"),
             (XY + "spec " + "F[0,1] G[0,1] " * 150 + "x <= 1\n", None, "alternating F and G do not"),
             (XY + "spec " + " + ".join(["x"] * 20_000) + " <= 1\n", 20001, "group it"),
-            (XY + "spec " + " and ".join(["x <= 1"] * 300) + "\n", None, "group it")):
+            (XY + "spec " + " and ".join(["x <= 1"] * 300) + "\n", None, "group it"),
+            (XY + "spec " + "abs(" * 300 + "x" + ")" * 300 + " <= 1\n", None, "`abs(abs(e))` is `abs(e)`"),
+            # two chains: the error points into the deeper one, and the hint is that chain's
+            (XY + "spec (" + "G[0,1] " * 250 + "x <= 1) and (" + "not " * 300 + "x <= 1)\n", None,
+             "`not not a` is `a`")):
         path, err = spec_error(capsys, tmp_path, text, SpecTooDeepError)
         assert "error: nested too deeply (" in err and "RecursionError" not in err
         if depth is not None:
             assert f"error: nested too deeply ({depth} > 200)" in err
         assert_located(err, path, 2, int(err.split(":")[2]))
         assert advice in hint_of(err), (text[:40], hint_of(err))
+        col = int(err.split(":")[2])
+        if "and (not" in text:
+            assert text.splitlines()[1][col - 1:].startswith("not"), col          # inside the `not` chain
         assert ("group it" in hint_of(err)) == (advice == "group it")
 
 
@@ -1124,7 +1131,8 @@ def test_row26_a_plant_that_does_not_import_or_is_not_registered_is_one_line(cap
     line = one_line(err)
     assert line.startswith(f"this run's plant '{module}:{env_id}' (recorded in its run.json) "
                            f"cannot be built: module {module!r} registers no env {env_id!r}"), line
-    assert "--env" not in line.split("; ")[0] and "stlc/" not in line and "?;" not in line, line
+    assert "--env" not in line and "stlc/" not in line and "?;" not in line, line
+    assert line.endswith("make it importable as it was when the run trained"), line
     with pytest.raises(stlc.UsageError, match=r"recorded in its run\.json"):
         stlc.load_policy(folder / "run").make_env()
     (folder / f"{module}.py").unlink()
@@ -1134,7 +1142,7 @@ def test_row26_a_plant_that_does_not_import_or_is_not_registered_is_one_line(cap
     assert code == 2 and out == "", err
     line = one_line(err)
     assert f"no module named {module!r}" in line and "PYTHONPATH" in line and "pip install -e" in line
-    assert all(f in line for f in forms)
+    assert line.startswith("this run's plant") and "--env" not in line   # the user named no plant here
     with pytest.raises(stlc.UsageError, match=f"no module named {module!r}") as raised:
         stlc.load_policy(folder / "run").make_env()
     assert "\n" not in str(raised.value)

@@ -46,6 +46,7 @@ from make_sweep import variant
 from tasks import Task, load_tasks, task
 
 from stlc.config import TrainConfig, dump_toml, from_mapping, toml_text
+from stlc.errors import UsageError
 
 METHODS = {
     "sb3_taud": ("ẑ_k = [x_k, flags, past actions] of stlc's τd-MDP (Task.make_env())",
@@ -255,12 +256,15 @@ def run_all(trials: list[Trial], out: Path, serial: bool = False, address: str |
         import ray
     except ImportError:
         ray = None
+    if ray is None and address is not None:
+        raise SystemExit(f"--address {address} needs Ray: pip install -e '.[ray]'")
     if ray is None or serial or (len(trials) < 2 and address is None):
         return [_say(run_trial(t, out)) for t in trials]
-    here = str(Path(__file__).resolve().parent)
-    path = os.pathsep.join([here, str(Path(here).parents[1]), os.environ.get("PYTHONPATH", "")])
-    ray.init(address=address, include_dashboard=False if address is None else None,
-             runtime_env={"env_vars": {"PYTHONPATH": path}})   # the workers import tasks.py and stlc
+    from stlc.sweep.engines import init_ray
+
+    here = str(Path(__file__).resolve().parent)   # the workers import tasks.py from here
+    os.environ["PYTHONPATH"] = os.pathsep.join(p for p in (here, os.environ.get("PYTHONPATH")) if p)
+    init_ray(address, _say)                        # sized to this machine, or the cluster's
     remote = ray.remote(num_cpus=1)(_run_named)
     pending = [remote.remote(t.task.name, t.method, t.seed, t.smoke, str(out)) for t in trials]
     lines, failed = [], 0
@@ -312,8 +316,11 @@ def main(argv: list[str] | None = None) -> list[str]:
     skipped = [t.missing() for t in tasks if t.missing()]
     for why in skipped:
         print(f"skipped {why}", file=sys.stderr)
-    return run_all(selected(tasks, args.seeds, args.only, args.smoke), args.out.expanduser(), args.serial,
-                   args.address)
+    try:
+        return run_all(selected(tasks, args.seeds, args.only, args.smoke), args.out.expanduser(), args.serial,
+                       args.address)
+    except UsageError as exc:   # e.g. no Ray cluster at --address
+        raise SystemExit(f"error: {exc}") from None
 
 
 if __name__ == "__main__":

@@ -33,10 +33,14 @@ def commands(out: Path, address: str, readme: bool = False) -> list[list[str]]:
 
 
 def local_cluster() -> str:
-    """Start a Ray cluster of this machine's cores; its address."""
-    import ray
+    """Start a Ray cluster of this machine's cores (held while this process runs); its address."""
+    try:
+        import ray
+    except ImportError:
+        raise SystemExit("the benchmark runs on Ray: pip install -e '.[ray]'") from None
+    from stlc.sweep.engines import init_ray
 
-    ray.init(include_dashboard=False)
+    init_ray(None, print)
     return str(ray.get_runtime_context().gcs_address)
 
 

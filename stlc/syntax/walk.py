@@ -62,10 +62,9 @@ def iter_nodes(root: Any) -> Iterator[Any]:
         stack.extend(reversed(children(node)))
 
 
-def _depths(root: Any, limit: int | None) -> tuple[dict[int, int], Any]:
-    """(depth of every node by id, first node found exactly ``limit + 1`` deep, or None)."""
+def _depths(root: Any) -> dict[int, int]:
+    """The depth of every node below ``root`` (included), by ``id``."""
     depth: dict[int, int] = {}
-    crossing = None
     stack: list[tuple[Any, bool]] = [(root, False)]
     while stack:
         node, expanded = stack.pop()
@@ -73,35 +72,33 @@ def _depths(root: Any, limit: int | None) -> tuple[dict[int, int], Any]:
             continue  # a shared sub-tree (the checker inlines named formulas)
         kids = children(node)
         if expanded or not kids:
-            d = 1 + max((depth[id(k)] for k in kids), default=0)
-            depth[id(node)] = d
-            if limit is not None and crossing is None and d == limit + 1:
-                crossing = node
+            depth[id(node)] = 1 + max((depth[id(k)] for k in kids), default=0)
         else:
             stack.append((node, True))
             stack.extend((k, False) for k in reversed(kids))
-    return depth, crossing
+    return depth
 
 
-_UNARY = (ast.Not, ast.Neg)
+_UNARY = (ast.Not, ast.Neg, ast.Abs)
 _TEMPORAL = (ast.Always, ast.Eventually)
 
 
-def _chain_hint(root: Any, depth: dict[int, int]) -> str:
-    """What to do about the chain on the deepest path: each kind of chain is shortened its own way."""
-    unary = temporal = other = 0
-    node = root
-    while kids := children(node):
-        if isinstance(node, _UNARY):
-            unary += 1
-        elif isinstance(node, _TEMPORAL):
-            temporal += 1
-        else:
-            other += 1
-        node = max(kids, key=lambda k: depth[id(k)])
+def _deepest_path(root: Any, depth: dict[int, int]) -> list[Any]:
+    """The nodes from ``root`` down its longest root-to-leaf path (the first deepest child each time)."""
+    path = [root]
+    while kids := children(path[-1]):
+        path.append(max(kids, key=lambda k: depth[id(k)]))
+    return path
+
+
+def _chain_hint(path: list[Any]) -> str:
+    """What to do about the chain that makes ``path`` long: each kind is shortened its own way."""
+    unary = sum(isinstance(n, _UNARY) for n in path)
+    temporal = sum(isinstance(n, _TEMPORAL) for n in path)
+    other = len(path) - unary - temporal
     if unary > max(temporal, other):
         return ("every operator nests one level (parentheses do not); in a chain of `not` (or of "
-                "unary `-`) two cancel: `not not a` is `a`, so keep one or none")
+                "unary `-`) two cancel, `not not a` is `a`, and `abs(abs(e))` is `abs(e)`")
     if temporal > other:
         return ("every operator nests one level (parentheses do not); consecutive G (or F) merge: "
                 "`G[a,b] G[c,d] φ` is `G[a+c,b+d] φ`; alternating F and G do not, and stop at "
@@ -112,7 +109,7 @@ def _chain_hint(root: Any, depth: dict[int, int]) -> str:
 
 def nesting_depth(node: Any) -> int:
     """The number of nodes on the longest path from ``node`` down to a leaf."""
-    return _depths(node, None)[0][id(node)]
+    return _depths(node)[id(node)]
 
 
 def check_depth(node: Any, limit: int = MAX_DEPTH) -> None:
@@ -121,8 +118,10 @@ def check_depth(node: Any, limit: int = MAX_DEPTH) -> None:
     The error points at the sub-formula where the limit is crossed, and the hint says how to
     shorten the kind of chain that makes the depth.
     """
-    depth, crossing = _depths(node, limit)
+    depth = _depths(node)
     if depth[id(node)] > limit:
+        path = _deepest_path(node, depth)   # the error points where the hint's chain crosses the limit
+        crossing = next(n for n in path if depth[id(n)] == limit + 1)
         span = getattr(crossing, "span", None) or getattr(node, "span", None)
         raise SpecTooDeepError(f"nested too deeply ({depth[id(node)]} > {limit})", span,
-                               hint=_chain_hint(node, depth))
+                               hint=_chain_hint(path))

@@ -102,7 +102,8 @@ def _registered(env: str, name: str, module: str | None) -> Any:
     if module:   # suggest only what that module offers: another package's plant is not a fix
         found = sys.modules.get(module)
         offered = [i for i, spec in registry.items() if _entry_module(spec.entry_point) == module]
-        offered += [n for n, v in vars(found).items() if isinstance(v, type) and _is_env(v)] if found else []
+        offered += [n for n, v in vars(found).items()   # its own classes, not those it imports
+                    if isinstance(v, type) and _is_env(v) and v.__module__ == module] if found else []
         near = difflib.get_close_matches(name, offered, n=3)
         hint = f" (did you mean {', '.join(near)}?)" if near else ""
         raise UsageError(f"--env {env}: module {module!r} registers no env {name!r} and has no "
@@ -128,12 +129,14 @@ def _is_env(cls: type) -> bool:
 
 def from_run_json(exc: UsageError, env: str) -> UsageError:
     """``exc`` from rebuilding a saved run's plant, said as what it is: the user gave no ``--env``
-    here; the id is the one the run's run.json recorded when it was trained."""
+    here, the id is the one the run's run.json recorded; any other error is returned as it is."""
     text = str(exc)
     prefix = f"--env {env}: "
-    if text.startswith(prefix):
-        text = text[len(prefix):]
-    return UsageError(f"this run's plant {env!r} (recorded in its run.json) cannot be built: {text}")
+    if not text.startswith(prefix):
+        return exc
+    text = text[len(prefix):].removesuffix(f"; {FORMS}").split("; if a module of yours")[0]   # --env advice
+    return UsageError(f"this run's plant {env!r} (recorded in its run.json) cannot be built: {text}; "
+                      "stlc rebuilds it from that id, so make it importable as it was when the run trained")
 
 
 def built_options(env: str, options: Mapping[str, Any]) -> dict[str, Any]:

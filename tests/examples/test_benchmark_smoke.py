@@ -47,18 +47,29 @@ def test_the_budgets_fit_12_hours_of_2_cores() -> None:
     assert hours <= budgets.HOURS, f"{hours:.1f} h"
 
 
-def test_a_method_without_trials_is_planned_from_the_defaults_rate(tmp_path: Path) -> None:
-    for method, seed, steps, seconds in [("default", 0, 1000, 10.0), ("default", 1, 1000, 30.0),
-                                         ("paper", 0, 1000, 50.0)]:
+def test_the_plan_takes_each_methods_rate_on_one_cpu(tmp_path: Path) -> None:
+    import json
+
+    cpu, other = budgets.PLANNING_CPU, "Some Other CPU 9000"
+    for method, seed, rows, where in [("default", 0, "500,1\n1000,10", cpu), ("default", 1, "1000,30", cpu),
+                                      ("default", 2, "1000,1", other),          # another machine: left out
+                                      ("paper", 0, "1000,50", cpu),
+                                      ("tau_mdp", 0, "", cpu),                  # no row yet
+                                      ("tau_mdp", 1, "1000,0", cpu)]:           # no time yet
         folder = tmp_path / "task" / method / f"seed{seed}"
         folder.mkdir(parents=True)
-        (folder / "progress.csv").write_text(f"step,wall_time_s\n500,1\n{steps},{seconds}\n")
-    measured = budgets.measured_rates(tmp_path)
+        (folder / "progress.csv").write_text(f"step,wall_time_s\n{rows}\n" if rows else "step,wall_time_s\n")
+        (folder / "run.json").write_text(json.dumps({"cpu": where}))
+    measured = budgets.measured_rates(tmp_path, cpu)
     assert measured == pytest.approx({"default": (100 + 100 / 3) / 2, "paper": 20.0})   # a median of two
-    with pytest.raises(ValueError, match="tau_mdp"):
-        budgets.planning_rates(tmp_path)                         # neither measured nor planned
-    measured["tau_mdp"] = 25.0
-    rates = {**{m: measured["default"] * r for m, r in budgets.UNMEASURED_RATIO.items()}, **measured}
+    assert budgets.measured_rates(tmp_path, other) == {"default": 1000.0}
+    rates = budgets.planning_rates(tmp_path, cpu)
+    ratio = budgets.SPEED_RATIO[cpu]
+    assert rates["paper"] == 20.0                                                # measured wins
+    assert rates["tau_mdp"] == pytest.approx(measured["default"] * ratio["paper"])  # the same SAC as paper
+    assert rates["sb3_taud"] == rates["sb3_delayed"] == pytest.approx(measured["default"] * ratio["sb3"])
+    with pytest.raises(ValueError, match="'paper' has no committed trial on 'Some Other CPU 9000'"):
+        budgets.planning_rates(tmp_path, other)                                  # no speed ratio there
     one = [TASKS[0]]
     expected = sum(n * one[0].steps / rates[m] for m, n in budgets.SEEDS.items()) / 3600 / budgets.CORES
     assert budgets.grid_hours(one, rates) == pytest.approx(expected)
