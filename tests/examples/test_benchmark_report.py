@@ -2,6 +2,7 @@
 checked against values worked out by hand, and ``--readme`` rewriting only between its markers."""
 from __future__ import annotations
 
+import dataclasses
 from pathlib import Path
 from typing import Any
 
@@ -12,7 +13,8 @@ from tests.examples.example_scripts import load_example
 
 report = load_example("examples/benchmark/report.py")
 
-# task → method → seed → [(step, success_rate, wall_time_s)]; both tasks' budgets are 40k (tasks.toml)
+# task → method → seed → [(step, success_rate, wall_time_s)]; both tasks' budgets are set to 40k here
+# (the tasks.toml ones change as the benchmark is resized: the numbers below are worked out for 40k)
 TREE = {
     "rover_reach_avoid": {
         "default": {0: [(10_000, 0.2, 60), (20_000, 0.5, 120), (30_000, 0.9, 180), (40_000, 1.0, 240)],
@@ -26,6 +28,15 @@ TREE = {
         "paper": {0: [(40_000, 0.0, 50)], 1: [(40_000, 0.0, 55)]},
     },
 }
+
+
+BUDGET = 40_000
+
+
+@pytest.fixture(autouse=True)
+def budgets_of_40k(monkeypatch: pytest.MonkeyPatch) -> None:
+    tasks = report.load_tasks()
+    monkeypatch.setattr(report, "load_tasks", lambda *a: [dataclasses.replace(t, steps=BUDGET) for t in tasks])
 
 
 @pytest.fixture()
@@ -44,7 +55,7 @@ def results(tmp_path: Path) -> Path:
 
 def summaries(root: Path, task: str) -> dict[str, Any]:
     budget = next(t.steps for t in report.load_tasks() if t.name == task)
-    assert budget == 40_000
+    assert budget == BUDGET
     return {m: report.summarise(m, seeds, budget) for m, seeds in report.load_results(root)[task].items()}
 
 
