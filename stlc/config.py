@@ -135,9 +135,9 @@ class TrainConfig:
     plant_termination: str = "failure"
     """A plant's own ``terminated``: ``failure`` (stlc: the last reward adds γ/(1 − γ)·R_z(unmet)), or
     ``end`` (the paper, whose plant never terminates)."""
-    time_left: bool = False
-    """Append (T − k)/T to the agent's and plant critic's state (Pardo et al. 2018); off: it learned
-    later on the one task measured."""
+    time_left: bool | str = "auto"
+    """(T − k)/T in the agent's and plant critic's state (Pardo et al. 2018): ``true``, ``false``, ``auto``
+    (stlc: on where one window decides the episode, its deadlines absolute steps; off elsewhere)."""
 
     # ── Run and evaluation ─────────────────────────────────────────────────────────────────────
     steps: int = 300_000
@@ -218,6 +218,14 @@ class TrainConfig:
             return self.horizon_end
         within = horizon * (1.0 - self.gamma) <= 1.0 + 1e-9    # T ≤ 1/(1 − γ), 1 − 0.99 rounded up
         return "terminal" if within else "truncate"
+
+    def time_left_for(self, spec: Any) -> bool:
+        """``time_left`` made definite for ``spec`` (``auto``: see the field)."""
+        if isinstance(self.time_left, bool):
+            return self.time_left
+        from stlc.env.first_window import decides_the_episode
+
+        return decides_the_episode(int(spec.tau), int(spec.horizon))
 
     def signal_ranges(self) -> Any:
         """The resolved ``spec_units`` as the τd-MDP takes them: (low, high) per signal, or None for
@@ -412,6 +420,13 @@ def _spec_units(value: Any) -> Any:
     return [[float(lo), float(hi)] for lo, hi in value]
 
 
+def _time_left(value: Any) -> bool | str:
+    """``time_left`` checked: true, false or ``auto``."""
+    if isinstance(value, bool) or value == "auto":
+        return value   # type: ignore[no-any-return]
+    raise UsageError(f"config: time_left must be true, false or \"auto\", got {value!r}")
+
+
 def _toml_able(value: Any) -> bool:
     """Whether config.toml can hold ``value``: booleans, numbers, strings, lists and tables of those."""
     if isinstance(value, (bool, int, float, str)):
@@ -431,7 +446,9 @@ def _overlay(values: Mapping[str, Any], base: TrainConfig) -> TrainConfig:
             close = ", ".join(sorted(known))
             raise UsageError(f"config: unknown key {key!r}; known keys: {close}")
         default = getattr(base, name)
-        if isinstance(default, bool) and not isinstance(value, bool):
+        if name == "time_left":
+            value = _time_left(value)
+        elif isinstance(default, bool) and not isinstance(value, bool):
             raise UsageError(f"config: {name} must be true or false, got {value!r}")
         if isinstance(default, int) and not isinstance(default, bool):
             if isinstance(value, float) and value.is_integer():
@@ -442,7 +459,7 @@ def _overlay(values: Mapping[str, Any], base: TrainConfig) -> TrainConfig:
             value = float(value)
         if name == "spec_units":
             value = _spec_units(value)
-        elif isinstance(default, str) and not isinstance(value, str):
+        elif isinstance(default, str) and not isinstance(value, str) and name != "time_left":
             raise UsageError(f"config: {name} must be a string, got {value!r}")
         if name in TABLE_FIELDS:
             if not isinstance(value, Mapping):

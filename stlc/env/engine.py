@@ -88,7 +88,7 @@ class TauDEngine:
                  past_actions: bool = True, beta: float = 100.0, obs_scale: ObsScale = None,
                  idle_action: Any = None, delay_model: Any = None, spec_margin: float = 0.0,
                  spec_time_margin: int = 0, spec_margin_mode: str = "replace",
-                 horizon_end: str = "truncate", time_left: bool = False,
+                 horizon_end: str = "truncate", time_left: bool | str = False,
                  signal_ranges: Any = None) -> None:
         self.spec = spec = as_compiled_spec(spec)
         fragment = spec.checked.require_fragment()          # SpecFragmentError: the checker's reasons
@@ -127,7 +127,13 @@ class TauDEngine:
         M = int(self.agent_spec.M)          # the agent's flags: 2M with spec_margin_mode = "bonus"
         if horizon_end not in HORIZON_ENDS:
             raise ValueError(f"horizon_end must be one of {', '.join(HORIZON_ENDS)}, got {horizon_end!r}")
-        self.horizon_end, self.time_left = horizon_end, bool(time_left)
+        if time_left == "auto":   # TrainConfig.time_left's rule, for a wrapper built without a config
+            from stlc.env.first_window import decides_the_episode
+
+            time_left = decides_the_episode(int(fragment.tau), int(self.T))
+        if not isinstance(time_left, bool):
+            raise ValueError(f"time_left must be true, false or \"auto\", got {time_left!r}")
+        self.horizon_end, self.time_left = horizon_end, time_left
         self.state = ExtendedState(n_envs, n_x, n_u, fragment.tau, bounds.d, M,
                                    preprocess=self.preprocess, past_actions=bool(past_actions),
                                    shift=shift, inv_scale=inv_scale,

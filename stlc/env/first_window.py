@@ -44,16 +44,20 @@ from typing import Any
 import numpy as np
 
 
+def decides_the_episode(tau: int, horizon: int) -> bool:
+    """Whether the first window decides most of the episode: the outer interval's end Te = T − τ + 1
+    is under τ − 1, so most steps are in that window, whose deadlines are absolute times."""
+    return horizon - tau + 1 < tau - 1
+
+
 def applies(fragment_view: Any, inputs: Sequence[tuple[int, bool]], nodes: Sequence[tuple[str, list[int]]],
             horizon: int) -> bool:
-    """Whether the first window decides most of the episode (Te < τ − 1) and φ is a plain
-    conjunction of its sub-formulae (the one shape the rules above are sound for)."""
-    tau = int(fragment_view.tau)
-    outer_end = int(horizon) - tau + 1
+    """Whether the first window decides most of the episode (:func:`decides_the_episode`) and φ is
+    a plain conjunction of its sub-formulae (the one shape the rules above are sound for)."""
     plain = (all(j >= 0 and positive for j, positive in inputs)
              and sorted(j for j, _ in inputs) == list(range(len(fragment_view.kinds)))
              and all(kind == "and" for kind, _ in nodes))
-    return plain and outer_end < tau - 1
+    return plain and decides_the_episode(int(fragment_view.tau), int(horizon))
 
 
 class FirstWindow:

@@ -100,7 +100,7 @@ class TauDMDP(gymnasium.Wrapper, gymnasium.utils.RecordConstructorArgs):
                  delay_model: Any = None, shaping: Any = None, privileged: bool = False,
                  spec_margin: float = 0.0, spec_time_margin: int = 0,
                  spec_margin_mode: str = "replace", horizon_end: str = "truncate",
-                 time_left: bool = False, signal_ranges: Any = None,
+                 time_left: bool | str = False, signal_ranges: Any = None,
                  failure_discount: float | None = None) -> None:
         gymnasium.utils.RecordConstructorArgs.__init__(
             self, spec=spec, d_sc=d_sc, d_ca=d_ca, d_sc_max=d_sc_max, d_ca_max=d_ca_max,

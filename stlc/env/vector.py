@@ -86,7 +86,7 @@ class TauDMDPVectorEnv(VectorEnv):
                  copy: bool = True, shaping: Any = None, privileged: bool = False,
                  spec_margin: float = 0.0, spec_time_margin: int = 0,
                  spec_margin_mode: str = "replace", horizon_end: str = "truncate",
-                 time_left: bool = False, signal_ranges: Any = None) -> None:
+                 time_left: bool | str = False, signal_ranges: Any = None) -> None:
         obs_space, act_space = require_boxes(plant.observation_space, plant.action_space)
         self.plant, self.num_envs, self.copy = plant, int(plant.num_envs), bool(copy)
         self.engine = TauDEngine(spec, self.num_envs, obs_space.shape[0], act_space,

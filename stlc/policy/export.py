@@ -143,7 +143,7 @@ def _constants(w: Writer, policy: Any) -> None:
         w.writeline(f"{name} = {int(value)}")
     w.writeline(f"PREPROCESS = {bool(cfg.preprocess)}")
     w.writeline(f"PAST_ACTIONS = {bool(cfg.past_actions)}")
-    w.writeline(f"TIME_HORIZON = {int(policy.spec.horizon) if cfg.time_left else 0}"
+    w.writeline(f"TIME_HORIZON = {int(policy.spec.horizon) if cfg.time_left_for(policy.spec) else 0}"
                 "   # > 0: ẑ ends with (T − k)/T, the fraction of the episode left")
     w.writeline(f"SPEC_MARGIN = {float(cfg.spec_margin)!r}")
     w.writeline(f"SPEC_TIME_MARGIN = {int(cfg.spec_time_margin)}")

@@ -87,7 +87,7 @@ class Policy:
         return Controller(self.actor, self.agent_spec, d=cfg.d_sc_max + cfg.d_ca_max,
                           preprocess=cfg.preprocess, past_actions=cfg.past_actions,
                           obs_scale=self.obs_scale,
-                          horizon=int(self.spec.horizon) if cfg.time_left else 0)
+                          horizon=int(self.spec.horizon) if cfg.time_left_for(self.spec) else 0)
 
 
 def _checkpoint(run: Path, which: Any) -> Any:

@@ -145,6 +145,8 @@ def as_saved(config: Any, folder: Path, env_id: str | None, spec: Any) -> Any:
                 changes["spec_units"] = saved.spec_units
         finally:
             plant.close()
+    if config.time_left == "auto" and config.time_left_for(spec) == saved.time_left:
+        changes["time_left"] = saved.time_left   # "auto" is saved as what it resolved to
     return config.replace(**changes) if changes else config
 
 

@@ -190,7 +190,7 @@ class VectorEnvs:
                                privileged=privileged, spec_margin=config.spec_margin,
                                spec_time_margin=config.spec_time_margin,
                                spec_margin_mode=config.spec_margin_mode,
-                               horizon_end=config.horizon_end_for(spec.horizon), time_left=config.time_left,
+                               horizon_end=config.horizon_end_for(spec.horizon), time_left=config.time_left_for(spec),
                                signal_ranges=config.signal_ranges())
         return cls(vec, config.reset_options)
 

@@ -142,7 +142,7 @@ def wrap(plant: Any, spec: Any, config: TrainConfig, obs_scale: Any) -> Any:
                    beta=config.beta, obs_scale=obs_scale, shaping=shaping_of(config),
                    privileged=config.wants_privileged(), spec_margin=config.spec_margin,
                    spec_time_margin=config.spec_time_margin, spec_margin_mode=config.spec_margin_mode,
-                   horizon_end=config.horizon_end_for(_horizon(spec)), time_left=config.time_left,
+                   horizon_end=config.horizon_end_for(_horizon(spec)), time_left=config.time_left_for(_compiled(spec)),
                    signal_ranges=config.signal_ranges(), failure_discount=config.failure_discount())
 
 
@@ -224,8 +224,13 @@ def seed_list(seeds: Sequence[int]) -> list[int]:
     return out
 
 
-def _horizon(spec: Any) -> int:
-    """T = hrz(Φ) of a compiled spec, or of one given as a path or text."""
+def _compiled(spec: Any) -> Any:
+    """A compiled spec, or one given as a path or text, compiled."""
     from stlc.env.engine import as_compiled_spec
 
-    return int(as_compiled_spec(spec).horizon)
+    return as_compiled_spec(spec)
+
+
+def _horizon(spec: Any) -> int:
+    """T = hrz(Φ) of a compiled spec, or of one given as a path or text."""
+    return int(_compiled(spec).horizon)

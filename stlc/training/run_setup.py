@@ -102,9 +102,13 @@ def run_record(factory: EnvFactory, spec: Any, config: TrainConfig) -> tuple[Tra
                              f"(spec_units = \"auto\") failed: {exc}") from None
         finally:
             plant.close()
+    time_from = {}
+    if config.time_left == "auto":    # resolved once: config.toml keeps what the run's state holds
+        config = config.replace(time_left=config.time_left_for(spec))
+        time_from = {"time_left_from": "auto"}
     scale, origin = check_env(factory, spec, config)
     return config, {"env_id": factory.env_id, "plant": plant_record(factory.env_id),
-                    "obs_scale": as_json(scale), "obs_scale_from": origin}
+                    "obs_scale": as_json(scale), "obs_scale_from": origin, **time_from}
 
 
 def _check_reset_options(env: Any, env_id: str, options: Mapping[str, Any]) -> None:

@@ -27,6 +27,8 @@ def start_of_run_lines(spec: Any, cfg: Any, envs: Any, run_info: dict[str, Any],
             lines.append(crowded)
     if spec is not None and cfg.horizon_end == "auto":
         lines.append(horizon_line(int(spec.horizon), cfg))
+    if spec is not None and run_info.get("time_left_from") == "auto" and cfg.time_left_for(spec):
+        lines.append(time_left_line(spec))
     if step < cfg.learning_starts:
         lines.append(f"the first {cfg.learning_starts:,} steps are random warm-up (learning_starts): "
                      + ("nothing is learned in this run's " if cfg.steps <= cfg.learning_starts
@@ -66,6 +68,13 @@ def horizon_line(horizon: int, cfg: Any) -> str:
            if end == "terminal" else "> 1/(1 − γ) = {:g}: an episode ends there as a time limit, "
            "bootstrapped (the paper's)").format(limit)
     return f"the spec's horizon T = {horizon} {how}; horizon_end = auto, set it to terminal or truncate"
+
+
+def time_left_line(spec: Any) -> str:
+    """Why ``time_left = "auto"`` puts the time in this run's state (printed at the start of a run)."""
+    return (f"one window decides the episode (τ = {spec.tau}, T = {spec.horizon}): its deadlines are "
+            "absolute steps, so the state holds the time left, (T − k)/T; time_left = auto, set it to "
+            "true or false")
 
 
 def shaping_line(cfg: Any) -> str:

@@ -96,3 +96,49 @@ def test_auto_ends_within_the_discount_horizon_as_a_termination():
     assert TrainConfig(gamma=0.9).horizon_end_for(11) == "truncate"
     assert TrainConfig(horizon_end="terminal").horizon_end_for(999) == "terminal"
     assert preset("paper").horizon_end_for(15) == preset("authors").horizon_end_for(15) == "truncate"
+
+
+@pytest.mark.parametrize("text,decides", [
+    (SPEC, True),                                                        # F[0,0]: τ = 6, T = 5
+    ("signal x\nspec F[0,0] (F[20,40] x >= 1 and F[45,65] x <= 0)", True),  # a timed sequence
+    (ROBOT, False),                                                      # τ = 4, T = 9: Te = 6 ≥ τ − 1
+    ("signal x\nspec G[0,2] F[0,9] x >= 1", True),                       # Te = 2 < τ − 1 = 9
+    ("signal x\nspec G[0,900] F[0,99] x >= 1", False),                   # the paper's shape
+])
+def test_time_left_auto_is_on_where_one_window_decides_the_episode(text, decides):
+    """Where Te = T − τ + 1 < τ − 1, most steps are in the first window, whose deadlines are
+    absolute steps the flags cannot tell apart; ``auto`` gives the agent the time there only."""
+    import stlc
+    from stlc.config import TrainConfig, from_mapping
+    from stlc.env.first_window import decides_the_episode
+
+    spec = stlc.loads(text)
+    assert decides_the_episode(spec.tau, spec.horizon) == decides
+    assert TrainConfig().time_left == "auto" and TrainConfig().time_left_for(spec) == decides
+    for given in (True, False):
+        assert from_mapping({"time_left": given}).time_left_for(spec) is given
+    assert from_mapping({"preset": "paper"}).time_left_for(spec) is False      # presets keep the paper's
+
+
+def test_time_left_auto_reaches_the_env():
+    """The state the run's env gives holds the time where ``auto`` resolves on."""
+    import stlc
+    from stlc.config import TrainConfig
+    from stlc.training.envs import wrap
+
+    spec = stlc.loads(SPEC)
+    delays = dict(d_sc=1, d_ca=1, d_sc_max=1, d_ca_max=1)
+    with_time = wrap(Integrator(bound=1.0), spec, TrainConfig().replace(**delays), None)
+    without = wrap(Integrator(bound=1.0), spec, TrainConfig().replace(**delays, time_left=False), None)
+    assert with_time.observation_space.shape[0] == without.observation_space.shape[0] + 1
+    obs, _ = with_time.reset(seed=0)
+    assert obs[-1] == pytest.approx(1.0)                                         # (T − 0)/T
+
+
+@pytest.mark.parametrize("value", ["yes", 1, "Auto", None])
+def test_time_left_takes_true_false_or_auto(value):
+    from stlc.config import from_mapping
+    from stlc.errors import UsageError
+
+    with pytest.raises(UsageError, match=r'time_left must be true, false or "auto"'):
+        from_mapping({"time_left": value})

@@ -131,6 +131,24 @@ def test_raw_window_and_tau_mdp_variants(run, preprocess, past_actions):
     np.testing.assert_array_equal(got, actions)
 
 
+def test_the_controller_holds_the_time_where_time_left_auto_puts_it(run):
+    """One window decides F[0,0]'s episode, so ``auto`` appends (T − k)/T: the controller too."""
+    base = run.policy()
+    spec = stlc.loads("signal x, y, theta\nspec F[0,0] (F[0,9] x >= 1.25 and F[0,9] y <= 1.5)\n")
+    cfg = dataclasses.replace(base.config, time_left="auto")
+    assert cfg.time_left_for(spec)
+    obs_dim = 3 + 2 + 2 * (cfg.d_sc_max + cfg.d_ca_max) + 1
+    rng = np.random.default_rng(obs_dim)
+    layers = [(rng.normal(0, 0.3, (16, obs_dim)), rng.normal(0, 0.1, 16)),
+              (rng.normal(0, 0.3, (4, 16)), rng.normal(0, 0.1, 4))]
+    policy = dataclasses.replace(base, actor=Actor(layers, -np.ones(2), np.ones(2)), config=cfg, spec=spec)
+    obs, actions, traj, _ = episode(policy, seed=5)
+    assert obs.shape[1] == obs_dim and obs[0, -1] == pytest.approx(1.0)
+    got, seen = drive(policy.controller(), traj, len(actions))
+    np.testing.assert_array_equal(seen, obs)
+    np.testing.assert_array_equal(got, actions)
+
+
 def test_actor_rescales_to_other_bounds():
     from stlc.sac.agent import SACAgent
     from tests.paper_config import paper_config

@@ -2,12 +2,16 @@
 from __future__ import annotations
 
 import dataclasses
+from pathlib import Path
 
 import pytest
 
+import stlc
 from stlc import config
 from stlc.config import PRESETS, RUN_SETTINGS, TrainConfig, preset
 from tests.paper_config import OTHER_DEFAULTS, other_defaults
+
+ROOT = Path(__file__).resolve().parents[2]
 
 ALGORITHM = {f.name for f in dataclasses.fields(TrainConfig)} - RUN_SETTINGS
 
@@ -130,8 +134,11 @@ def test_the_defaults_are_the_confirmed_combination() -> None:
     # together later: test_the_defaults_are_the_newest_confirmation
     assert (defaults.shaping_discount, confirmed.shaping_discount) == ("none", "gamma")
     assert (defaults.hidden, confirmed.hidden) == (128, 256)
+    # the time in the state where one window decides the episode: off on the robot's G[0,900]
+    robot = stlc.load(ROOT / "specs" / "two_wheeled_robot.stl")
+    assert (defaults.time_left, defaults.time_left_for(robot), confirmed.time_left) == ("auto", False, False)
     assert differ == {"critic_input", "reward_shaping", "obs_scale", "horizon_end", "spec_units", "spec_margin",
-                      "plant_termination", "shaping_discount", "hidden"}
+                      "plant_termination", "shaping_discount", "hidden", "time_left"}
     sizes = ("shaping_scale", "shaping_and")   # run settings: a preset leaves them
     assert [getattr(defaults, k) for k in sizes] == [getattr(confirmed, k) for k in sizes]
     assert defaults.steps == confirmed.steps
