@@ -66,7 +66,6 @@ sweep_table=(
   "minutes/levers128.toml                       levers128        minutes/results"
   "benchmark/width_paired.toml                  width_paired     benchmark/probes/width_paired"
   "minutes/confirm_hidden256.toml               confirm_hidden256 minutes/results"
-  "benchmark/first_window_time.toml             first_window_time benchmark/probes/first_window_time"
 )
 files=() dirs=() results=()   # the table's columns, index by index
 for entry in "${sweep_table[@]}"; do
