@@ -24,6 +24,8 @@ def crossings(predicate: Comparison) -> tuple[int, list[float]] | None:
     if len(used) != 1:
         return None
     (index,) = used
+    if not (_affine(predicate.left) and _affine(predicate.right)):
+        return None   # x·x·x sampled at −1, 0, 1 looks affine: say so from the formula, not samples
 
     def difference(x: float) -> float:
         return _value(predicate.left, x) - _value(predicate.right, x)
@@ -89,6 +91,20 @@ def _samples(a: float, b: float) -> tuple[float, float, float]:
         return a + 1.0, a + 2.0, a + 3.0
     step = (b - a) / 4
     return a + step, a + 2 * step, a + 3 * step
+
+
+def _has_signal(node: Any) -> bool:
+    return any(isinstance(n, SignalRef) for n in iter_nodes(node))
+
+
+def _affine(node: Any) -> bool:
+    """Whether ``node`` is piecewise affine in its signal by its form: a product or quotient has
+    the signal on one side at most, and never in a divisor."""
+    for n in iter_nodes(node):
+        if isinstance(n, BinOp) and ((n.op == "*" and _has_signal(n.left) and _has_signal(n.right))
+                                     or (n.op == "/" and _has_signal(n.right))):
+            return False
+    return True
 
 
 def _value(node: Any, x: float) -> float:

@@ -35,7 +35,8 @@ def test_hand_cases(text, want):
     assert crossings(_predicate(text)) == (0, want)
 
 
-@pytest.mark.parametrize("text", ["x * x <= 4", "x + y <= 1", "abs(x) >= -1", "1 <= 2"])
+@pytest.mark.parametrize("text", ["x * x <= 4", "x * x * x <= -0.5", "1 / x <= 2", "x + y <= 1", "abs(x) >= -1",
+                                  "1 <= 2"])
 def test_no_single_signal_affine_crossing(text):
     assert crossings(_predicate(text)) is None
 

@@ -94,7 +94,7 @@ def test_module_env_id_from_the_current_folder_trains_evaluates_and_records_its_
     rc, err = stlc_cli(capsys, "eval", "run", "--out", "ev2")
     assert rc == 2 and len(err.strip().splitlines()) == 1
     assert f"no module named {module!r}" in err and "PYTHONPATH" in err and "pip install -e" in err
-    assert "module:EnvId" in err and "module:ClassName" in err
+    assert f"this run's plant '{module}:{env_id}' (recorded in its run.json)" in err and "--env" not in err
 
     # the policy needs no plant (export works); only rebuilding its env does
     policy = stlc.load_policy(folder / "run")
