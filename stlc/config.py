@@ -221,11 +221,9 @@ class TrainConfig:
 
     def time_left_for(self, spec: Any) -> bool:
         """``time_left`` made definite for ``spec`` (``auto``: see the field)."""
-        if isinstance(self.time_left, bool):
-            return self.time_left
-        from stlc.env.first_window import decides_the_episode
+        from stlc.env.first_window import resolve_time_left
 
-        return decides_the_episode(int(spec.tau), int(spec.horizon))
+        return resolve_time_left(self.time_left, int(spec.tau), int(spec.horizon))
 
     def signal_ranges(self) -> Any:
         """The resolved ``spec_units`` as the τd-MDP takes them: (low, high) per signal, or None for
@@ -427,6 +425,26 @@ def _time_left(value: Any) -> bool | str:
     raise UsageError(f"config: time_left must be true, false or \"auto\", got {value!r}")
 
 
+_OWN_CHECK = {"spec_units": _spec_units, "time_left": _time_left}
+"""Fields whose values are not of their default's type alone: each checks its own."""
+
+
+def _typed(name: str, value: Any, default: Any) -> Any:
+    """``value`` checked against the type of the field's ``default`` (an int where a float is, too)."""
+    if isinstance(default, bool) and not isinstance(value, bool):
+        raise UsageError(f"config: {name} must be true or false, got {value!r}")
+    if isinstance(default, int) and not isinstance(default, bool):
+        if isinstance(value, float) and value.is_integer():
+            value = int(value)
+        if not isinstance(value, int) or isinstance(value, bool):
+            raise UsageError(f"config: {name} must be an integer, got {value!r}")
+    if isinstance(default, float) and isinstance(value, int) and not isinstance(value, bool):
+        value = float(value)
+    if isinstance(default, str) and not isinstance(value, str):
+        raise UsageError(f"config: {name} must be a string, got {value!r}")
+    return value
+
+
 def _toml_able(value: Any) -> bool:
     """Whether config.toml can hold ``value``: booleans, numbers, strings, lists and tables of those."""
     if isinstance(value, (bool, int, float, str)):
@@ -445,22 +463,8 @@ def _overlay(values: Mapping[str, Any], base: TrainConfig) -> TrainConfig:
         if name not in known:
             close = ", ".join(sorted(known))
             raise UsageError(f"config: unknown key {key!r}; known keys: {close}")
-        default = getattr(base, name)
-        if name == "time_left":
-            value = _time_left(value)
-        elif isinstance(default, bool) and not isinstance(value, bool):
-            raise UsageError(f"config: {name} must be true or false, got {value!r}")
-        if isinstance(default, int) and not isinstance(default, bool):
-            if isinstance(value, float) and value.is_integer():
-                value = int(value)
-            if not isinstance(value, int) or isinstance(value, bool):
-                raise UsageError(f"config: {name} must be an integer, got {value!r}")
-        if isinstance(default, float) and isinstance(value, int) and not isinstance(value, bool):
-            value = float(value)
-        if name == "spec_units":
-            value = _spec_units(value)
-        elif isinstance(default, str) and not isinstance(value, str) and name != "time_left":
-            raise UsageError(f"config: {name} must be a string, got {value!r}")
+        own = _OWN_CHECK.get(name)   # fields of more than one type check themselves
+        value = own(value) if own else _typed(name, value, getattr(base, name))
         if name in TABLE_FIELDS:
             if not isinstance(value, Mapping):
                 raise UsageError(f"config: {name} must be a table of name = value, got {value!r}")

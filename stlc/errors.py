@@ -192,3 +192,15 @@ class TraceError(ValueError):
 
 class UsageError(Exception):
     """A problem with the command line, a config, a run folder or a checkpoint (exit 2)."""
+
+
+class PlantError(UsageError):
+    """A plant that its env id cannot find or build: the id, what went wrong (with its own fix), and
+    how ``--env`` names a plant — advice that does not apply where the id is a saved run's."""
+
+    def __init__(self, env: str, problem: str, naming: str = "") -> None:
+        self.env, self.problem, self.naming = env, problem, naming
+        super().__init__(f"--env {env}: {problem}" + (f"; {naming}" if naming else ""))
+
+    def __reduce__(self) -> tuple[type, tuple[str, str, str]]:   # pickles (Ray) with its fields
+        return type(self), (self.env, self.problem, self.naming)

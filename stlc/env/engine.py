@@ -23,6 +23,7 @@ from gymnasium import spaces
 
 from stlc.env.delays import DelayBounds, DelayLine, DelayModel, DelaySchedule, UniformStepDelays, validate_delays
 from stlc.env.extended import ExtendedState, ObsScale, parse_obs_scale
+from stlc.env.first_window import resolve_time_left
 from stlc.errors import TraceError
 
 
@@ -127,13 +128,8 @@ class TauDEngine:
         M = int(self.agent_spec.M)          # the agent's flags: 2M with spec_margin_mode = "bonus"
         if horizon_end not in HORIZON_ENDS:
             raise ValueError(f"horizon_end must be one of {', '.join(HORIZON_ENDS)}, got {horizon_end!r}")
-        if time_left == "auto":   # TrainConfig.time_left's rule, for a wrapper built without a config
-            from stlc.env.first_window import decides_the_episode
-
-            time_left = decides_the_episode(int(fragment.tau), int(self.T))
-        if not isinstance(time_left, bool):
-            raise ValueError(f"time_left must be true, false or \"auto\", got {time_left!r}")
-        self.horizon_end, self.time_left = horizon_end, time_left
+        self.horizon_end = horizon_end   # time_left "auto": TrainConfig's rule, for a wrapper without one
+        self.time_left = resolve_time_left(time_left, int(fragment.tau), int(self.T))
         self.state = ExtendedState(n_envs, n_x, n_u, fragment.tau, bounds.d, M,
                                    preprocess=self.preprocess, past_actions=bool(past_actions),
                                    shift=shift, inv_scale=inv_scale,

@@ -50,6 +50,15 @@ def decides_the_episode(tau: int, horizon: int) -> bool:
     return horizon - tau + 1 < tau - 1
 
 
+def resolve_time_left(value: bool | str, tau: int, horizon: int) -> bool:
+    """``time_left`` made definite: true or false as given, ``auto`` where the first window decides."""
+    if isinstance(value, bool):
+        return value
+    if value == "auto":
+        return decides_the_episode(tau, horizon)
+    raise ValueError(f"time_left must be true, false or \"auto\", got {value!r}")
+
+
 def applies(fragment_view: Any, inputs: Sequence[tuple[int, bool]], nodes: Sequence[tuple[str, list[int]]],
             horizon: int) -> bool:
     """Whether the first window decides most of the episode (:func:`decides_the_episode`) and φ is

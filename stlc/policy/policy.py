@@ -71,7 +71,7 @@ class Policy:
             try:
                 plant = factory.make_plant(factory.env_options(self.config))
             except UsageError as exc:
-                raise from_run_json(exc, self.env_id) from None
+                raise from_run_json(exc) from None
         return wrap(plant, self.spec, for_evaluation(self.config), self.obs_scale)
 
     @property

@@ -17,7 +17,7 @@ from gymnasium import spaces
 from stlc import DEFAULT_ENV
 from stlc.config import PRESET_BASES, TrainConfig
 from stlc.env.plant_interface import batched_form, declared_env_options, declared_obs_scale
-from stlc.errors import UsageError
+from stlc.errors import PlantError, UsageError
 from stlc.training import plant_source
 from stlc.training.env_batch import BatchFactory, EnvBatch, SerialEnvs
 from stlc.training.obs_scaling import resolve_obs_scale
@@ -108,7 +108,7 @@ def check_box_spaces(env: Any, env_id: str) -> None:
     """The τd-MDP needs Box observation (the signals) and Box action spaces."""
     for what, space in (("observation", env.observation_space), ("action", env.action_space)):
         if not isinstance(space, spaces.Box):
-            raise UsageError(f"--env {env_id}: the {what} space must be a gymnasium Box, "
+            raise PlantError(env_id, f"the {what} space must be a gymnasium Box, "
                              f"got {type(space).__name__}")
 
 
@@ -133,16 +133,18 @@ def for_evaluation(config: TrainConfig) -> TrainConfig:
 
 def wrap(plant: Any, spec: Any, config: TrainConfig, obs_scale: Any) -> Any:
     """The τd-MDP of Definition 1 around one plant, with the config's delays, β and shaping."""
+    from stlc.env.engine import as_compiled_spec
     from stlc.env.taud_mdp import TauDMDP
 
+    compiled = as_compiled_spec(spec)   # a spec given as a path or text, compiled once
     delays = config.delays()
-    return TauDMDP(plant, spec, delays["d_sc"], delays["d_ca"], config.d_sc_max, config.d_ca_max,
+    return TauDMDP(plant, compiled, delays["d_sc"], delays["d_ca"], config.d_sc_max, config.d_ca_max,
                    delay_model=delays["delay_model"],
                    preprocess=config.preprocess, past_actions=config.past_actions,
                    beta=config.beta, obs_scale=obs_scale, shaping=shaping_of(config),
                    privileged=config.wants_privileged(), spec_margin=config.spec_margin,
                    spec_time_margin=config.spec_time_margin, spec_margin_mode=config.spec_margin_mode,
-                   horizon_end=config.horizon_end_for(_horizon(spec)), time_left=config.time_left_for(_compiled(spec)),
+                   horizon_end=config.horizon_end_for(int(compiled.horizon)), time_left=config.time_left_for(compiled),
                    signal_ranges=config.signal_ranges(), failure_discount=config.failure_discount())
 
 
@@ -205,7 +207,7 @@ def _batched_vector(n: int, batched: Callable[..., Any], env_id: str, spec: Any,
         return VectorEnvs.of_plant(lambda: batched(n, **options), spec, config, scale,
                                    shaping=shaping_of(config), privileged=config.wants_privileged())
     except TypeError as exc:
-        raise UsageError(f"--env {env_id}: bad env_options {options}: {exc}") from None
+        raise PlantError(env_id, f"bad env_options {options}: {exc}") from None
 
 
 def describe_space(space: spaces.Box) -> dict[str, Any]:
@@ -224,13 +226,3 @@ def seed_list(seeds: Sequence[int]) -> list[int]:
     return out
 
 
-def _compiled(spec: Any) -> Any:
-    """A compiled spec, or one given as a path or text, compiled."""
-    from stlc.env.engine import as_compiled_spec
-
-    return as_compiled_spec(spec)
-
-
-def _horizon(spec: Any) -> int:
-    """T = hrz(Φ) of a compiled spec, or of one given as a path or text."""
-    return int(_compiled(spec).horizon)

@@ -156,7 +156,7 @@ def evaluate_run(run_dir: str | Path, which: str = "latest", *, episodes: int | 
     try:
         envs = batch_factory(EnvFactory(info["env_id"]), spec, for_evaluation(cfg))(len(seeds) * episodes)
     except UsageError as exc:   # the user named no plant here: the id is run.json's
-        raise from_run_json(exc, info["env_id"]) from None
+        raise from_run_json(exc) from None
     act_space = envs.single_action_space
     agent = _learner_of(ck.weights, cfg, int(info["obs_dim"]), int(info["act_dim"]), act_space, seeds)
     agent.load_state_dict(ck.weights)

@@ -25,7 +25,7 @@ from collections.abc import Mapping
 from types import ModuleType
 from typing import Any
 
-from stlc.errors import UsageError
+from stlc.errors import PlantError, UsageError
 
 FORMS = ("--env takes a registered gymnasium id (Pendulum-v1), module:EnvId (the module registers "
          "EnvId when imported) or module:ClassName (a gymnasium.Env subclass, built with env_options)")
@@ -57,14 +57,14 @@ def import_plant_module(module: str, env: str) -> ModuleType:
         return importlib.import_module(module)
     except ModuleNotFoundError as exc:
         if exc.name is not None and (module == exc.name or module.startswith(exc.name + ".")):
-            raise UsageError(
-                f"--env {env}: no module named {module!r} on the path (the current folder {cwd}, "
+            raise PlantError(
+                env, f"no module named {module!r} on the path (the current folder {cwd}, "
                 "PYTHONPATH, the installed packages); run stlc where its file is, add its folder to "
-                f"PYTHONPATH or `pip install -e` its package; {FORMS}") from None
-        raise UsageError(f"--env {env}: importing module {module!r} failed: {_one_line(exc)} "
+                "PYTHONPATH or `pip install -e` its package", FORMS) from None
+        raise PlantError(env, f"importing module {module!r} failed: {_one_line(exc)} "
                          "(a module it imports is missing: install it)") from None
     except Exception as exc:   # a user's module may raise anything at import time
-        raise UsageError(f"--env {env}: importing module {module!r} failed: {_one_line(exc)}") from None
+        raise PlantError(env, f"importing module {module!r} failed: {_one_line(exc)}") from None
 
 
 def _registry() -> Any:
@@ -90,7 +90,7 @@ def plant_class(env: str) -> type | None:
         try:
             creator = load_env_creator(creator)
         except Exception as exc:
-            raise UsageError(f"--env {env}: its entry point {spec.entry_point!r} does not load: "
+            raise PlantError(env, f"its entry point {spec.entry_point!r} does not load: "
                              f"{_one_line(exc)}") from None
     return creator if isinstance(creator, type) else None
 
@@ -106,12 +106,12 @@ def _registered(env: str, name: str, module: str | None) -> Any:
                     if isinstance(v, type) and _is_env(v) and v.__module__ == module] if found else []
         near = difflib.get_close_matches(name, offered, n=3)
         hint = f" (did you mean {', '.join(near)}?)" if near else ""
-        raise UsageError(f"--env {env}: module {module!r} registers no env {name!r} and has no "
-                         f"gymnasium.Env class of that name{hint}; {FORMS}")
+        raise PlantError(env, f"module {module!r} registers no env {name!r} and has no "
+                         f"gymnasium.Env class of that name{hint}", FORMS)
     near = difflib.get_close_matches(name, list(registry), n=3)
     hint = f" (did you mean {', '.join(near)}?)" if near else ""
-    raise UsageError(f"--env {env}: no gymnasium env has this id{hint}; if a module of yours "
-                     f"registers it, name the module: --env yourmodule:{name}; {FORMS}")
+    raise PlantError(env, f"no gymnasium env has this id{hint}", "if a module of yours registers it, "
+                     f"name the module: --env yourmodule:{name}; {FORMS}")
 
 
 def _entry_module(entry_point: Any) -> str | None:
@@ -127,16 +127,15 @@ def _is_env(cls: type) -> bool:
     return issubclass(cls, gymnasium.Env) and cls is not gymnasium.Env
 
 
-def from_run_json(exc: UsageError, env: str) -> UsageError:
+def from_run_json(exc: UsageError) -> UsageError:
     """``exc`` from rebuilding a saved run's plant, said as what it is: the user gave no ``--env``
-    here, the id is the one the run's run.json recorded; any other error is returned as it is."""
-    text = str(exc)
-    prefix = f"--env {env}: "
-    if not text.startswith(prefix):
+    here, the id is the one the run's run.json recorded (so how ``--env`` names a plant is no fix);
+    any other error is returned as it is."""
+    if not isinstance(exc, PlantError):
         return exc
-    text = text[len(prefix):].removesuffix(f"; {FORMS}").split("; if a module of yours")[0]   # --env advice
-    return UsageError(f"this run's plant {env!r} (recorded in its run.json) cannot be built: {text}; "
-                      "stlc rebuilds it from that id, so make it importable as it was when the run trained")
+    return UsageError(f"this run's plant {exc.env!r} (recorded in its run.json) cannot be built: "
+                      f"{exc.problem}; stlc rebuilds it from that id, so make it importable as it was "
+                      "when the run trained")
 
 
 def built_options(env: str, options: Mapping[str, Any]) -> dict[str, Any]:
@@ -178,10 +177,10 @@ def make_plant(env: str, options: Mapping[str, Any]) -> Any:
             return cls(**kwargs)
         return gym.make(name, disable_env_checker=True, **kwargs)
     except TypeError as exc:   # most often an env option the constructor does not take
-        raise UsageError(f"--env {env}: bad env_options {dict(kwargs)}? building the plant failed: "
+        raise PlantError(env, f"bad env_options {dict(kwargs)}? building the plant failed: "
                          f"{_one_line(exc)}") from None
     except Exception as exc:   # a user's constructor may raise anything
-        raise UsageError(f"--env {env}: building the plant failed: {_one_line(exc)}") from None
+        raise PlantError(env, f"building the plant failed: {_one_line(exc)}") from None
 
 
 def plant_record(env: str) -> dict[str, Any]:
