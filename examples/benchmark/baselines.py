@@ -21,8 +21,10 @@ as stlc evaluates (:func:`stlc.training.evaluate.evaluate`: the 100 fixed initia
 Each trial is ``OUT/<task>/<method>/seed<k>/`` with stlc's ``progress.csv`` (its own writer),
 ``config.toml`` ([train]: the env's stlc config with SB3's values where stlc has the field;
 [sb3]: SAC's arguments; [baseline]: what the agent observes and is rewarded with), ``run.json``
-and ``spec.stl``.  A trial whose progress.csv reaches its budget is skipped; an unfinished one
-starts again.  Trials run on Ray, one a core, when it is installed; serially otherwise.
+and ``spec.stl``.  A trial whose progress.csv reaches its budget is skipped; an unfinished one goes
+on from its newest checkpoint (written at every evaluation, arrays and tensors only:
+sb3_checkpoint.py), or starts again where it has none.  Trials run on Ray, one a core, when it is
+installed; serially otherwise.
 """
 from __future__ import annotations
 
@@ -41,6 +43,7 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
+import sb3_checkpoint
 from baseline_envs import training_env
 from make_sweep import variant
 from tasks import Task, load_tasks, task
@@ -117,9 +120,12 @@ class Actor:
         return np.asarray(action).reshape(*obs.shape[:-1], -1)
 
 
-def evaluations(trial: Trial, config: TrainConfig, spec: Any, model: Any, folder: Path) -> Any:
+def evaluations(trial: Trial, config: TrainConfig, spec: Any, model: Any, folder: Path, env: Any,
+                resumed: dict[str, Any] | None) -> Any:
     """The SB3 callback that evaluates every ``eval_every`` steps (after that step's update) into
-    progress.csv, with α and the losses SB3's logger holds (means since the last evaluation)."""
+    progress.csv, with α and the losses SB3's logger holds (means since the last evaluation), then
+    checkpoints the trial; ``env``: the training env (its episode count is checkpointed);
+    ``resumed``: :func:`sb3_checkpoint.restore`'s counters where the trial goes on from one."""
     from stable_baselines3.common.callbacks import BaseCallback
 
     from stlc.training.envs import EnvFactory, batch_factory, for_evaluation
@@ -134,6 +140,9 @@ def evaluations(trial: Trial, config: TrainConfig, spec: Any, model: Any, folder
             self.actor = Actor(model, len(spec.signals) if trial.method == "sb3_delayed" else None)
             self.log, self.last = ProgressLog(folder / "progress.csv"), 0
             self.start = self.mark = time.perf_counter()
+            if resumed is not None:   # the wall time goes on from the checkpoint's
+                self.last = resumed["num_timesteps"]
+                self.start -= resumed["extra"].get("wall_time_s", 0.0)
             self.sums, self.count = dict.fromkeys(keys, 0.0), 0
 
         def _on_step(self) -> bool:
@@ -157,8 +166,11 @@ def evaluations(trial: Trial, config: TrainConfig, spec: Any, model: Any, folder
                               gamma=config.gamma, eval_seed=config.eval_seed)
             losses = {c: (v if c == "alpha" else v / self.count) if self.count else float("nan")
                       for c, v in self.sums.items()}
+            wall = time.perf_counter() - self.start
             self.log.append([{"step": self.num_timesteps, "seed": trial.seed, **result.summary(0), **losses,
-                              "wall_time_s": time.perf_counter() - self.start, "steps_per_s": rate}])
+                              "wall_time_s": wall, "steps_per_s": rate}])
+            if self.num_timesteps < config.steps:
+                sb3_checkpoint.save(model, folder, env.episode, {"wall_time_s": wall})
             self.sums, self.count = dict.fromkeys(keys, 0.0), 0
             self.last, self.mark = self.num_timesteps, time.perf_counter()
 
@@ -188,21 +200,31 @@ def run_trial(trial: Trial, out: Path) -> str:
     folder = out / trial.name
     if finished(folder, config.steps):
         return f"{trial.name}: done already (progress.csv reaches {config.steps} steps)"
+    from stlc.training.run_dir import ProgressLog
+
     folder.mkdir(parents=True, exist_ok=True)
-    (folder / "progress.csv").unlink(missing_ok=True)   # an unfinished trial starts again
     threads = torch.get_num_threads()
     torch.set_num_threads(1)
     try:
         env = training_env(trial.task.env, trial.method, trial.seed, spec, config)
         model = SAC("MlpPolicy", env, seed=trial.seed, device="cpu", buffer_size=config.buffer_size, **SB3_SAC)
+        resumed = sb3_checkpoint.restore(model, folder)
+        if resumed is None:   # no checkpoint: the trial starts again
+            (folder / "progress.csv").unlink(missing_ok=True)
+        else:                 # the rows after the checkpoint are computed again
+            ProgressLog(folder / "progress.csv").truncate_after(resumed["num_timesteps"])
+            env.episode = resumed["episodes"]
         write_files(trial, config, spec, model, folder, stable_baselines3.__version__, torch.__version__)
-        callback = evaluations(trial, config, spec, model, folder)
-        model.learn(total_timesteps=config.steps, callback=callback, log_interval=None)
+        callback = evaluations(trial, config, spec, model, folder, env, resumed)
+        model.learn(total_timesteps=config.steps - model.num_timesteps, callback=callback, log_interval=None,
+                    reset_num_timesteps=resumed is None)
         callback.finish()
         env.close()
+        sb3_checkpoint.drop_buffer(folder)
     finally:
         torch.set_num_threads(threads)
-    return f"{trial.name}: {config.steps} steps, success {last_success(folder):.2f}"
+    since = "" if resumed is None else f" (resumed at step {resumed['num_timesteps']:,})"
+    return f"{trial.name}: {config.steps} steps{since}, success {last_success(folder):.2f}"
 
 
 def last_success(folder: Path) -> float:
@@ -319,7 +341,7 @@ def main(argv: list[str] | None = None) -> list[str]:
     try:
         return run_all(selected(tasks, args.seeds, args.only, args.smoke), args.out.expanduser(), args.serial,
                        args.address)
-    except UsageError as exc:   # e.g. no Ray cluster at --address
+    except (UsageError, sb3_checkpoint.CorruptCheckpoint) as exc:   # e.g. no Ray cluster at --address
         raise SystemExit(f"error: {exc}") from None
 
 

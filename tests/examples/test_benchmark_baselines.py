@@ -109,3 +109,84 @@ def test_sb3_delayed_sees_the_newest_sample_and_is_paid_robustness() -> None:
     rho = float(np.asarray(inner.robustness(engine.trajectory[:, -tau:])).ravel()[0])
     assert rewards[-1] == pytest.approx(np.clip(rho, -1, 1)) and all(-1 <= r <= 1 for r in rewards)
     assert "is_success" in info and "spec_reward" in info
+
+
+checkpoints = baselines.sb3_checkpoint
+
+
+def _pendulum_sac(seed: int = 0):  # type: ignore[no-untyped-def]
+    import gymnasium
+    from stable_baselines3 import SAC
+
+    return SAC("MlpPolicy", gymnasium.make("Pendulum-v1"), seed=seed, device="cpu", buffer_size=500,
+               batch_size=16, learning_starts=50, policy_kwargs={"net_arch": [16, 16]})
+
+
+def _parameters(model) -> list[np.ndarray]:  # type: ignore[no-untyped-def]
+    return [p.detach().numpy().copy() for p in model.policy.parameters()] + [model.log_ent_coef.detach().numpy()]
+
+
+def test_a_restored_sb3_model_takes_the_update_the_saved_one_takes(tmp_path: Path) -> None:
+    """Networks, optimizers, α, the buffer and both RNGs come back: the next gradient step of the
+    restored model equals the saved model's, parameter for parameter."""
+    model = _pendulum_sac()
+    model.learn(120)
+    checkpoints.save(model, tmp_path, episodes=3, extra={"wall_time_s": 1.5})
+    model.train(gradient_steps=2, batch_size=16)   # from the RNG states the checkpoint holds
+    fresh = _pendulum_sac(seed=7)
+    counters = checkpoints.restore(fresh, tmp_path)   # puts the global RNGs back to those states
+    assert counters == {"num_timesteps": 120, "episodes": 3, "extra": {"wall_time_s": 1.5}}
+    assert fresh.replay_buffer.pos == 120 and np.array_equal(fresh.replay_buffer.observations[:120],
+                                                             model.replay_buffer.observations[:120])
+    from stable_baselines3.common.logger import configure
+
+    fresh.set_logger(configure(None, []))   # learn() would set one; train() logs into it
+    fresh.train(gradient_steps=2, batch_size=16)
+    for a, b in zip(_parameters(model), _parameters(fresh), strict=True):
+        np.testing.assert_array_equal(a, b)
+
+
+def test_a_trial_without_a_checkpoint_has_none(tmp_path: Path) -> None:
+    assert checkpoints.restore(_pendulum_sac(), tmp_path) is None
+
+
+@pytest.mark.parametrize("damage", ["truncated", "pickled object", "mismatched buffer"])
+def test_a_damaged_sb3_checkpoint_is_refused_by_name(tmp_path: Path, damage: str) -> None:
+    """A cut file, a state file that would unpickle an object, a buffer of another step: each is a
+    CorruptCheckpoint naming the folder and saying how to start again, never an unpickled object."""
+    import torch
+
+    model = _pendulum_sac()
+    model.learn(60)
+    checkpoints.save(model, tmp_path, episodes=1, extra={})
+    state = tmp_path / "checkpoints" / "state.pt"
+    if damage == "truncated":
+        state.write_bytes(state.read_bytes()[:100])
+    elif damage == "pickled object":
+        torch.save({"num_timesteps": 60, "payload": Path("anything")}, state)
+    else:
+        model.learn(10, reset_num_timesteps=False)
+        torch.save({**torch.load(state, weights_only=True), "num_timesteps": 70}, state)
+    with pytest.raises(checkpoints.CorruptCheckpoint, match=r"checkpoints.*delete .* to start the trial again"):
+        checkpoints.restore(_pendulum_sac(), tmp_path)
+
+
+@pytest.mark.slow
+def test_a_stopped_trial_goes_on_from_its_checkpoint(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """A trial cut after its first evaluation resumes there (rows after it computed again) and
+    reaches its budget; the finished trial drops its replay buffer."""
+    from stlc.training.run_dir import read_progress
+
+    args = ["--tasks", TASK, "--seeds", "0", "--smoke", "--serial", "--out", str(tmp_path),
+            "--only", f"{TASK}/sb3_taud/*"]
+    kept = checkpoints.drop_buffer
+    monkeypatch.setattr(checkpoints, "drop_buffer", lambda folder: None)
+    baselines.main(args)
+    trial = tmp_path / TASK / "sb3_taud" / "seed0"
+    lines = (trial / "progress.csv").read_text(encoding="utf-8").splitlines()
+    (trial / "progress.csv").write_text("\n".join(lines[:-1]) + "\n", encoding="utf-8")   # as if cut at 150
+    monkeypatch.setattr(checkpoints, "drop_buffer", kept)
+    again = baselines.main(args)
+    assert "resumed at step 150" in again[0], again
+    assert [r["step"] for r in read_progress(trial / "progress.csv")] == [150, 300]
+    assert not (trial / "checkpoints" / "buffer.npz").exists() and (trial / "checkpoints" / "state.pt").exists()
