@@ -19,7 +19,10 @@ from typing import Any
 
 import numpy as np
 
-FOLDER = "checkpoints"
+FOLDER = "sb3_checkpoint"
+"""Not stlc's ``checkpoints``: a folder of that name marks a trial as stlc's, finished only at its newest
+ckpt_<step> (stlc.sweep.trial.is_finished), so collect and resume would take a finished baseline for
+an unfinished one."""
 STATE, BUFFER = "state.pt", "buffer.npz"
 _BUFFER_FIELDS = ("observations", "next_observations", "actions", "rewards", "dones", "timeouts")
 
@@ -29,7 +32,7 @@ class CorruptCheckpoint(RuntimeError):
 
 
 def save(model: Any, folder: Path, episodes: int, extra: dict[str, float]) -> None:
-    """Write the trial's checkpoint under ``folder/checkpoints`` (each file replaced atomically, the
+    """Write the trial's checkpoint under ``folder/sb3_checkpoint`` (each file replaced atomically, the
     buffer first, so a state file never points past the buffer beside it)."""
     import torch
 

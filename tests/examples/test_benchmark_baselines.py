@@ -159,7 +159,7 @@ def test_a_damaged_sb3_checkpoint_is_refused_by_name(tmp_path: Path, damage: str
     model = _pendulum_sac()
     model.learn(60)
     checkpoints.save(model, tmp_path, episodes=1, extra={})
-    state = tmp_path / "checkpoints" / "state.pt"
+    state = tmp_path / "sb3_checkpoint" / "state.pt"
     if damage == "truncated":
         state.write_bytes(state.read_bytes()[:100])
     elif damage == "pickled object":
@@ -167,14 +167,15 @@ def test_a_damaged_sb3_checkpoint_is_refused_by_name(tmp_path: Path, damage: str
     else:
         model.learn(10, reset_num_timesteps=False)
         torch.save({**torch.load(state, weights_only=True), "num_timesteps": 70}, state)
-    with pytest.raises(checkpoints.CorruptCheckpoint, match=r"checkpoints.*delete .* to start the trial again"):
+    with pytest.raises(checkpoints.CorruptCheckpoint, match=r"sb3_checkpoint.*delete .* to start the trial again"):
         checkpoints.restore(_pendulum_sac(), tmp_path)
 
 
 @pytest.mark.slow
 def test_a_stopped_trial_goes_on_from_its_checkpoint(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     """A trial cut after its first evaluation resumes there (rows after it computed again) and
-    reaches its budget; the finished trial drops its replay buffer."""
+    reaches its budget; the finished trial drops its replay buffer and is finished to stlc's
+    sweep tools (collect copies it)."""
     from stlc.training.run_dir import read_progress
 
     args = ["--tasks", TASK, "--seeds", "0", "--smoke", "--serial", "--out", str(tmp_path),
@@ -189,4 +190,9 @@ def test_a_stopped_trial_goes_on_from_its_checkpoint(tmp_path: Path, monkeypatch
     again = baselines.main(args)
     assert "resumed at step 150" in again[0], again
     assert [r["step"] for r in read_progress(trial / "progress.csv")] == [150, 300]
-    assert not (trial / "checkpoints" / "buffer.npz").exists() and (trial / "checkpoints" / "state.pt").exists()
+    assert not (trial / "sb3_checkpoint" / "buffer.npz").exists() and (trial / "sb3_checkpoint" / "state.pt").exists()
+    from stlc.sweep.collect import collect
+    from stlc.sweep.trial import is_finished
+
+    assert is_finished(trial, 300)   # as stlc's sweep, collect and report judge a trial
+    assert collect(tmp_path, tmp_path / "results") == [f"{TASK}/sb3_taud/seed0"]
