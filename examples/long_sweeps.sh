@@ -66,6 +66,7 @@ sweep_table=(
   "minutes/levers128.toml                       levers128        minutes/results"
   "benchmark/width_paired.toml                  width_paired     benchmark/probes/width_paired"
   "minutes/confirm_hidden256.toml               confirm_hidden256 minutes/results"
+  "benchmark/warmup.toml                        warmup           benchmark/probes/warmup"
 )
 files=() dirs=() results=()   # the table's columns, index by index
 for entry in "${sweep_table[@]}"; do

@@ -29,7 +29,7 @@ def test_every_sweep_of_the_table_exists_with_its_results_folder() -> None:
                                     "confirm_bonus", "floor", "rescue", "confirm_nstep",
                                     "floor_nstep", "pink", "confirm_pink", "horizon_terminal",
                                     "bench", "levers", "confirm_hidden128", "levers128",
-                                    "width_paired", "confirm_hidden256"]
+                                    "width_paired", "confirm_hidden256", "warmup"]
     for file, _, results in entries:
         assert (ROOT / "examples" / file).is_file(), file
         assert (ROOT / "examples" / results).is_dir(), results
