@@ -88,12 +88,17 @@ def restore(model: Any, folder: Path) -> dict[str, Any] | None:
                                     f"{getattr(rb, name).shape}; delete {where} to start the trial again")
         getattr(rb, name)[: len(rows)] = rows
     rb.pos, rb.full = int(arrays["pos"]), bool(arrays["full"])
-    model.policy.load_state_dict(state["policy"])
-    model.actor.optimizer.load_state_dict(state["actor_optimizer"])
-    model.critic.optimizer.load_state_dict(state["critic_optimizer"])
-    with torch.no_grad():
-        model.log_ent_coef.copy_(state["log_ent_coef"])
-    model.ent_coef_optimizer.load_state_dict(state["ent_coef_optimizer"])
+    try:   # another SB3 version or network: the state dicts' keys or shapes differ
+        model.policy.load_state_dict(state["policy"])
+        model.actor.optimizer.load_state_dict(state["actor_optimizer"])
+        model.critic.optimizer.load_state_dict(state["critic_optimizer"])
+        with torch.no_grad():
+            model.log_ent_coef.copy_(state["log_ent_coef"])
+        model.ent_coef_optimizer.load_state_dict(state["ent_coef_optimizer"])
+    except (KeyError, RuntimeError, ValueError) as exc:
+        first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+        raise CorruptCheckpoint(f"{where}: {STATE} does not fit this trial's SAC ({first}); delete {where} "
+                                "to start the trial again") from None
     model.num_timesteps, model._n_updates = state["num_timesteps"], state["n_updates"]
     model._episode_num = state["episode_num"]
     torch.set_rng_state(state["torch_rng"])

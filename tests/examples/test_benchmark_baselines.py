@@ -150,11 +150,13 @@ def test_a_trial_without_a_checkpoint_has_none(tmp_path: Path) -> None:
     assert checkpoints.restore(_pendulum_sac(), tmp_path) is None
 
 
-@pytest.mark.parametrize("damage", ["truncated", "pickled object", "mismatched buffer"])
+@pytest.mark.parametrize("damage", ["truncated", "pickled object", "mismatched buffer", "other network"])
 def test_a_damaged_sb3_checkpoint_is_refused_by_name(tmp_path: Path, damage: str) -> None:
-    """A cut file, a state file that would unpickle an object, a buffer of another step: each is a
-    CorruptCheckpoint naming the folder and saying how to start again, never an unpickled object."""
+    """A cut file, a state file that would unpickle an object, a buffer of another step, the
+    networks of another SAC: each is a CorruptCheckpoint naming the folder and saying how to start
+    again, never an unpickled object or a bare traceback."""
     import torch
+    from stable_baselines3 import SAC
 
     model = _pendulum_sac()
     model.learn(60)
@@ -164,9 +166,14 @@ def test_a_damaged_sb3_checkpoint_is_refused_by_name(tmp_path: Path, damage: str
         state.write_bytes(state.read_bytes()[:100])
     elif damage == "pickled object":
         torch.save({"num_timesteps": 60, "payload": Path("anything")}, state)
-    else:
+    elif damage == "mismatched buffer":
         model.learn(10, reset_num_timesteps=False)
         torch.save({**torch.load(state, weights_only=True), "num_timesteps": 70}, state)
+    else:   # the state dicts of a wider SAC
+        wide = _pendulum_sac()
+        wide.policy = SAC("MlpPolicy", wide.env, policy_kwargs={"net_arch": [32, 32]}, device="cpu").policy
+        saved = torch.load(state, weights_only=True)
+        torch.save({**saved, "policy": wide.policy.state_dict()}, state)
     with pytest.raises(checkpoints.CorruptCheckpoint, match=r"sb3_checkpoint.*delete .* to start the trial again"):
         checkpoints.restore(_pendulum_sac(), tmp_path)
 
