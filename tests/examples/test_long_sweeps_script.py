@@ -58,7 +58,11 @@ def test_start_and_stop_refuse_an_unknown_sweep_before_doing_anything(tmp_path: 
 @pytest.mark.parametrize("entry", sweep_table(), ids=lambda e: e[1])
 def test_every_sweep_of_the_table_loads_with_the_trials_its_results_folder_expects(entry: list[str]) -> None:
     """A broken sweep file would only fail hours into an unattended run; the committed trials must
-    be trials of their sweep (else a new machine's seeding would not count them as finished)."""
+    be trials of their sweep (else a new machine's seeding would not count them as finished).  The
+    benchmark's SB3 baselines share its results folder but are baselines.py's trials (their run.json
+    names the stable_baselines3 version), not a sweep's."""
+    import json
+
     from stlc.sweep.sweep_file import load
 
     file, _, results = entry
@@ -66,7 +70,8 @@ def test_every_sweep_of_the_table_loads_with_the_trials_its_results_folder_expec
     names = {t.name for t in sweep.trials}
     assert len(names) == len(sweep.trials) > 0
     committed = {p.parent.relative_to(ROOT / "examples" / results).as_posix()
-                 for p in (ROOT / "examples" / results).rglob("run.json")}
+                 for p in (ROOT / "examples" / results).rglob("run.json")
+                 if "stable_baselines3" not in json.loads(p.read_text(encoding="utf-8"))}
     mine = {n for n in committed if n.split("/")[0] in {t.variant.split("/")[0] for t in sweep.trials}}
     assert mine <= names, f"committed trials that {file} does not define: {sorted(mine - names)}"
 
