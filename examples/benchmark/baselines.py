@@ -183,22 +183,17 @@ def evaluations(trial: Trial, config: TrainConfig, spec: Any, model: Any, folder
     return Evaluations()
 
 
-def finished(folder: Path, steps: int) -> bool:
-    from stlc.training.run_dir import read_progress
-
-    rows = read_progress(folder / "progress.csv") if (folder / "progress.csv").is_file() else []
-    return (folder / "run.json").is_file() and bool(rows) and rows[-1]["step"] >= steps
-
-
 def run_trial(trial: Trial, out: Path) -> str:
     """Train and evaluate one trial into ``out/<task>/<method>/seed<k>``; a line saying how it went."""
     import stable_baselines3
     import torch
     from stable_baselines3 import SAC
 
+    from stlc.sweep.trial import is_finished
+
     config, spec = trial.config(), spec_of(trial.task)
     folder = out / trial.name
-    if finished(folder, config.steps):
+    if is_finished(folder, config.steps):   # progress.csv reaches the budget (SB3 trials have no ckpt_<step>)
         return f"{trial.name}: done already (progress.csv reaches {config.steps} steps)"
     from stlc.training.run_dir import ProgressLog
 

@@ -12,7 +12,7 @@ and Python's ``random`` (SB3's SAC does not draw from it after its first steps).
 """
 from __future__ import annotations
 
-import os
+import io
 import pickle
 from pathlib import Path
 from typing import Any
@@ -31,6 +31,16 @@ class CorruptCheckpoint(RuntimeError):
     """A checkpoint that cannot be read back; the message names the file and the problem."""
 
 
+def _refused(where: Path, problem: str) -> CorruptCheckpoint:
+    return CorruptCheckpoint(f"{where}: {problem}; delete {where} to start the trial again")
+
+
+def _first_line(exc: BaseException) -> str:
+    """The first line of an exception's message (torch's run to many), or its type's name."""
+    text = str(exc).strip()
+    return text.splitlines()[0] if text else type(exc).__name__
+
+
 def save(model: Any, folder: Path, episodes: int, extra: dict[str, float]) -> None:
     """Write the trial's checkpoint under ``folder/sb3_checkpoint`` (each file replaced atomically, the
     buffer first, so a state file never points past the buffer beside it)."""
@@ -45,7 +55,7 @@ def save(model: Any, folder: Path, episodes: int, extra: dict[str, float]) -> No
     arrays.update(pos=np.array(rb.pos), full=np.array(rb.full), rng_keys=keys,
                   rng_rest=np.array([pos, has_gauss], dtype=np.int64), rng_gauss=np.array(gauss),
                   num_timesteps=np.array(model.num_timesteps))
-    _atomic(where / BUFFER, lambda f: np.savez(f, **arrays))
+    _write(where / BUFFER, lambda f: np.savez(f, **arrays))
     state = {"num_timesteps": int(model.num_timesteps), "n_updates": int(model._n_updates),
              "episode_num": int(model._episode_num), "episodes": int(episodes),
              "policy": model.policy.state_dict(),
@@ -54,7 +64,7 @@ def save(model: Any, folder: Path, episodes: int, extra: dict[str, float]) -> No
              "log_ent_coef": model.log_ent_coef.detach().clone(),
              "ent_coef_optimizer": model.ent_coef_optimizer.state_dict(),
              "torch_rng": torch.get_rng_state(), "extra": {k: float(v) for k, v in extra.items()}}
-    _atomic(where / STATE, lambda f: torch.save(state, f))
+    _write(where / STATE, lambda f: torch.save(state, f))
 
 
 def restore(model: Any, folder: Path) -> dict[str, Any] | None:
@@ -70,22 +80,19 @@ def restore(model: Any, folder: Path) -> dict[str, Any] | None:
         with np.load(where / BUFFER, allow_pickle=False) as data:
             arrays = {name: data[name] for name in data.files}
     except pickle.UnpicklingError:   # weights_only refused a global: never load it another way
-        raise CorruptCheckpoint(f"{where}: {STATE} holds objects other than tensors, numbers and "
-                                f"containers, which are never unpickled; delete {where} to start the trial "
-                                "again") from None
+        raise _refused(where, f"{STATE} holds objects other than tensors, numbers and containers, which "
+                              "are never unpickled") from None
     except Exception as exc:   # torch and numpy raise many kinds for a truncated or foreign file
-        first = str(exc).strip().splitlines()[0] if str(exc).strip() else ""
-        raise CorruptCheckpoint(f"{where}: cannot read the SB3 checkpoint ({type(exc).__name__}: {first}); "
-                                f"delete {where} to start the trial again") from None
+        raise _refused(where, f"cannot read the SB3 checkpoint ({type(exc).__name__}: {_first_line(exc)})") from None
     if int(arrays["num_timesteps"]) != state["num_timesteps"]:
-        raise CorruptCheckpoint(f"{where}: {BUFFER} is at step {int(arrays['num_timesteps'])}, {STATE} at "
-                                f"{state['num_timesteps']}; delete {where} to start the trial again")
+        raise _refused(where, f"{BUFFER} is at step {int(arrays['num_timesteps'])}, {STATE} at "
+                              f"{state['num_timesteps']}")
     rb = model.replay_buffer
     for name in _BUFFER_FIELDS:
         rows = arrays[name]
         if rows.shape[1:] != getattr(rb, name).shape[1:] or len(rows) > rb.buffer_size:
-            raise CorruptCheckpoint(f"{where}: the buffer's {name} has shape {rows.shape}, this trial's "
-                                    f"{getattr(rb, name).shape}; delete {where} to start the trial again")
+            raise _refused(where, f"the buffer's {name} has shape {rows.shape}, this trial's "
+                                  f"{getattr(rb, name).shape}")
         getattr(rb, name)[: len(rows)] = rows
     rb.pos, rb.full = int(arrays["pos"]), bool(arrays["full"])
     try:   # another SB3 version or network: the state dicts' keys or shapes differ
@@ -96,9 +103,7 @@ def restore(model: Any, folder: Path) -> dict[str, Any] | None:
             model.log_ent_coef.copy_(state["log_ent_coef"])
         model.ent_coef_optimizer.load_state_dict(state["ent_coef_optimizer"])
     except (KeyError, RuntimeError, ValueError) as exc:
-        first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
-        raise CorruptCheckpoint(f"{where}: {STATE} does not fit this trial's SAC ({first}); delete {where} "
-                                "to start the trial again") from None
+        raise _refused(where, f"{STATE} does not fit this trial's SAC ({_first_line(exc)})") from None
     model.num_timesteps, model._n_updates = state["num_timesteps"], state["n_updates"]
     model._episode_num = state["episode_num"]
     torch.set_rng_state(state["torch_rng"])
@@ -112,10 +117,10 @@ def drop_buffer(folder: Path) -> None:
     (folder / FOLDER / BUFFER).unlink(missing_ok=True)
 
 
-def _atomic(path: Path, write: Any) -> None:
-    tmp = path.with_name(path.name + ".tmp")
-    with open(tmp, "wb") as f:
-        write(f)
-        f.flush()
-        os.fsync(f.fileno())
-    os.replace(tmp, path)
+def _write(path: Path, serialise: Any) -> None:
+    """``serialise(file)`` into memory, then stlc's atomic write (temp file, fsync, replace)."""
+    from stlc.training.run_dir import write_atomic
+
+    buffer = io.BytesIO()
+    serialise(buffer)
+    write_atomic(path, buffer.getvalue())

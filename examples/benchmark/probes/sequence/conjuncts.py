@@ -11,14 +11,18 @@ speed limit) and the fraction of episodes that meet it, over N episodes from the
 from __future__ import annotations
 
 import argparse
-import math
+import sys
+from pathlib import Path
 
 import numpy as np
 
+sys.path.insert(0, str(Path(__file__).resolve().parents[2]))   # examples/benchmark
+
+from feasibility import RING as CENTRES  # the hand controller's waypoints, the spec's to 2 decimals
+
 from stlc.policy.policy import load_policy
 
-RING = [(round(12.5 + 1.5 * math.cos(a), 2), round(12.5 + 1.5 * math.sin(a), 2))
-        for a in np.linspace(0, 2 * math.pi, 11)[:-1]]
+RING = [(round(x, 2), round(y, 2)) for x, y in CENTRES]
 HALF, HORIZON = 0.25, 265
 
 
