@@ -41,10 +41,12 @@ def main() -> None:
     p.add_argument("run")
     p.add_argument("checkpoint", nargs="?", default="latest")
     p.add_argument("--episodes", type=int, default=20)
+    p.add_argument("--w1-by-start", action="store_true",
+                   help="also list, per start sorted by its distance to w1's box (m), whether w1 was met")
     args = p.parse_args()
     policy = load_policy(args.run, int(args.checkpoint) if args.checkpoint.isdigit() else args.checkpoint)
     env = policy.make_env()
-    rows, peaks = [], []
+    rows, peaks, starts = [], [], []
     for episode in range(args.episodes):
         obs, _ = env.reset(seed=1000 + episode)
         engine, done = env.get_wrapper_attr("engine"), False
@@ -54,6 +56,8 @@ def main() -> None:
         path = np.asarray(engine.trajectory)[0]
         rows.append(robustness(path))
         peaks.append(float(np.abs(path[:60, 2:]).max()))
+        (cx, cy), start = RING[0], path[0]
+        starts.append(max(abs(start[0] - cx), abs(start[1] - cy)) - HALF)
     table = np.array(rows)
     names = [f"w{j + 1}" for j in range(10)] + ["slow"]
     print(" ".join(f"{n:>6}" for n in ["", *names]))
@@ -61,6 +65,10 @@ def main() -> None:
     print(" ".join([f"{'met':>6}"] + [f"{v:6.2f}" for v in (table >= 0).mean(axis=0)]))
     print(f"success {np.mean(table.min(axis=1) >= 0):.2f}; peak speed of the first 60 steps, median "
           f"{np.median(peaks):.2f} m/s")
+    if args.w1_by_start:
+        order = np.argsort(starts)
+        print("w1 by the start's distance to its box:",
+              " ".join(f"{starts[i]:.2f}:{'met' if table[i, 0] >= 0 else '-'}" for i in order))
 
 
 if __name__ == "__main__":
