@@ -19,8 +19,11 @@ from typing import Any
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
+sys.path.insert(0, str(Path(__file__).resolve().parents[2]))   # examples/benchmark
 
-W1, W2 = np.array([14.0, 12.5]), np.array([13.71, 13.38])
+from feasibility import RING  # the spec's waypoints (the hand controller's)
+
+W1, W2 = np.array(RING[0]), np.array(RING[1])
 
 
 def twin_min_q(weights: dict[str, np.ndarray], state: np.ndarray, actions: np.ndarray) -> np.ndarray:
