@@ -60,22 +60,21 @@ def main() -> None:
         import latch_state
 
         latch_state.install()
-    from safetensors.numpy import load_file
-
     from stlc.policy.policy import load_policy
+    from stlc.training import checkpoint
     from stlc.training.envs import EnvFactory, wrap
 
     policy = load_policy(args.run, "latest" if args.checkpoint == "latest" else int(args.checkpoint))
-    run = Path(args.run) / "checkpoints"
-    chosen = max((d for d in run.iterdir() if d.name.startswith("ckpt_")), key=lambda d: int(d.name[5:])) \
-        if args.checkpoint == "latest" else run / f"ckpt_{args.checkpoint}"
-    weights = load_file(str(chosen / "weights.safetensors"))
+    run = Path(args.run)
+    chosen = checkpoint.load_latest(run) if args.checkpoint == "latest" else \
+        checkpoint.load(checkpoint.resolve(run, args.checkpoint))   # stlc's own lookup, as load_policy's
+    weights = {k: np.asarray(v) for k, v in chosen.weights.items()}
     factory = EnvFactory(policy.env_id)
     env: Any = wrap(factory.make_plant(factory.env_options(policy.config)), policy.spec, policy.config,
                     policy.obs_scale)                       # the training env: privileged vectors
     d_ca = int(policy.config.d_ca)
     grid = np.array([(ax, ay) for ax in np.linspace(-1, 1, 21) for ay in np.linspace(-1, 1, 21)])
-    print(f"{chosen.name}: min Q of the twin critics; headings in degrees")
+    print(f"{chosen.path.name}: min Q of the twin critics; headings in degrees")
     for seed in (1000, 1003, 1010):
         obs, info = env.reset(seed=seed)
         engine = env.get_wrapper_attr("engine")
